@@ -1,0 +1,59 @@
+cmake_minimum_required(VERSION 3.22)
+# C is enabled because ITK's HDF5 module probes a C compiler when ITK is found.
+project(volmesh VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+option(VOLMESH_TESTS "Build the GoogleTest suites" ON)
+option(VOLMESH_BENCH "Build the benchmarks (pipelines/bench)" OFF)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# Tests find the bundled images and the shared data through these paths.
+set(VOLMESH_TESTDATA_DIR ${CMAKE_SOURCE_DIR}/testdata)
+
+if(VOLMESH_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+endif()
+
+# volmesh_module(NAME SOURCES ... [DEPS ...] [PRIVATE_DEPS ...])
+# One library per module: public headers under include/volmesh/<name>/, heavy libraries PRIVATE only.
+function(volmesh_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(volmesh_${name} STATIC ${M_SOURCES})
+  add_library(volmesh::${name} ALIAS volmesh_${name})
+  target_include_directories(volmesh_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+  target_link_libraries(volmesh_${name} PUBLIC ${M_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  target_compile_options(volmesh_${name} PRIVATE -Wall -Wextra)
+endfunction()
+
+# volmesh_test(NAME SOURCES ... DEPS ...): one GoogleTest executable, its cases registered with ctest.
+function(volmesh_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE VOLMESH_TESTDATA_DIR="${VOLMESH_TESTDATA_DIR}")
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_subdirectory(modules/core)
+add_subdirectory(modules/image)
+add_subdirectory(modules/pipeline)
+add_subdirectory(pipelines/cli)
+if(VOLMESH_TESTS)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,42 @@
+#include "volmesh/core/atomic_file.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <string>
+#include <system_error>
+
+#include "volmesh/core/error.hpp"
+
+namespace volmesh {
+
+namespace fs = std::filesystem;
+
+AtomicOutput::AtomicOutput(fs::path target) : target_(std::move(target)) {
+  static std::atomic<unsigned> counter{0};
+  fs::path folder = target_.parent_path();
+  if (folder.empty()) folder = ".";
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec))
+    throw Error(ErrorCode::CannotCreateOutput,
+                target_.string() + ": cannot write, folder " + folder.string() + " does not exist");
+  temporary_ = folder / (".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" +
+                         target_.filename().string());
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove_all(temporary_, ec);
+}
+
+void AtomicOutput::commit() {
+  std::error_code ec;
+  if (!fs::exists(temporary_, ec))
+    throw Error(ErrorCode::CannotCreateOutput, target_.string() + ": the writer produced no output");
+  fs::rename(temporary_, target_, ec);
+  if (ec) throw Error(ErrorCode::CannotCreateOutput, target_.string() + ": cannot rename output into place: " + ec.message());
+  committed_ = true;
+}
+
+}  // namespace volmesh

@@ -1,0 +1,51 @@
+#include "volmesh/core/error.hpp"
+
+namespace volmesh {
+
+int exit_status(ErrorCode code) noexcept {
+  switch (code) {
+    case ErrorCode::InvalidArgument: return 64;
+    case ErrorCode::BadData: return 65;
+    case ErrorCode::NoInput: return 66;
+    case ErrorCode::Internal: return 70;
+    case ErrorCode::CannotCreateOutput: return 73;
+    case ErrorCode::Temporary: return 75;
+    case ErrorCode::Cancelled: return 130;
+  }
+  return 70;
+}
+
+std::string_view to_string(ErrorCode code) noexcept {
+  switch (code) {
+    case ErrorCode::InvalidArgument: return "invalid-argument";
+    case ErrorCode::BadData: return "bad-data";
+    case ErrorCode::NoInput: return "no-input";
+    case ErrorCode::Internal: return "internal";
+    case ErrorCode::CannotCreateOutput: return "cannot-create-output";
+    case ErrorCode::Temporary: return "temporary";
+    case ErrorCode::Cancelled: return "cancelled";
+  }
+  return "internal";
+}
+
+std::string one_line(std::string_view text) {
+  std::string out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(start, end - start);
+    const auto first = line.find_first_not_of(" \t\r");
+    const auto last = line.find_last_not_of(" \t\r");
+    if (first != std::string_view::npos) {
+      if (!out.empty()) out += "; ";
+      out += line.substr(first, last - first + 1);
+    }
+    start = end + 1;
+  }
+  return out;
+}
+
+Error::Error(ErrorCode code, const std::string& message) : std::runtime_error(one_line(message)), code_(code) {}
+
+}  // namespace volmesh

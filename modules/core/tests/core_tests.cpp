@@ -1,0 +1,171 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "volmesh/core/atomic_file.hpp"
+#include "volmesh/core/error.hpp"
+#include "volmesh/core/geometry.hpp"
+#include "volmesh/core/reporter.hpp"
+
+namespace volmesh {
+namespace {
+
+ImageGeometry rotated_geometry() {
+  ImageGeometry g;
+  g.size = {10, 20, 30};
+  g.spacing_mm = {0.5, 1.25, 3.0};
+  g.origin_mm = {-12.5, 40.0, 7.75};
+  g.direction = rotation({1, 2, 3}, 0.7);
+  return g;
+}
+
+TEST(Error, ExitStatusesFollowSysexits) {
+  EXPECT_EQ(exit_status(ErrorCode::InvalidArgument), 64);
+  EXPECT_EQ(exit_status(ErrorCode::BadData), 65);
+  EXPECT_EQ(exit_status(ErrorCode::NoInput), 66);
+  EXPECT_EQ(exit_status(ErrorCode::Internal), 70);
+  EXPECT_EQ(exit_status(ErrorCode::CannotCreateOutput), 73);
+  EXPECT_EQ(exit_status(ErrorCode::Temporary), 75);
+  EXPECT_EQ(exit_status(ErrorCode::Cancelled), 130);
+}
+
+TEST(Error, MessageIsFoldedToOneLine) {
+  const Error e(ErrorCode::BadData, "a.nrrd:\n  itk said this\n\n  and that  \n");
+  EXPECT_STREQ(e.what(), "a.nrrd:; itk said this; and that");
+  EXPECT_EQ(e.code(), ErrorCode::BadData);
+}
+
+TEST(Reporter, NullReporterNeverCancels) {
+  EXPECT_FALSE(null_reporter().cancel_requested());
+  EXPECT_NO_THROW(null_reporter().throw_if_cancelled("refine"));
+}
+
+TEST(Reporter, CancellationThrowsCancelled) {
+  struct Cancelling : Reporter {
+    bool cancel_requested() const override { return true; }
+  } r;
+  try {
+    r.throw_if_cancelled("refine");
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Cancelled);
+    EXPECT_NE(std::string(e.what()).find("refine"), std::string::npos);
+  }
+}
+
+TEST(Geometry, RotationIsOrthonormalAndProper) {
+  const Mat3 r = rotation({1, 2, 3}, 0.7);
+  const Mat3 p = r * r.transposed();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(p.m[i][j], i == j ? 1.0 : 0.0, 1e-15);
+  EXPECT_NEAR(r.determinant(), 1.0, 1e-15);
+}
+
+TEST(Geometry, IndexWorldRoundTrip) {
+  const ImageGeometry g = rotated_geometry();
+  const Vec3 index{3.25, -1.5, 17.0};
+  const Vec3 back = g.world_to_index(g.index_to_world(index));
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(back[a], index[a], 1e-12);
+}
+
+TEST(Geometry, IndexAxesMapToScaledDirectionColumns) {
+  const ImageGeometry g = rotated_geometry();
+  for (int a = 0; a < 3; ++a) {
+    Vec3 unit;
+    unit[a] = 1;
+    const Vec3 step = g.index_to_world(unit) - g.origin_mm;
+    EXPECT_NEAR(norm(step), g.spacing_mm[a], 1e-12);
+    EXPECT_NEAR(dot(step, g.direction.column(a)), g.spacing_mm[a], 1e-12);
+  }
+  EXPECT_EQ(g.index_to_world({0, 0, 0}), g.origin_mm);
+}
+
+TEST(Geometry, ValidateAcceptsRotatedAnisotropic) { EXPECT_NO_THROW(rotated_geometry().validate("x.nrrd")); }
+
+void expect_bad(const ImageGeometry& g, const std::string& fragment) {
+  try {
+    g.validate("scan.nrrd");
+    FAIL() << "accepted geometry that should be refused: " << fragment;
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::BadData);
+    const std::string what = e.what();
+    EXPECT_EQ(what.rfind("scan.nrrd: ", 0), 0u) << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+  }
+}
+
+TEST(Geometry, ValidateRefusesZeroNegativeAndNaNSpacing) {
+  ImageGeometry g = rotated_geometry();
+  g.spacing_mm.y = 0;
+  expect_bad(g, "spacing");
+  g.spacing_mm.y = -1;
+  expect_bad(g, "spacing");
+  g.spacing_mm.y = std::nan("");
+  expect_bad(g, "spacing");
+}
+
+TEST(Geometry, ValidateRefusesNonOrthonormalDirection) {
+  ImageGeometry g = rotated_geometry();
+  g.direction.m[0][1] += 0.01;
+  expect_bad(g, "not orthonormal");
+  g.direction = Mat3::identity();
+  g.direction.m[2][2] = 2;
+  expect_bad(g, "not orthonormal");
+}
+
+TEST(Geometry, ValidateRefusesEmptySize) {
+  ImageGeometry g = rotated_geometry();
+  g.size[2] = 0;
+  expect_bad(g, "size");
+}
+
+
+namespace fs = std::filesystem;
+
+fs::path fresh_folder(const std::string& name) {
+  const fs::path folder = fs::temp_directory_path() / ("volmesh_core_tests_" + name);
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  return folder;
+}
+
+TEST(AtomicOutput, CommitRenamesTemporaryOntoTarget) {
+  const fs::path folder = fresh_folder("commit");
+  const fs::path target = folder / "mesh.nii.gz";
+  {
+    AtomicOutput out(target);
+    EXPECT_EQ(out.temporary().parent_path(), folder);
+    EXPECT_EQ(out.temporary().string().substr(out.temporary().string().size() - 7), ".nii.gz");
+    std::ofstream(out.temporary()) << "data";
+    EXPECT_FALSE(fs::exists(target));
+    out.commit();
+  }
+  EXPECT_TRUE(fs::exists(target));
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1);
+}
+
+TEST(AtomicOutput, FailureBeforeCommitLeavesNothing) {
+  const fs::path folder = fresh_folder("abort");
+  try {
+    AtomicOutput out(folder / "mesh.vtu");
+    std::ofstream(out.temporary()) << "half a mesh";
+    throw Error(ErrorCode::Cancelled, "stop");
+  } catch (const Error&) {
+  }
+  EXPECT_TRUE(fs::is_empty(folder));
+}
+
+TEST(AtomicOutput, MissingFolderIsCannotCreateOutput) {
+  try {
+    AtomicOutput out("/nonexistent/folder/mesh.vtu");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput);
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/folder/mesh.vtu"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace volmesh
