@@ -1,0 +1,131 @@
+// Format dispatch and the checks every reader shares. No ITK here: the ITK back end is itk_io.cpp.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <sstream>
+
+#include "io_detail.hpp"
+#include "volmesh/core/error.hpp"
+
+namespace volmesh {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_name(const fs::path& path) {
+  std::string name = path.filename().string();
+  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char c) { return std::tolower(c); });
+  return name;
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string human_bytes(double bytes) {
+  const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"};
+  int u = 0;
+  while (bytes >= 1024 && u < 6) {
+    bytes /= 1024;
+    ++u;
+  }
+  std::ostringstream s;
+  s.precision(3);
+  s << bytes << ' ' << units[u];
+  return s.str();
+}
+
+}  // namespace
+
+std::string_view format_name(ImageFormat format) noexcept {
+  switch (format) {
+    case ImageFormat::Nrrd: return "NRRD";
+    case ImageFormat::Nifti: return "NIfTI";
+    case ImageFormat::MetaImage: return "MetaImage";
+    case ImageFormat::Inr: return "INRIMAGE-4";
+    case ImageFormat::DicomSeries: return "DICOM";
+  }
+  return "unknown";
+}
+
+ImageFormat image_format(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return ImageFormat::DicomSeries;
+  const std::string name = lower_name(path);
+  if (ends_with(name, ".nrrd") || ends_with(name, ".nhdr")) return ImageFormat::Nrrd;
+  if (ends_with(name, ".nii") || ends_with(name, ".nii.gz")) return ImageFormat::Nifti;
+  if (ends_with(name, ".mha") || ends_with(name, ".mhd")) return ImageFormat::MetaImage;
+  if (ends_with(name, ".inr") || ends_with(name, ".inr.gz")) return ImageFormat::Inr;
+  throw Error(ErrorCode::BadData, path.string() +
+                                      ": unknown image format (expected .nrrd .nhdr .nii .nii.gz .mha .mhd .inr "
+                                      ".inr.gz, or a DICOM folder)");
+}
+
+Volume read_volume(const fs::path& path, const ReadOptions& options) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file or folder");
+  switch (image_format(path)) {
+    case ImageFormat::Inr: return detail::read_inr(path, options);
+    case ImageFormat::DicomSeries: return detail::read_dicom_series(path, options);
+    case ImageFormat::Nrrd:
+    case ImageFormat::Nifti:
+    case ImageFormat::MetaImage: return detail::read_itk(path, options);
+  }
+  throw Error(ErrorCode::Internal, path.string() + ": unhandled image format");
+}
+
+void write_volume(const Volume& volume, const fs::path& path) {
+  const std::string name = lower_name(path);
+  if (ends_with(name, ".nhdr") || ends_with(name, ".mhd"))
+    throw Error(ErrorCode::InvalidArgument,
+                path.string() + ": two-file formats cannot be written atomically; use .nrrd or .mha");
+  volume.geometry().validate(path.string());
+  if (ends_with(name, ".inr")) return detail::write_inr(volume, path, false);
+  if (ends_with(name, ".inr.gz")) return detail::write_inr(volume, path, true);
+  if (image_format(path) == ImageFormat::DicomSeries)
+    throw Error(ErrorCode::InvalidArgument, path.string() + ": is a folder; use write_dicom_series");
+  detail::write_itk(volume, path);
+}
+
+namespace detail {
+
+void check_allocation(const ImageGeometry& geometry, ScalarType type, std::uint64_t max_bytes,
+                      const std::string& source) {
+  if (max_bytes == 0) {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
+    max_bytes = pages > 0 && page_size > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size)
+                                           : std::uint64_t{1} << 34;
+  }
+  // In double so that absurd sizes (1e5^3 voxels) cannot overflow the product.
+  const double bytes = static_cast<double>(geometry.size[0]) * static_cast<double>(geometry.size[1]) *
+                       static_cast<double>(geometry.size[2]) * static_cast<double>(byte_size(type));
+  if (!(bytes <= static_cast<double>(max_bytes)))
+    throw Error(ErrorCode::BadData, source + ": header claims " + std::to_string(geometry.size[0]) + "x" +
+                                        std::to_string(geometry.size[1]) + "x" + std::to_string(geometry.size[2]) +
+                                        " voxels of " + std::string(to_string(type)) + " (" + human_bytes(bytes) +
+                                        "), more than the " + human_bytes(static_cast<double>(max_bytes)) +
+                                        " this machine can hold");
+}
+
+void check_finite(const Volume& volume, const std::string& source) {
+  if (is_integer(volume.type())) return;
+  volume.visit([&](const auto& voxels) {
+    std::int64_t bad = 0, first = -1;
+    for (std::size_t i = 0; i < voxels.size(); ++i)
+      if (!std::isfinite(static_cast<double>(voxels[i]))) {
+        if (first < 0) first = static_cast<std::int64_t>(i);
+        ++bad;
+      }
+    if (bad == 0) return;
+    const auto& size = volume.geometry().size;
+    const std::int64_t i = first % size[0], j = first / size[0] % size[1], k = first / (size[0] * size[1]);
+    throw Error(ErrorCode::BadData, source + ": " + std::to_string(bad) + " voxels are NaN or infinite (first at index " +
+                                        std::to_string(i) + "," + std::to_string(j) + "," + std::to_string(k) + ")");
+  });
+}
+
+}  // namespace detail
+}  // namespace volmesh

@@ -1,0 +1,599 @@
+// The ITK back end of the image readers and writers: NRRD, NIfTI, MetaImage and DICOM series.
+// ITK types stay in this file; ITK and GDCM exceptions are translated to volmesh::Error here, in one line
+// that starts with the path.
+#include <gdcmDirectory.h>
+#include <gdcmScanner.h>
+#include <gdcmUIDGenerator.h>
+#include <itkGDCMImageIO.h>
+#include <itkGDCMSeriesFileNames.h>
+#include <itkImage.h>
+#include <itkImageFileWriter.h>
+#include <itkImageSeriesReader.h>
+#include <itkMetaDataObject.h>
+#include <itkMetaImageIO.h>
+#include <itkNiftiImageIO.h>
+#include <itkNrrdImageIO.h>
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "io_detail.hpp"
+#include "itk_message.hpp"
+#include "volmesh/core/atomic_file.hpp"
+#include "volmesh/core/error.hpp"
+
+namespace volmesh::detail {
+
+namespace fs = std::filesystem;
+using IOComponent = itk::IOComponentEnum;
+
+std::string itk_message(const itk::ExceptionObject& e) {
+  std::string text = one_line(e.GetDescription());
+  static const std::regex prefix(R"((itk::ERROR|ITK ERROR): \w+\(0x[0-9a-f]+\): )");
+  text = std::regex_replace(text, prefix, "");
+  const auto last = text.rfind("[nrrd] ");
+  if (last != std::string::npos) {
+    text = text.substr(last + 7);
+    static const std::regex function(R"(^_?nrrd\w*: )");
+    text = std::regex_replace(text, function, "");
+  }
+  return text;
+}
+
+namespace {
+
+
+
+itk::ImageIOBase::Pointer make_io(ImageFormat format) {
+  switch (format) {
+    case ImageFormat::Nrrd: return itk::NrrdImageIO::New().GetPointer();
+    case ImageFormat::Nifti: return itk::NiftiImageIO::New().GetPointer();
+    case ImageFormat::MetaImage: return itk::MetaImageIO::New().GetPointer();
+    case ImageFormat::Inr:
+    case ImageFormat::DicomSeries: break;
+  }
+  throw Error(ErrorCode::Internal, "no ITK reader for this format");
+}
+
+ScalarType from_itk(IOComponent component, const std::string& source) {
+  switch (component) {
+    case IOComponent::UCHAR: return ScalarType::UInt8;
+    case IOComponent::CHAR: return ScalarType::Int8;
+    case IOComponent::USHORT: return ScalarType::UInt16;
+    case IOComponent::SHORT: return ScalarType::Int16;
+    case IOComponent::UINT: return ScalarType::UInt32;
+    case IOComponent::INT: return ScalarType::Int32;
+    case IOComponent::FLOAT: return ScalarType::Float32;
+    case IOComponent::DOUBLE: return ScalarType::Float64;
+    default: break;
+  }
+  throw Error(ErrorCode::BadData, source + ": unsupported voxel type " + itk::ImageIOBase::GetComponentTypeAsString(component));
+}
+
+IOComponent to_itk(ScalarType type) {
+  switch (type) {
+    case ScalarType::UInt8: return IOComponent::UCHAR;
+    case ScalarType::Int8: return IOComponent::CHAR;
+    case ScalarType::UInt16: return IOComponent::USHORT;
+    case ScalarType::Int16: return IOComponent::SHORT;
+    case ScalarType::UInt32: return IOComponent::UINT;
+    case ScalarType::Int32: return IOComponent::INT;
+    case ScalarType::Float32: return IOComponent::FLOAT;
+    case ScalarType::Float64: return IOComponent::DOUBLE;
+  }
+  return IOComponent::UNKNOWNCOMPONENTTYPE;
+}
+
+// Geometry as the ImageIO read it; a 2-D image becomes one slice of unit thickness.
+ImageGeometry geometry_of(const itk::ImageIOBase& io, const std::string& source) {
+  const unsigned dims = io.GetNumberOfDimensions();
+  if (dims < 2 || dims > 3)
+    throw Error(ErrorCode::BadData, source + ": image has " + std::to_string(dims) + " dimensions; only 2-D and 3-D images are supported");
+  if (io.GetNumberOfComponents() != 1)
+    throw Error(ErrorCode::BadData, source + ": image has " + std::to_string(io.GetNumberOfComponents()) +
+                                        " components per voxel; only scalar images are supported");
+  ImageGeometry g;
+  g.size = {1, 1, 1};
+  for (unsigned a = 0; a < dims; ++a) {
+    g.size[a] = static_cast<std::int64_t>(io.GetDimensions(a));
+    g.spacing_mm[static_cast<int>(a)] = io.GetSpacing(a);
+    g.origin_mm[static_cast<int>(a)] = io.GetOrigin(a);
+    const std::vector<double> column = io.GetDirection(a);
+    for (unsigned r = 0; r < 3; ++r) g.direction.m[r][a] = r < column.size() ? column[r] : 0.0;
+  }
+  return g;
+}
+
+
+// ITK's MetaImage reader only prints a warning when the data is shorter than the header says, and
+// niftilib silently replaces NaN voxels by 0 and tolerates short files. These pre-checks read what the file
+// itself stores so that such files are refused instead of meshed.
+
+// MetaImage: the data of ElementDataFile = LOCAL starts after that line; compare what is stored with what
+// the header announces (CompressedDataSize for compressed data).
+void check_metaimage_payload(const fs::path& path, std::uint64_t needed_bytes) {
+  const std::string source = path.string();
+  std::ifstream in(path, std::ios::binary);
+  std::map<std::string, std::string> fields;
+  std::string line;
+  std::uint64_t data_offset = 0;
+  while (std::getline(in, line)) {
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const auto trim = [](std::string t) {
+      const auto a = t.find_first_not_of(" \t\r"), b = t.find_last_not_of(" \t\r");
+      return a == std::string::npos ? std::string() : t.substr(a, b - a + 1);
+    };
+    const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
+    fields[key] = value;
+    if (key == "ElementDataFile") {
+      data_offset = static_cast<std::uint64_t>(in.tellg());
+      break;
+    }
+  }
+  const auto file = fields.find("ElementDataFile");
+  if (file == fields.end()) return;  // ITK's header parser reports this one
+  fs::path data = path;
+  std::uint64_t offset = data_offset;
+  if (file->second != "LOCAL") {
+    if (file->second.find_first_of("%* ") != std::string::npos || file->second == "LIST") return;  // slice lists
+    data = path.parent_path() / file->second;
+    offset = 0;
+    if (fields.count("HeaderSize")) offset = std::stoull(fields["HeaderSize"]);
+  }
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(data, ec);
+  if (ec) throw Error(ErrorCode::NoInput, source + ": data file " + data.string() + " is missing");
+  const bool compressed = fields.count("CompressedData") && (fields["CompressedData"] == "True" || fields["CompressedData"] == "true");
+  std::uint64_t expected = needed_bytes;
+  if (compressed) {
+    if (!fields.count("CompressedDataSize")) return;
+    expected = std::stoull(fields["CompressedDataSize"]);
+  }
+  const std::uint64_t stored = size > offset ? size - offset : 0;
+  if (stored < expected)
+    throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(expected) + (compressed ? " compressed" : "") +
+                                        " bytes of voxels, the file holds " + std::to_string(stored));
+}
+
+// NIfTI-1 and -2 (.nii, .nii.gz): the stored voxel bytes must all be there, and floating-point voxels finite.
+void check_nifti_payload(const fs::path& path, std::uint64_t voxel_count) {
+  const std::string source = path.string();
+  gzFile in = gzopen(source.c_str(), "rb");
+  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
+  struct Closer {
+    gzFile f;
+    ~Closer() { gzclose(f); }
+  } closer{in};
+  unsigned char header[540];
+  if (gzread(in, header, 348) != 348) throw Error(ErrorCode::BadData, source + ": truncated NIfTI header");
+  std::int32_t sizeof_hdr;
+  std::memcpy(&sizeof_hdr, header, 4);
+  const auto swapped = [](std::int32_t v) { return static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(v))); };
+  const bool swap = sizeof_hdr != 348 && sizeof_hdr != 540;
+  if (swap) sizeof_hdr = swapped(sizeof_hdr);
+  const auto get = [&](std::size_t at, std::size_t n) {
+    std::uint64_t v = 0;
+    unsigned char b[8];
+    std::memcpy(b, header + at, n);
+    if (swap) std::reverse(b, b + n);
+    std::memcpy(&v, b, n);
+    return v;
+  };
+  std::uint64_t vox_offset;
+  int datatype, bitpix;
+  if (sizeof_hdr == 348) {
+    const std::uint32_t bits = static_cast<std::uint32_t>(get(108, 4));
+    float offset;
+    std::memcpy(&offset, &bits, 4);
+    vox_offset = static_cast<std::uint64_t>(offset);
+    datatype = static_cast<std::int16_t>(get(70, 2));
+    bitpix = static_cast<std::int16_t>(get(72, 2));
+  } else if (sizeof_hdr == 540) {
+    if (gzread(in, header + 348, 540 - 348) != 540 - 348) throw Error(ErrorCode::BadData, source + ": truncated NIfTI-2 header");
+    vox_offset = get(168, 8);
+    datatype = static_cast<std::int16_t>(get(12, 2));
+    bitpix = static_cast<std::int16_t>(get(14, 2));
+  } else {
+    throw Error(ErrorCode::BadData, source + ": not a NIfTI file (header size field is " + std::to_string(sizeof_hdr) + ")");
+  }
+  if (vox_offset == 0) return;  // a .hdr/.img pair: the data is in another file
+  const std::uint64_t header_bytes = sizeof_hdr == 348 ? 348 : 540;
+  std::vector<unsigned char> chunk(1 << 20);
+  for (std::uint64_t skip = vox_offset - std::min(vox_offset, header_bytes); skip > 0;) {
+    const unsigned n = static_cast<unsigned>(std::min<std::uint64_t>(skip, chunk.size()));
+    if (gzread(in, chunk.data(), n) != static_cast<int>(n)) throw Error(ErrorCode::BadData, source + ": truncated file: ends inside the NIfTI header extensions");
+    skip -= n;
+  }
+  const std::uint64_t width = static_cast<std::uint64_t>(bitpix) / 8, needed = voxel_count * width;
+  const bool is_float32 = datatype == 16, is_float64 = datatype == 64;
+  std::uint64_t got = 0, non_finite = 0;
+  chunk.resize((1 << 20) / width * width);
+  while (got < needed) {
+    const unsigned n = static_cast<unsigned>(std::min<std::uint64_t>(needed - got, chunk.size()));
+    const int r = gzread(in, chunk.data(), n);
+    if (r <= 0) break;
+    if (is_float32 || is_float64)
+      for (int at = 0; at + static_cast<int>(width) <= r; at += static_cast<int>(width)) {
+        unsigned char b[8];
+        std::memcpy(b, chunk.data() + at, width);
+        if (swap) std::reverse(b, b + width);
+        double v;
+        if (is_float32) {
+          float f;
+          std::memcpy(&f, b, 4);
+          v = f;
+        } else {
+          std::memcpy(&v, b, 8);
+        }
+        non_finite += !std::isfinite(v);
+      }
+    got += static_cast<std::uint64_t>(r);
+  }
+  if (got < needed)
+    throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(needed) +
+                                        " bytes of voxels, the file holds " + std::to_string(got));
+  if (non_finite)
+    throw Error(ErrorCode::BadData, source + ": " + std::to_string(non_finite) + " voxels are NaN or infinite");
+}
+
+}  // namespace
+
+Volume read_itk(const fs::path& path, const ReadOptions& options) {
+  const std::string source = path.string();
+  itk::ImageIOBase::Pointer io = make_io(image_format(path));
+  if (!io->CanReadFile(source.c_str()))
+    throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(image_format(path))) + " file");
+  io->SetFileName(source);
+  try {
+    io->ReadImageInformation();
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read header: " + itk_message(e));
+  }
+  const ImageGeometry geometry = geometry_of(*io, source);
+  const ScalarType type = from_itk(io->GetComponentType(), source);
+  geometry.validate(source);
+  check_allocation(geometry, type, options.max_bytes, source);
+
+  const ImageFormat format = image_format(path);
+  if (format == ImageFormat::MetaImage)
+    check_metaimage_payload(path, static_cast<std::uint64_t>(geometry.voxel_count()) * byte_size(type));
+  if (format == ImageFormat::Nifti) check_nifti_payload(path, static_cast<std::uint64_t>(geometry.voxel_count()));
+
+  Volume volume(geometry, type);
+  const unsigned dims = io->GetNumberOfDimensions();
+  itk::ImageIORegion region(dims);
+  for (unsigned a = 0; a < dims; ++a) {
+    region.SetIndex(a, 0);
+    region.SetSize(a, static_cast<itk::SizeValueType>(geometry.size[a]));
+  }
+  io->SetIORegion(region);
+  try {
+    io->Read(volume.data());
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read voxels (truncated or corrupt file?): " + itk_message(e));
+  }
+  check_finite(volume, source);
+  return volume;
+}
+
+void write_itk(const Volume& volume, const fs::path& path) {
+  const std::string target = path.string();
+  const ImageGeometry& g = volume.geometry();
+  itk::ImageIOBase::Pointer io = make_io(image_format(path));
+  AtomicOutput out(path);
+  io->SetNumberOfDimensions(3);
+  for (unsigned a = 0; a < 3; ++a) {
+    io->SetDimensions(a, static_cast<itk::SizeValueType>(g.size[a]));
+    io->SetSpacing(a, g.spacing_mm[static_cast<int>(a)]);
+    io->SetOrigin(a, g.origin_mm[static_cast<int>(a)]);
+    io->SetDirection(a, std::vector<double>{g.direction.m[0][a], g.direction.m[1][a], g.direction.m[2][a]});
+  }
+  io->SetPixelType(itk::IOPixelEnum::SCALAR);
+  io->SetNumberOfComponents(1);
+  io->SetComponentType(to_itk(volume.type()));
+  io->SetUseCompression(true);
+  io->SetFileName(out.temporary().string());
+  itk::ImageIORegion region(3);
+  for (unsigned a = 0; a < 3; ++a) {
+    region.SetIndex(a, 0);
+    region.SetSize(a, static_cast<itk::SizeValueType>(g.size[a]));
+  }
+  io->SetIORegion(region);
+  try {
+    io->Write(volume.data());
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write: " + itk_message(e));
+  }
+  out.commit();
+}
+
+// ---------------------------------------------------------------------------------------------------- DICOM
+
+namespace {
+
+const gdcm::Tag kSeriesUid(0x0020, 0x000e), kDescription(0x0008, 0x103e), kModality(0x0008, 0x0060),
+    kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011);
+
+std::string trimmed(std::string s) {
+  // DICOM pads values to even length with spaces or NUL.
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\0')) s.pop_back();
+  const auto first = s.find_first_not_of(' ');
+  return first == std::string::npos ? std::string() : s.substr(first);
+}
+
+struct ScannedFolder {
+  gdcm::Scanner scanner;
+  std::map<std::string, std::vector<std::string>> files_by_uid;  // only files that carry a series UID
+};
+
+void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
+  const std::string source = folder.string();
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) throw Error(ErrorCode::NoInput, source + ": no such folder");
+  gdcm::Directory directory;
+  directory.Load(source, false);
+  for (const gdcm::Tag& tag : {kSeriesUid, kDescription, kModality, kRows, kColumns}) scanned.scanner.AddTag(tag);
+  if (!scanned.scanner.Scan(directory.GetFilenames()))
+    throw Error(ErrorCode::BadData, source + ": cannot scan the folder for DICOM files");
+  for (const std::string& file : directory.GetFilenames()) {
+    if (!scanned.scanner.IsKey(file.c_str())) continue;
+    const char* uid = scanned.scanner.GetValue(file.c_str(), kSeriesUid);
+    if (uid) scanned.files_by_uid[trimmed(uid)].push_back(file);
+  }
+  if (scanned.files_by_uid.empty())
+    throw Error(ErrorCode::BadData, source + ": folder holds no DICOM image file with a SeriesInstanceUID");
+}
+
+std::string tag_value(const gdcm::Scanner& scanner, const std::string& file, const gdcm::Tag& tag) {
+  const char* value = scanner.GetValue(file.c_str(), tag);
+  return value ? trimmed(value) : std::string();
+}
+
+std::vector<DicomSeriesInfo> series_of(const ScannedFolder& scanned) {
+  std::vector<DicomSeriesInfo> series;
+  for (const auto& [uid, files] : scanned.files_by_uid) {
+    DicomSeriesInfo info;
+    info.uid = uid;
+    info.description = tag_value(scanned.scanner, files.front(), kDescription);
+    info.modality = tag_value(scanned.scanner, files.front(), kModality);
+    info.slice_count = static_cast<int>(files.size());
+    series.push_back(info);
+  }
+  return series;
+}
+
+std::string series_list(const std::vector<DicomSeriesInfo>& series) {
+  std::ostringstream s;
+  for (std::size_t i = 0; i < series.size(); ++i) {
+    if (i) s << "; ";
+    s << series[i].uid << " (" << series[i].modality << ", \"" << series[i].description << "\", "
+      << series[i].slice_count << " slices)";
+  }
+  return s.str();
+}
+
+template <class T>
+Volume read_series_as(const std::vector<std::string>& files, const std::string& source, const ReadOptions& options,
+                      ScalarType type) {
+  using Image = itk::Image<T, 3>;
+  auto reader = itk::ImageSeriesReader<Image>::New();
+  auto io = itk::GDCMImageIO::New();
+  reader->SetImageIO(io);
+  reader->SetFileNames(files);
+  try {
+    reader->UpdateOutputInformation();
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read DICOM series: " + itk_message(e));
+  }
+  const Image* info = reader->GetOutput();
+  ImageGeometry g;
+  const auto size = info->GetLargestPossibleRegion().GetSize();
+  for (unsigned a = 0; a < 3; ++a) {
+    g.size[a] = static_cast<std::int64_t>(size[a]);
+    g.spacing_mm[static_cast<int>(a)] = info->GetSpacing()[a];
+    g.origin_mm[static_cast<int>(a)] = info->GetOrigin()[a];
+    for (unsigned r = 0; r < 3; ++r) g.direction.m[r][a] = info->GetDirection()[r][a];
+  }
+  g.validate(source);
+  check_allocation(g, type, options.max_bytes, source);
+  try {
+    reader->Update();
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read DICOM series: " + itk_message(e));
+  }
+  const T* pixels = reader->GetOutput()->GetBufferPointer();
+  return Volume(g, std::vector<T>(pixels, pixels + g.voxel_count()));
+}
+
+}  // namespace
+
+Volume read_dicom_series(const fs::path& folder, const ReadOptions& options) {
+  const std::string source = folder.string();
+  ScannedFolder scanned;
+  scan_folder(folder, scanned);
+  const std::vector<DicomSeriesInfo> series = series_of(scanned);
+  std::string uid = options.dicom_series_uid;
+  if (uid.empty()) {
+    if (series.size() > 1)
+      throw Error(ErrorCode::InvalidArgument, source + ": folder holds " + std::to_string(series.size()) +
+                                                  " DICOM series, choose one with --series UID: " + series_list(series));
+    uid = series.front().uid;
+  } else if (!scanned.files_by_uid.count(uid)) {
+    throw Error(ErrorCode::InvalidArgument, source + ": no DICOM series with UID " + uid + " in folder; it holds " + series_list(series));
+  }
+
+  // Every slice must have the same size, or the volume has no grid. Checked here to name the culprit.
+  const std::vector<std::string>& unsorted = scanned.files_by_uid.at(uid);
+  const std::string rows0 = tag_value(scanned.scanner, unsorted.front(), kRows);
+  const std::string cols0 = tag_value(scanned.scanner, unsorted.front(), kColumns);
+  for (const std::string& file : unsorted) {
+    const std::string rows = tag_value(scanned.scanner, file, kRows), cols = tag_value(scanned.scanner, file, kColumns);
+    if (rows != rows0 || cols != cols0)
+      throw Error(ErrorCode::BadData, source + ": slices of different sizes in series " + uid + ": " + unsorted.front() +
+                                          " is " + cols0 + "x" + rows0 + ", " + file + " is " + cols + "x" + rows);
+  }
+
+  // ITK sorts the slices along the normal of their orientation by ImagePositionPatient.
+  auto names = itk::GDCMSeriesFileNames::New();
+  names->SetUseSeriesDetails(false);
+  names->SetDirectory(source);
+  std::vector<std::string> files;
+  try {
+    files = names->GetFileNames(uid);
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot sort DICOM series " + uid + ": " + itk_message(e));
+  }
+  if (files.size() != unsorted.size())
+    throw Error(ErrorCode::BadData, source + ": series " + uid + " has " + std::to_string(unsorted.size()) +
+                                        " files but only " + std::to_string(files.size()) + " could be ordered into a volume");
+
+  // The pixel type after rescale (slope/intercept): CT comes out in Hounsfield units.
+  auto probe = itk::GDCMImageIO::New();
+  probe->SetFileName(files.front());
+  try {
+    probe->ReadImageInformation();
+  } catch (const itk::ExceptionObject& e) {
+    throw Error(ErrorCode::BadData, files.front() + ": cannot read DICOM header: " + itk_message(e));
+  }
+  if (probe->GetNumberOfComponents() != 1)
+    throw Error(ErrorCode::BadData, source + ": DICOM series " + uid + " is not grey-level (" +
+                                        std::to_string(probe->GetNumberOfComponents()) + " components per pixel)");
+  const ScalarType type = from_itk(probe->GetComponentType(), source);
+  switch (type) {
+    case ScalarType::UInt8: return read_series_as<std::uint8_t>(files, source, options, type);
+    case ScalarType::Int8: return read_series_as<std::int8_t>(files, source, options, type);
+    case ScalarType::UInt16: return read_series_as<std::uint16_t>(files, source, options, type);
+    case ScalarType::Int16: return read_series_as<std::int16_t>(files, source, options, type);
+    case ScalarType::UInt32: return read_series_as<std::uint32_t>(files, source, options, type);
+    case ScalarType::Int32: return read_series_as<std::int32_t>(files, source, options, type);
+    case ScalarType::Float32: return read_series_as<float>(files, source, options, type);
+    case ScalarType::Float64: return read_series_as<double>(files, source, options, type);
+  }
+  throw Error(ErrorCode::Internal, source + ": unhandled DICOM pixel type");
+}
+
+namespace {
+
+std::string ds(double value) {
+  // DICOM decimal strings hold at most 16 characters.
+  std::ostringstream s;
+  s.imbue(std::locale::classic());
+  for (int precision = 15; precision > 0; --precision) {
+    s.str("");
+    s.precision(precision);
+    s << value;
+    if (s.str().size() <= 16) break;
+  }
+  return s.str();
+}
+
+template <class T>
+void write_series_as(const Volume& volume, const std::vector<T>& voxels, const fs::path& folder,
+                     const DicomWriteOptions& options) {
+  using Slice = itk::Image<T, 3>;
+  const ImageGeometry& g = volume.geometry();
+  gdcm::UIDGenerator uids;
+  const std::string study = options.study_uid.empty() ? uids.Generate() : options.study_uid;
+  const std::string series = options.series_uid.empty() ? uids.Generate() : options.series_uid;
+  const std::string frame = uids.Generate();
+  const Vec3 row = g.direction.column(0), column = g.direction.column(1);
+  std::ostringstream orientation;
+  orientation << ds(row.x) << '\\' << ds(row.y) << '\\' << ds(row.z) << '\\' << ds(column.x) << '\\' << ds(column.y)
+              << '\\' << ds(column.z);
+  const std::size_t slice_voxels = static_cast<std::size_t>(g.size[0] * g.size[1]);
+
+  for (std::int64_t k = 0; k < g.size[2]; ++k) {
+    // Each slice is a one-voxel-thick 3-D image, so GDCM writes its position, orientation and spacing from
+    // the image geometry itself.
+    auto slice = Slice::New();
+    typename Slice::RegionType region;
+    region.SetSize({static_cast<itk::SizeValueType>(g.size[0]), static_cast<itk::SizeValueType>(g.size[1]), 1});
+    slice->SetRegions(region);
+    const Vec3 origin = g.index_to_world({0, 0, static_cast<double>(k)});
+    typename Slice::PointType o;
+    typename Slice::SpacingType sp;
+    typename Slice::DirectionType d;
+    for (unsigned a = 0; a < 3; ++a) {
+      o[a] = origin[static_cast<int>(a)];
+      sp[a] = g.spacing_mm[static_cast<int>(a)];
+      for (unsigned r = 0; r < 3; ++r) d[r][a] = g.direction.m[r][a];
+    }
+    slice->SetOrigin(o);
+    slice->SetSpacing(sp);
+    slice->SetDirection(d);
+    slice->Allocate();
+    std::copy_n(voxels.data() + static_cast<std::size_t>(k) * slice_voxels, slice_voxels, slice->GetBufferPointer());
+
+    itk::MetaDataDictionary& dict = slice->GetMetaDataDictionary();
+    const auto set = [&dict](const char* tag, const std::string& value) { itk::EncapsulateMetaData<std::string>(dict, tag, value); };
+    set("0008|0060", options.modality);
+    set("0008|103e", options.series_description);
+    set("0020|000d", study);
+    set("0020|000e", series);
+    set("0020|0052", frame);
+    set("0008|0018", uids.Generate());
+    set("0020|0013", std::to_string(k + 1));
+    set("0020|0037", orientation.str());
+    set("0018|0050", ds(g.spacing_mm.z));
+    if (options.modality == "CT") {
+      set("0028|1052", "0");
+      set("0028|1053", "1");
+    }
+    auto io = itk::GDCMImageIO::New();
+    io->KeepOriginalUIDOn();
+    auto writer = itk::ImageFileWriter<Slice>::New();
+    writer->SetImageIO(io);
+    writer->SetInput(slice);
+    const fs::path file = folder / ("slice" + std::to_string(100000 + k).substr(1) + ".dcm");
+    writer->SetFileName(file.string());
+    try {
+      writer->Update();
+    } catch (const itk::ExceptionObject& e) {
+      throw Error(ErrorCode::CannotCreateOutput, file.string() + ": cannot write DICOM slice: " + itk_message(e));
+    }
+  }
+}
+
+}  // namespace
+
+}  // namespace volmesh::detail
+
+namespace volmesh {
+
+std::vector<DicomSeriesInfo> list_dicom_series(const std::filesystem::path& folder) {
+  detail::ScannedFolder scanned;
+  detail::scan_folder(folder, scanned);
+  return detail::series_of(scanned);
+}
+
+void write_dicom_series(const Volume& volume, const std::filesystem::path& folder, const DicomWriteOptions& options) {
+  const std::string target = folder.string();
+  std::error_code ec;
+  if (std::filesystem::exists(folder, ec))
+    throw Error(ErrorCode::CannotCreateOutput, target + ": already exists; DICOM series are written into a new folder");
+  volume.geometry().validate(target);
+  if (volume.geometry().direction.determinant() < 0)
+    throw Error(ErrorCode::InvalidArgument, target + ": direction matrix is a reflection; DICOM can only store right-handed volumes");
+  AtomicOutput out(folder);
+  std::filesystem::create_directory(out.temporary(), ec);
+  if (ec) throw Error(ErrorCode::CannotCreateOutput, target + ": cannot create folder: " + ec.message());
+  if (const auto* v = std::get_if<std::vector<std::int16_t>>(&volume.storage()))
+    detail::write_series_as(volume, *v, out.temporary(), options);
+  else if (const auto* u = std::get_if<std::vector<std::uint16_t>>(&volume.storage()))
+    detail::write_series_as(volume, *u, out.temporary(), options);
+  else
+    throw Error(ErrorCode::InvalidArgument, target + ": DICOM series are written from int16 or uint16 voxels, not " +
+                                                std::string(to_string(volume.type())));
+  out.commit();
+}
+
+}  // namespace volmesh

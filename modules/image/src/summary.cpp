@@ -1,0 +1,92 @@
+#include "volmesh/image/summary.hpp"
+
+#include <algorithm>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/image/filters.hpp"
+
+namespace volmesh {
+
+namespace {
+
+std::pair<double, double> value_range(const Volume& volume) {
+  return volume.visit([](const auto& v) {
+    const auto [lo, hi] = std::minmax_element(v.begin(), v.end());
+    return std::pair<double, double>(static_cast<double>(*lo), static_cast<double>(*hi));
+  });
+}
+
+// Voxel counts per value, or an empty map as soon as more than `limit` distinct values are seen.
+std::map<std::int64_t, std::int64_t> value_counts(const Volume& volume, std::size_t limit) {
+  std::map<std::int64_t, std::int64_t> counts;
+  volume.visit([&](const auto& v) {
+    using T = typename std::decay_t<decltype(v)>::value_type;
+    if constexpr (sizeof(T) == 1) {
+      // One byte: count in a table, 25 M liver voxels in a few milliseconds.
+      std::int64_t table[256] = {};
+      for (T x : v) ++table[static_cast<std::uint8_t>(x)];
+      for (int b = 0; b < 256; ++b)
+        if (table[b]) counts[static_cast<std::int64_t>(static_cast<T>(static_cast<std::uint8_t>(b)))] = table[b];
+    } else {
+      for (T x : v) {
+        ++counts[static_cast<std::int64_t>(x)];
+        if (counts.size() > limit) {
+          counts.clear();
+          return;
+        }
+      }
+    }
+  });
+  if (counts.size() > limit) counts.clear();
+  return counts;
+}
+
+std::string number(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+}  // namespace
+
+VolumeSummary summarize(const Volume& volume, VoxelMeaning meaning) {
+  VolumeSummary s;
+  s.geometry = volume.geometry();
+  s.type = volume.type();
+  std::tie(s.min, s.max) = value_range(volume);
+  if (meaning == VoxelMeaning::Labels && !is_integer(volume.type()))
+    throw Error(ErrorCode::InvalidArgument, "a " + std::string(to_string(volume.type())) + " image cannot be read as a label map");
+  if (meaning == VoxelMeaning::Grey || !is_integer(volume.type())) return s;
+
+  const std::size_t limit = meaning == VoxelMeaning::Labels ? std::numeric_limits<std::size_t>::max() : kMaxAutoLabels;
+  const auto counts = value_counts(volume, limit);
+  if (counts.empty()) return s;  // Auto: too many distinct values for a label map
+  s.is_label_map = true;
+  const Components components = connected_components(volume);
+  for (const auto& [value, voxels] : counts) {
+    const auto c = components.count_per_value.find(value);
+    s.labels.push_back({value, voxels, c == components.count_per_value.end() ? 0 : c->second});
+  }
+  return s;
+}
+
+void check_isovalue(const Volume& volume, double iso, const std::string& source) {
+  const auto [lo, hi] = value_range(volume);
+  if (!(iso > lo && iso < hi))
+    throw Error(ErrorCode::InvalidArgument, source + ": isovalue " + number(iso) + " is outside the image's value range [" +
+                                                number(lo) + ", " + number(hi) + "], so there is no surface to mesh");
+}
+
+void check_label_map(const Volume& volume, const std::string& source) {
+  if (!is_integer(volume.type()))
+    throw Error(ErrorCode::InvalidArgument, source + ": a " + std::string(to_string(volume.type())) +
+                                                " image is not a label map; give an isovalue to mesh it as grey levels");
+  const auto [lo, hi] = value_range(volume);
+  if (lo == 0 && hi == 0) throw Error(ErrorCode::BadData, source + ": label map is empty (every voxel is 0), nothing to mesh");
+}
+
+}  // namespace volmesh

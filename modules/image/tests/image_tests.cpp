@@ -1,0 +1,429 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/image/filters.hpp"
+#include "volmesh/image/io.hpp"
+#include "volmesh/image/summary.hpp"
+
+namespace volmesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kTestData = VOLMESH_TESTDATA_DIR;
+
+fs::path fresh_folder(const std::string& name) {
+  const fs::path folder = fs::temp_directory_path() / ("volmesh_image_tests_" + name);
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  return folder;
+}
+
+// Rotated, anisotropic, offset: the geometry every reader test uses (architecture.md, convention 3).
+ImageGeometry test_geometry() {
+  ImageGeometry g;
+  g.size = {7, 5, 4};
+  g.spacing_mm = {0.75, 1.5, 2.25};
+  g.origin_mm = {-10.5, 20.25, 3.125};
+  g.direction = rotation({1, -2, 0.5}, 0.6);
+  return g;
+}
+
+template <class T>
+Volume ramp(const ImageGeometry& g, double scale, double offset) {
+  std::vector<T> v(static_cast<std::size_t>(g.voxel_count()));
+  for (std::size_t n = 0; n < v.size(); ++n) v[n] = static_cast<T>(offset + scale * static_cast<double>(n % 97));
+  return Volume(g, std::move(v));
+}
+
+void expect_same_geometry(const ImageGeometry& a, const ImageGeometry& b, double tol) {
+  EXPECT_EQ(a.size, b.size);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(a.spacing_mm[i], b.spacing_mm[i], tol) << "spacing " << i;
+    EXPECT_NEAR(a.origin_mm[i], b.origin_mm[i], tol) << "origin " << i;
+    for (int j = 0; j < 3; ++j) EXPECT_NEAR(a.direction.m[i][j], b.direction.m[i][j], tol) << "direction " << i << j;
+  }
+}
+
+void expect_same_voxels(const Volume& a, const Volume& b) {
+  ASSERT_EQ(a.type(), b.type());
+  ASSERT_EQ(a.voxel_count(), b.voxel_count());
+  EXPECT_TRUE(a.storage() == b.storage());
+}
+
+// Expects `f` to throw Error with `code`, a message starting with `path` and containing `fragment`.
+template <class F>
+void expect_error(F&& f, ErrorCode code, const std::string& path, const std::string& fragment) {
+  try {
+    f();
+    ADD_FAILURE() << path << ": no error; expected one about: " << fragment;
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.code(), code) << what;
+    EXPECT_EQ(what.rfind(path, 0), 0u) << "message does not start with the path: " << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << "message is not one line: " << what;
+  }
+}
+
+void write_text(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+
+// ------------------------------------------------------------------------------------------ round trips
+
+class RoundTrip : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(RoundTrip, GeometryAndVoxelsSurvive) {
+  const fs::path folder = fresh_folder(std::string("roundtrip") + std::to_string(std::hash<std::string>{}(GetParam())));
+  const fs::path path = folder / (std::string("image") + GetParam());
+  for (const Volume& original : {ramp<float>(test_geometry(), 0.37, -5.0), ramp<std::int16_t>(test_geometry(), 11, -400),
+                                 ramp<std::uint8_t>(test_geometry(), 2, 0)}) {
+    write_volume(original, path);
+    const Volume back = read_volume(path);
+    expect_same_geometry(back.geometry(), original.geometry(), 1e-6);
+    expect_same_voxels(back, original);
+  }
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1) << "temporary left behind";
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, RoundTrip, ::testing::Values(".nrrd", ".nii", ".nii.gz", ".mha", ".inr", ".inr.gz"),
+                         [](const auto& info) {
+                           std::string name = info.param + 1;
+                           for (char& c : name)
+                             if (c == '.') c = '_';
+                           return name;
+                         });
+
+TEST(DicomSeries, RoundTripKeepsGeometryAndHounsfieldUnits) {
+  const fs::path folder = fresh_folder("dicom_roundtrip") / "series";
+  const Volume original = ramp<std::int16_t>(test_geometry(), 13, -1000);  // HU from -1000 up
+  DicomWriteOptions options;
+  options.series_description = "round trip";
+  write_dicom_series(original, folder, options);
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), test_geometry().size[2]);
+
+  const auto series = list_dicom_series(folder);
+  ASSERT_EQ(series.size(), 1u);
+  EXPECT_EQ(series[0].slice_count, test_geometry().size[2]);
+  EXPECT_EQ(series[0].modality, "CT");
+  EXPECT_EQ(series[0].description, "round trip");
+
+  const Volume back = read_volume(folder);
+  expect_same_geometry(back.geometry(), original.geometry(), 1e-6);
+  ASSERT_EQ(back.voxel_count(), original.voxel_count());
+  for (std::int64_t n = 0; n < original.voxel_count(); ++n) ASSERT_EQ(back.value(n), original.value(n)) << "voxel " << n;
+}
+
+// ----------------------------------------------------------------------------------------- real data
+
+TEST(RealData, SkullIs64CubedFloat) {
+  const Volume skull = read_volume(kTestData / "skull_2.9.inr");
+  EXPECT_EQ(skull.type(), ScalarType::Float32);
+  EXPECT_EQ(skull.geometry().size, (std::array<std::int64_t, 3>{64, 64, 64}));
+  EXPECT_NEAR(skull.geometry().spacing_mm.x, 3.94305, 1e-5);
+  EXPECT_NEAR(skull.geometry().spacing_mm.y, 3.94305, 1e-5);
+  EXPECT_NEAR(skull.geometry().spacing_mm.z, 3.65079, 1e-5);
+  const VolumeSummary s = summarize(skull, VoxelMeaning::Auto);
+  EXPECT_FALSE(s.is_label_map);
+  EXPECT_LT(s.min, 2.9);
+  EXPECT_GT(s.max, 2.9);
+  EXPECT_NO_THROW(check_isovalue(skull, 2.9, "skull"));
+}
+
+TEST(RealData, LiverIsUint8WithFiveLabels) {
+  const Volume liver = read_volume(kTestData / "liver.inr.gz");
+  EXPECT_EQ(liver.type(), ScalarType::UInt8);
+  EXPECT_EQ(liver.geometry().size, (std::array<std::int64_t, 3>{438, 353, 165}));
+  EXPECT_NEAR(liver.geometry().spacing_mm.x, 0.617188, 1e-6);
+  EXPECT_NEAR(liver.geometry().spacing_mm.z, 1.33333, 1e-5);
+  const VolumeSummary s = summarize(liver, VoxelMeaning::Auto);
+  ASSERT_TRUE(s.is_label_map);
+  std::vector<std::int64_t> values;
+  std::int64_t total = 0;
+  for (const LabelInfo& l : s.labels) {
+    values.push_back(l.value);
+    total += l.voxels;
+    if (l.value != 0) {
+      EXPECT_GE(l.components, 1) << "label " << l.value;
+    }
+  }
+  EXPECT_EQ(values, (std::vector<std::int64_t>{0, 84, 85, 127, 255}));
+  EXPECT_EQ(total, liver.voxel_count());
+}
+
+// ----------------------------------------------------------------------------------------- bad input
+
+TEST(BadInput, MissingFile) {
+  expect_error([] { read_volume("/nonexistent/scan.nrrd"); }, ErrorCode::NoInput, "/nonexistent/scan.nrrd", "no such file");
+}
+
+TEST(BadInput, UnknownExtension) {
+  const fs::path path = fresh_folder("ext") / "scan.xyz";
+  write_text(path, "hello");
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "unknown image format");
+}
+
+TEST(BadInput, TruncatedInr) {
+  const fs::path path = fresh_folder("trunc_inr") / "cut.inr";
+  write_volume(ramp<float>(test_geometry(), 1, 0), path);
+  fs::resize_file(path, fs::file_size(path) - 10);
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "truncated");
+}
+
+TEST(BadInput, TruncatedInrGz) {
+  const fs::path folder = fresh_folder("trunc_inrgz");
+  const fs::path path = folder / "cut.inr.gz";
+  write_volume(ramp<float>(test_geometry(), 1, 0), path);
+  fs::resize_file(path, fs::file_size(path) / 2);
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "truncated");
+}
+
+class TruncatedItk : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(TruncatedItk, IsRefused) {
+  const fs::path path = fresh_folder(std::string("trunc") + (GetParam() + 1)) / (std::string("cut") + GetParam());
+  ImageGeometry g = test_geometry();
+  g.size = {40, 40, 40};
+  // Uncompressed so the cut removes voxels, not just a compressed tail. NRRD and MHA written by ITK are
+  // compressed; hand-write their headers instead.
+  const Volume v = ramp<float>(g, 1, 0);
+  std::string header;
+  if (std::string(GetParam()) == ".nrrd")
+    header = "NRRD0004\ntype: float\ndimension: 3\nsizes: 40 40 40\nencoding: raw\nendian: little\n\n";
+  else
+    header = "ObjectType = Image\nNDims = 3\nDimSize = 40 40 40\nElementType = MET_FLOAT\nElementDataFile = LOCAL\n";
+  std::ofstream out(path, std::ios::binary);
+  out << header;
+  out.write(static_cast<const char*>(v.data()), 40 * 40 * 20 * 4);  // half of the voxels
+  out.close();
+  const std::string says = std::string(GetParam()) == ".nrrd" ? "fread got only" : "truncated file";
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), says);
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, TruncatedItk, ::testing::Values(".nrrd", ".mha"),
+                         [](const auto& info) { return std::string(info.param + 1); });
+
+TEST(BadInput, TruncatedNifti) {
+  const fs::path path = fresh_folder("trunc_nii") / "cut.nii";
+  ImageGeometry g = test_geometry();
+  g.size = {40, 40, 40};
+  write_volume(ramp<float>(g, 1, 0), path);
+  fs::resize_file(path, fs::file_size(path) / 2);
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "truncated file");
+  const fs::path gz = path.parent_path() / "cut.nii.gz";
+  write_volume(ramp<float>(g, 1, 0), gz);
+  fs::resize_file(gz, fs::file_size(gz) / 2);
+  expect_error([&] { read_volume(gz); }, ErrorCode::BadData, gz.string(), "truncated file");
+}
+
+TEST(BadInput, TruncatedCompressedMetaImage) {
+  const fs::path path = fresh_folder("trunc_mha_gz") / "cut.mha";
+  ImageGeometry g = test_geometry();
+  g.size = {40, 40, 40};
+  write_volume(ramp<float>(g, 1, 0), path);  // ITK compresses
+  fs::resize_file(path, fs::file_size(path) - 100);
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "truncated file");
+}
+
+TEST(BadInput, AbsurdSizeRefusedBeforeAllocating) {
+  const fs::path folder = fresh_folder("absurd");
+  const fs::path inr = folder / "huge.inr";
+  std::string header = "#INRIMAGE-4#{\nXDIM=100000\nYDIM=100000\nZDIM=100000\nVDIM=1\nTYPE=float\nPIXSIZE=32 bits\nCPU=decm\nVX=1\nVY=1\nVZ=1\n";
+  header.append(256 - header.size() - 4, '\n');
+  write_text(inr, header + "##}\n");
+  expect_error([&] { read_volume(inr); }, ErrorCode::BadData, inr.string(), "100000x100000x100000");
+  const fs::path nrrd = folder / "huge.nrrd";
+  write_text(nrrd, "NRRD0004\ntype: float\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\nendian: little\n\n");
+  expect_error([&] { read_volume(nrrd); }, ErrorCode::BadData, nrrd.string(), "more than");
+}
+
+TEST(BadInput, ZeroAndNegativeSpacing) {
+  const fs::path folder = fresh_folder("spacing");
+  for (const char* vx : {"0", "-2.5"}) {
+    const fs::path inr = folder / (std::string("s") + vx + ".inr");
+    std::string header = std::string("#INRIMAGE-4#{\nXDIM=2\nYDIM=2\nZDIM=2\nVDIM=1\nTYPE=unsigned fixed\nPIXSIZE=8 bits\nCPU=decm\nVX=") + vx + "\nVY=1\nVZ=1\n";
+    header.append(256 - header.size() - 4, '\n');
+    write_text(inr, header + "##}\n" + std::string(8, '\1'));
+    expect_error([&] { read_volume(inr); }, ErrorCode::BadData, inr.string(), "spacing");
+    const fs::path nrrd = folder / (std::string("s") + vx + ".nrrd");
+    write_text(nrrd, std::string("NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 ") + vx +
+                         " 1\nencoding: raw\n\n" + std::string(8, '\1'));
+    expect_error([&] { read_volume(nrrd); }, ErrorCode::BadData, nrrd.string(), "spacing");
+  }
+}
+
+TEST(BadInput, NonOrthonormalDirection) {
+  const fs::path path = fresh_folder("direction") / "skew.nrrd";
+  write_text(path, "NRRD0004\ntype: uchar\ndimension: 3\nspace: left-posterior-superior\nsizes: 2 2 2\n"
+                   "space directions: (1,0,0) (0.5,1,0) (0,0,1)\nencoding: raw\n\n" + std::string(8, '\1'));
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "not orthonormal");
+}
+
+TEST(BadInput, NaNVoxels) {
+  const fs::path folder = fresh_folder("nan");
+  Volume v = ramp<float>(test_geometry(), 1, 0);
+  std::get<std::vector<float>>(v.storage())[17] = std::numeric_limits<float>::quiet_NaN();
+  for (const char* ext : {".inr", ".nrrd", ".nii.gz", ".mha"}) {
+    const fs::path path = folder / (std::string("nan") + ext);
+    write_volume(v, path);
+    expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "NaN");
+  }
+}
+
+TEST(BadInput, DicomFolderWithSeveralSeriesListsThem) {
+  const fs::path folder = fresh_folder("dicom_two");
+  DicomWriteOptions a, b;
+  a.series_uid = "1.2.826.0.1.3680043.2.1125.1";
+  a.series_description = "first";
+  b.series_uid = "1.2.826.0.1.3680043.2.1125.2";
+  b.series_description = "second";
+  write_dicom_series(ramp<std::int16_t>(test_geometry(), 1, 0), folder / "a", a);
+  write_dicom_series(ramp<std::int16_t>(test_geometry(), 2, 0), folder / "b", b);
+  const fs::path both = folder / "both";
+  fs::create_directory(both);
+  for (const char* sub : {"a", "b"})
+    for (const auto& f : fs::directory_iterator(folder / sub)) fs::rename(f.path(), both / (std::string(sub) + f.path().filename().string()));
+  expect_error([&] { read_volume(both); }, ErrorCode::InvalidArgument, both.string(), a.series_uid);
+  expect_error([&] { read_volume(both); }, ErrorCode::InvalidArgument, both.string(), b.series_uid);
+  ReadOptions pick;
+  pick.dicom_series_uid = b.series_uid;
+  const Volume chosen = read_volume(both, pick);
+  EXPECT_EQ(chosen.value(5), 10);
+  pick.dicom_series_uid = "1.2.3.4";
+  expect_error([&] { read_volume(both, pick); }, ErrorCode::InvalidArgument, both.string(), "no DICOM series with UID 1.2.3.4");
+}
+
+TEST(BadInput, DicomSlicesOfDifferentSizes) {
+  const fs::path folder = fresh_folder("dicom_sizes");
+  DicomWriteOptions same;
+  same.series_uid = "1.2.826.0.1.3680043.2.1125.7";
+  ImageGeometry small = test_geometry();
+  small.size = {6, 5, 2};
+  small.origin_mm = small.index_to_world({0, 0, 4});  // slices continue the first series
+  write_dicom_series(ramp<std::int16_t>(test_geometry(), 1, 0), folder / "a", same);
+  write_dicom_series(ramp<std::int16_t>(small, 1, 0), folder / "b", same);
+  for (const auto& f : fs::directory_iterator(folder / "b")) fs::rename(f.path(), folder / "a" / ("b" + f.path().filename().string()));
+  expect_error([&] { read_volume(folder / "a"); }, ErrorCode::BadData, (folder / "a").string(), "slices of different sizes");
+}
+
+TEST(BadInput, EmptyFolderIsNotDicom) {
+  const fs::path folder = fresh_folder("dicom_empty");
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "no DICOM");
+}
+
+TEST(BadInput, AllZeroLabelMap) {
+  const Volume zero(test_geometry(), ScalarType::UInt8);
+  expect_error([&] { check_label_map(zero, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd", "empty");
+  expect_error([&] { check_label_map(ramp<float>(test_geometry(), 1, 0), "ct.nrrd"); }, ErrorCode::InvalidArgument,
+               "ct.nrrd", "not a label map");
+}
+
+TEST(BadInput, IsovalueOutsideRange) {
+  const Volume v = ramp<float>(test_geometry(), 0.5, 1.0);  // values 1 .. 49
+  EXPECT_NO_THROW(check_isovalue(v, 2.9, "ct.nrrd"));
+  expect_error([&] { check_isovalue(v, 100, "ct.nrrd"); }, ErrorCode::InvalidArgument, "ct.nrrd", "outside the image's value range [1, 49]");
+  expect_error([&] { check_isovalue(v, 1.0, "ct.nrrd"); }, ErrorCode::InvalidArgument, "ct.nrrd", "outside");
+}
+
+TEST(BadInput, FailedWriteLeavesNothing) {
+  const fs::path folder = fresh_folder("failed_write");
+  expect_error([&] { write_volume(ramp<float>(test_geometry(), 1, 0), folder / "out.mhd"); }, ErrorCode::InvalidArgument,
+               (folder / "out.mhd").string(), "atomically");
+  expect_error([&] { write_volume(ramp<float>(test_geometry(), 1, 0), folder / "missing" / "out.nrrd"); },
+               ErrorCode::CannotCreateOutput, (folder / "missing" / "out.nrrd").string(), "does not exist");
+  EXPECT_TRUE(fs::is_empty(folder));
+}
+
+// ------------------------------------------------------------------------------------------- filters
+
+TEST(Filters, CropKeepsWorldPositionsOfVoxels) {
+  const Volume v = ramp<float>(test_geometry(), 1, 0);
+  const IndexBox box{{1, 2, 1}, {5, 4, 3}};
+  const Volume c = crop(v, box);
+  EXPECT_EQ(c.geometry().size, (std::array<std::int64_t, 3>{4, 2, 2}));
+  const Vec3 a = c.geometry().index_to_world({1, 1, 1}), b = v.geometry().index_to_world({2, 3, 2});
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], b[i], 1e-12);
+  EXPECT_EQ(c.value(c.linear_index(1, 1, 1)), v.value(v.linear_index(2, 3, 2)));
+}
+
+TEST(Filters, PadSurroundsWithValueAndShiftsOrigin) {
+  const Volume v = ramp<std::uint8_t>(test_geometry(), 1, 1);
+  const Volume p = pad(v, 2, 0);
+  EXPECT_EQ(p.geometry().size, (std::array<std::int64_t, 3>{11, 9, 8}));
+  EXPECT_EQ(p.value(0), 0);
+  EXPECT_EQ(p.value(p.linear_index(2, 2, 2)), v.value(0));
+  const Vec3 a = p.geometry().index_to_world({2, 2, 2});
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(a[i], v.geometry().origin_mm[i], 1e-12);
+}
+
+TEST(Filters, CropToObjectEnclosesObjectWithMargin) {
+  ImageGeometry g = test_geometry();
+  g.size = {10, 10, 10};
+  Volume v(g, ScalarType::UInt8);
+  auto& voxels = std::get<std::vector<std::uint8_t>>(v.storage());
+  voxels[static_cast<std::size_t>(v.linear_index(0, 4, 5))] = 3;  // touches the border at i = 0
+  voxels[static_cast<std::size_t>(v.linear_index(2, 6, 5))] = 3;
+  const Volume c = crop_to_object(v, 0, true, 1, 0);
+  EXPECT_EQ(c.geometry().size, (std::array<std::int64_t, 3>{5, 5, 3}));
+  const IndexBox inner = object_box(c, 0, true);
+  EXPECT_EQ(inner.lo, (std::array<std::int64_t, 3>{1, 1, 1}));
+  expect_error([&] { crop_to_object(Volume(g, ScalarType::UInt8), 0, true, 1, 0); }, ErrorCode::BadData, "crop_to_object", "no voxel");
+}
+
+TEST(Filters, GaussianSmoothingPreservesMassAndLowersPeak) {
+  ImageGeometry g;
+  g.size = {21, 21, 21};
+  g.spacing_mm = {1, 1, 2};
+  Volume v(g, ScalarType::Float32);
+  std::get<std::vector<float>>(v.storage())[static_cast<std::size_t>(v.linear_index(10, 10, 10))] = 1000;
+  const Volume s = gaussian_smooth(v, 1.5);
+  EXPECT_EQ(s.type(), ScalarType::Float32);
+  double sum = 0, peak = 0;
+  for (std::int64_t n = 0; n < s.voxel_count(); ++n) {
+    sum += s.value(n);
+    peak = std::max(peak, s.value(n));
+  }
+  EXPECT_NEAR(sum, 1000, 10);
+  EXPECT_LT(peak, 100);
+  EXPECT_EQ(peak, s.value(s.linear_index(10, 10, 10)));
+  // Physical sigma: the spread along z (2 mm voxels) is half as many voxels as along x.
+  EXPECT_GT(s.value(s.linear_index(10, 10, 11)), s.value(s.linear_index(12, 10, 10)) * 0.9);
+}
+
+TEST(Filters, ResampleCoversSameExtent) {
+  const Volume v = ramp<float>(test_geometry(), 1, 0);
+  const Volume r = resample(v, {0.375, 0.75, 1.125}, Interpolation::Linear);
+  EXPECT_EQ(r.geometry().size, (std::array<std::int64_t, 3>{13, 9, 7}));
+  expect_same_geometry(ImageGeometry{r.geometry().size, {0.375, 0.75, 1.125}, v.geometry().origin_mm, v.geometry().direction},
+                       r.geometry(), 1e-12);
+  EXPECT_NEAR(r.value(r.linear_index(2, 2, 2)), v.value(v.linear_index(1, 1, 1)), 1e-4);
+  const Volume labels = resample(ramp<std::uint8_t>(test_geometry(), 1, 0), {0.375, 0.75, 1.125}, Interpolation::Nearest);
+  EXPECT_EQ(labels.type(), ScalarType::UInt8);
+}
+
+TEST(Filters, ConnectedComponentsPerLabel) {
+  ImageGeometry g;
+  g.size = {8, 8, 8};
+  Volume v(g, ScalarType::UInt16);
+  auto& voxels = std::get<std::vector<std::uint16_t>>(v.storage());
+  const auto set = [&](int i, int j, int k, std::uint16_t value) { voxels[static_cast<std::size_t>(v.linear_index(i, j, k))] = value; };
+  set(1, 1, 1, 7);
+  set(1, 1, 2, 7);  // face neighbour: same component
+  set(5, 5, 5, 7);  // a second component of label 7
+  set(3, 3, 3, 9);
+  set(4, 4, 4, 9);  // only a corner neighbour: two components with 6-connectivity, one with 26
+  const Components six = connected_components(v);
+  EXPECT_EQ(six.count_per_value.at(7), 2);
+  EXPECT_EQ(six.count_per_value.at(9), 2);
+  EXPECT_EQ(six.count_per_value.count(0), 0u);
+  const Components full = connected_components(v, true);
+  EXPECT_EQ(full.count_per_value.at(9), 1);
+}
+
+}  // namespace
+}  // namespace volmesh
