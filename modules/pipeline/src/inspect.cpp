@@ -1,0 +1,101 @@
+#include "volmesh/pipeline/inspect.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <sstream>
+
+#include "volmesh/image/io.hpp"
+
+namespace volmesh {
+
+namespace {
+
+std::string fixed(double v, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", digits, v);
+  return buffer;
+}
+
+std::string triple(Vec3 v, int digits) { return fixed(v.x, digits) + " " + fixed(v.y, digits) + " " + fixed(v.z, digits); }
+
+}  // namespace
+
+ImageReport inspect_image(const std::filesystem::path& path, const InspectOptions& options) {
+  ReadOptions read;
+  read.dicom_series_uid = options.dicom_series_uid;
+  const Volume volume = read_volume(path, read);
+  ImageReport report;
+  report.path = path.string();
+  report.format = std::string(format_name(image_format(path)));
+  VoxelMeaning meaning = options.meaning;
+  if (options.iso) meaning = VoxelMeaning::Grey;  // an isovalue says the values are grey levels
+  report.summary = summarize(volume, meaning);
+  if (options.iso) {
+    check_isovalue(volume, *options.iso, report.path);
+    report.iso = options.iso;
+    volume.visit([&](const auto& v) {
+      for (auto x : v) report.voxels_above_iso += static_cast<double>(x) > *options.iso;
+    });
+  } else if (report.summary.is_label_map) {
+    check_label_map(volume, report.path);
+  }
+  return report;
+}
+
+std::string to_text(const ImageReport& r) {
+  const VolumeSummary& s = r.summary;
+  const ImageGeometry& g = s.geometry;
+  std::ostringstream out;
+  out << "file:       " << r.path << " (" << r.format << ")\n";
+  out << "size:       " << g.size[0] << " x " << g.size[1] << " x " << g.size[2] << " voxels\n";
+  out << "spacing:    " << triple(g.spacing_mm, 6) << " mm\n";
+  out << "origin:     " << triple(g.origin_mm, 6) << " mm (LPS)\n";
+  for (int row = 0; row < 3; ++row)
+    out << (row == 0 ? "direction:  " : "            ")
+        << triple({g.direction.m[row][0], g.direction.m[row][1], g.direction.m[row][2]}, 6) << "\n";
+  out << "pixel type: " << to_string(s.type) << (s.is_label_map ? " (label map)" : " (grey level)") << "\n";
+  out << "range:      " << s.min << " .. " << s.max << "\n";
+  if (r.iso) {
+    out << "isovalue:   " << *r.iso << ", " << r.voxels_above_iso << " voxels above ("
+        << fixed(100.0 * static_cast<double>(r.voxels_above_iso) / static_cast<double>(g.voxel_count()), 2) << "%)\n";
+  }
+  if (s.is_label_map) {
+    out << "labels:     " << s.labels.size() << "\n";
+    out << "     label       voxels  components\n";
+    for (const LabelInfo& l : s.labels) {
+      char line[96];
+      std::snprintf(line, sizeof line, "%10lld %12lld  %10s\n", static_cast<long long>(l.value),
+                    static_cast<long long>(l.voxels), l.value == 0 ? "background" : std::to_string(l.components).c_str());
+      out << line;
+    }
+  }
+  return out.str();
+}
+
+std::string to_json(const ImageReport& r) {
+  const VolumeSummary& s = r.summary;
+  const ImageGeometry& g = s.geometry;
+  nlohmann::ordered_json j;
+  j["path"] = r.path;
+  j["format"] = r.format;
+  j["size"] = g.size;
+  j["spacing_mm"] = {g.spacing_mm.x, g.spacing_mm.y, g.spacing_mm.z};
+  j["origin_mm"] = {g.origin_mm.x, g.origin_mm.y, g.origin_mm.z};
+  j["direction"] = g.direction.m;
+  j["pixel_type"] = std::string(to_string(s.type));
+  j["label_map"] = s.is_label_map;
+  j["min"] = s.min;
+  j["max"] = s.max;
+  if (r.iso) {
+    j["iso"] = *r.iso;
+    j["voxels_above_iso"] = r.voxels_above_iso;
+  }
+  if (s.is_label_map) {
+    j["labels"] = nlohmann::ordered_json::array();
+    for (const LabelInfo& l : s.labels) j["labels"].push_back({{"label", l.value}, {"voxels", l.voxels}, {"components", l.components}});
+  }
+  return j.dump(2) + "\n";
+}
+
+}  // namespace volmesh

@@ -1,0 +1,5 @@
+find_package(CLI11 REQUIRED)
+add_executable(volmesh volmesh.cpp)
+target_link_libraries(volmesh PRIVATE volmesh::pipeline volmesh::core CLI11::CLI11)
+target_compile_definitions(volmesh PRIVATE VOLMESH_VERSION="${PROJECT_VERSION}")
+target_compile_options(volmesh PRIVATE -Wall -Wextra)

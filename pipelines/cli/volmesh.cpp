@@ -1,0 +1,73 @@
+// The volmesh command. It parses options, calls the pipeline, prints, and turns volmesh::Error codes into
+// the exit statuses documented in the README (sysexits: 64 usage, 65 bad data, 66 no input, 70 internal,
+// 73 cannot create output, 75 temporary failure).
+#include <CLI/CLI.hpp>
+
+#include <iostream>
+#include <optional>
+#include <string>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/pipeline/inspect.hpp"
+
+#ifndef VOLMESH_VERSION
+#error "VOLMESH_VERSION must be defined by the build"
+#endif
+
+int main(int argc, char** argv) {
+  CLI::App app{"volmesh: tetrahedral meshes of medical images for finite-element simulation", "volmesh"};
+  app.set_version_flag("--version", "volmesh " VOLMESH_VERSION);
+  app.require_subcommand(1);
+  app.footer(
+      "Examples:\n"
+      "  volmesh info testdata/skull_2.9.inr --iso 2.9\n"
+      "  volmesh info testdata/liver.inr.gz\n"
+      "  volmesh info /data/ct_folder --series 1.2.840.113619.2.55.3\n"
+      "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry.");
+
+  volmesh::InspectOptions inspect;
+  std::string image, meaning = "auto";
+  std::optional<double> iso;
+  bool json = false;
+  CLI::App* info = app.add_subcommand("info", "Print an image's geometry, value range and labels");
+  info->add_option("IMAGE", image, "Image file (.nrrd .nhdr .nii .nii.gz .mha .mhd .inr .inr.gz) or DICOM folder")->required();
+  info->add_option("--series", inspect.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
+  info->add_option("--as", meaning, "Read values as grey levels or labels (default: auto)")
+      ->check(CLI::IsMember({"auto", "grey", "labels"}));
+  info->add_option("--iso", iso, "Grey-level isovalue to check against the value range");
+  info->add_flag("--json", json, "Print the summary as JSON");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "volmesh: usage error: " << volmesh::one_line(e.what()) << " (see volmesh --help)\n";
+    return volmesh::exit_status(volmesh::ErrorCode::InvalidArgument);
+  }
+
+  try {
+    if (info->parsed()) {
+      inspect.meaning = meaning == "grey" ? volmesh::VoxelMeaning::Grey
+                        : meaning == "labels" ? volmesh::VoxelMeaning::Labels
+                                              : volmesh::VoxelMeaning::Auto;
+      inspect.iso = iso;
+      const volmesh::ImageReport report = volmesh::inspect_image(image, inspect);
+      std::cout << (json ? volmesh::to_json(report) : volmesh::to_text(report));
+    }
+    return 0;
+  } catch (const volmesh::Error& e) {
+    std::cerr << "volmesh: error: " << e.what() << "\n";
+    return volmesh::exit_status(e.code());
+  } catch (const std::bad_alloc&) {
+    std::cerr << "volmesh: error: out of memory\n";
+    return volmesh::exit_status(volmesh::ErrorCode::Temporary);
+  } catch (const std::exception& e) {
+    std::cerr << "volmesh: internal error: " << volmesh::one_line(e.what()) << "\n";
+    return volmesh::exit_status(volmesh::ErrorCode::Internal);
+  }
+}
