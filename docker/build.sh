@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# One entry point for a fresh Debian 12 machine (run as root from anywhere):
+#   bash docker/build.sh demo   installs what is missing, builds, and runs volmesh on the bundled skull
+#   bash docker/build.sh test   installs what is missing, builds, and runs the whole test suite (ctest)
+# The build goes to build/ in the source tree; ccache (installed by install-deps.sh) makes rebuilds cheap.
+set -euo pipefail
+
+mode=${1:-}
+case "$mode" in
+  demo | test) ;;
+  *)
+    echo "usage: bash docker/build.sh demo|test" >&2
+    exit 64
+    ;;
+esac
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+jobs=$(nproc)
+
+bash "$root/docker/install-deps.sh"
+cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build "$root/build" -j "$jobs"
+
+if [ "$mode" = demo ]; then
+  "$root/build/bin/volmesh" info "$root/testdata/skull_2.9.inr" --iso 2.9
+else
+  ctest --test-dir "$root/build" --output-on-failure -j "$jobs"
+fi
