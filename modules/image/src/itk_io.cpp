@@ -545,7 +545,8 @@ void write_series_as(const Volume& volume, const std::vector<T>& voxels, const f
     set("0020|0037", orientation.str());
     set("0018|0050", ds(g.spacing_mm.z));
     if (options.modality == "CT") {
-      set("0028|1052", "0");
+      // GDCM applies the inverse rescale when writing, so the voxels given here are Hounsfield units.
+      set("0028|1052", ds(options.rescale_intercept));
       set("0028|1053", "1");
     }
     auto io = itk::GDCMImageIO::New();

@@ -104,6 +104,7 @@ TEST(DicomSeries, RoundTripKeepsGeometryAndHounsfieldUnits) {
   const Volume original = ramp<std::int16_t>(test_geometry(), 13, -1000);  // HU from -1000 up
   DicomWriteOptions options;
   options.series_description = "round trip";
+  options.rescale_intercept = -1024;  // stored values are HU + 1024: reading must apply the rescale
   write_dicom_series(original, folder, options);
   EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), test_geometry().size[2]);
 

@@ -57,7 +57,8 @@ struct DicomSeriesInfo {
 std::vector<DicomSeriesInfo> list_dicom_series(const std::filesystem::path& folder);
 
 struct DicomWriteOptions {
-  std::string modality = "CT";             // written as is; "CT" files get rescale slope 1, intercept 0
+  std::string modality = "CT";             // written as is
+  double rescale_intercept = 0;            // CT: stored value = HU - intercept (slope 1), as scanners store it
   std::string series_description = "volmesh";
   std::string series_uid;                  // empty: a fresh UID
   std::string study_uid;                   // empty: a fresh UID
