@@ -52,6 +52,7 @@ endfunction()
 
 add_subdirectory(modules/core)
 add_subdirectory(modules/image)
+add_subdirectory(modules/oracle)
 add_subdirectory(modules/pipeline)
 add_subdirectory(pipelines/cli)
 if(VOLMESH_TESTS)

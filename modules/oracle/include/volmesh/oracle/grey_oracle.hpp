@@ -1,0 +1,58 @@
+// The grey-level oracle: the object is where the trilinear interpolant f of the voxel values is above (or
+// below) an isovalue. Crossings are the exact roots of f - iso along a segment: inside each voxel cell the
+// restriction of f to a line is a cubic polynomial, solved on the cell's piece of the segment.
+//
+// The image is surrounded by one layer of voxels of `outside_value`, so f is continuous everywhere and the
+// surface closes even where the object touches the image border; beyond that layer f = outside_value.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "volmesh/image/volume.hpp"
+#include "volmesh/oracle/oracle.hpp"
+
+namespace volmesh {
+
+struct GreyOracleOptions {
+  double iso = 0;                       // isovalue, in the image's units (HU for CT)
+  bool inside_above = true;             // object = {f > iso} (true) or {f < iso} (false)
+  std::optional<double> outside_value;  // value beyond the image; default: the image's min (max if below)
+  Label label = 1;                      // label of the object's tets
+};
+
+class GreyLevelOracle final : public Oracle {
+ public:
+  // Throws InvalidArgument naming `source` if iso is outside the image's value range or the outside value
+  // is on the object's side of iso.
+  GreyLevelOracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source);
+
+  Label subdomain_at(Vec3 p) const override;
+  void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override;
+  Box3 bounding_box() const override { return box_; }
+  std::vector<SurfaceSeed> seeds() const override;
+  std::vector<Label> labels() const override { return {label_}; }
+  Vec3 grid_to_world(Vec3 p) const override;
+
+  // The interpolant f at a grid-frame point.
+  double value_at(Vec3 p) const;
+  double iso() const { return iso_; }
+
+ private:
+  // g = (f - iso) on the object side, positive inside; at padded node (i, j, k).
+  double node(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return sign_ * (static_cast<double>(values_[static_cast<std::size_t>(i + nodes_[0] * (j + nodes_[1] * k))]) - iso_);
+  }
+  double g_at(Vec3 p) const;
+
+  ImageGeometry geometry_;
+  std::array<std::int64_t, 3> nodes_{};  // image size + 2 (one padding layer on each side)
+  Vec3 inverse_spacing_;
+  std::vector<float> values_;            // padded voxel values, x fastest
+  double iso_ = 0, sign_ = 1, outside_value_ = 0;
+  Label label_ = 1;
+  Box3 box_;
+};
+
+}  // namespace volmesh

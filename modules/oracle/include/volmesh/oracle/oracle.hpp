@@ -1,0 +1,70 @@
+// The oracle: all the mesher knows of the domain (paper, section 3: "The domain is known through an oracle
+// that can tell whether a given point lies inside O or outside ... and return all the points of
+// intersection" of a segment with the boundary).
+//
+// Frame and units: points are in the oracle's *grid frame*, millimetres along the image axes with the
+// centre of voxel (0, 0, 0) at the origin: p = index * spacing. The mesher works in this frame, where image
+// axes are coordinate axes, and the final mesh is mapped to the patient's world coordinates (LPS) through
+// `grid_to_world()`. Analytic oracles have the identity map.
+//
+// Labels: 0 is outside every subdomain; other values are the image's own label values (1 for the inside of
+// a grey-level object).
+//
+// Thread safety: every const member may be called concurrently from several threads.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "volmesh/core/geometry.hpp"
+
+namespace volmesh {
+
+using Label = std::int32_t;
+
+struct Box3 {
+  Vec3 lo, hi;
+};
+
+struct Crossing {
+  double t = 0;       // segment parameter: point = a + t (b - a), 0 <= t <= 1
+  Vec3 point;         // grid frame, mm
+  Label before = 0;   // label just before t (towards a)
+  Label after = 0;    // label just after t (towards b)
+};
+
+// A point on the boundary between two subdomains, used to start the refinement on every connected
+// component of the boundary (paper, section 3: the initial sample P_i lies on every component).
+struct SurfaceSeed {
+  Vec3 point;      // grid frame, mm; on the boundary to the root finder's precision
+  Label inside = 0;  // the label on one side (the larger of the two)
+  Label outside = 0;  // the label on the other side
+};
+
+class Oracle {
+ public:
+  virtual ~Oracle() = default;
+
+  // The label of the subdomain containing `p` (0: outside).
+  virtual Label subdomain_at(Vec3 p) const = 0;
+
+  // Appends to `out`, in increasing t, every point of the segment [a, b] where the label changes, each
+  // exactly once. A tangential touch that does not change the label is not a crossing. Points exactly at a
+  // or b are reported only if the label changes there within the segment (t = 0 or 1 included).
+  virtual void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const = 0;
+
+  // A box containing every point of non-zero label.
+  virtual Box3 bounding_box() const = 0;
+
+  // At least one point on every connected component of every boundary/interface surface, in a
+  // deterministic order.
+  virtual std::vector<SurfaceSeed> seeds() const = 0;
+
+  // The non-zero labels this oracle can return, increasing.
+  virtual std::vector<Label> labels() const = 0;
+
+  // Grid frame -> world (patient, LPS, mm). Identity for analytic oracles.
+  virtual Vec3 grid_to_world(Vec3 p) const { return p; }
+};
+
+}  // namespace volmesh

@@ -1,0 +1,18 @@
+// Seeds on every boundary component, found from the voxel grid (private to the oracle module).
+#pragma once
+
+#include <vector>
+
+#include "volmesh/image/volume.hpp"
+#include "volmesh/oracle/oracle.hpp"
+
+namespace volmesh::detail {
+
+// `node_labels` holds the label class of each grid node (an integer Volume, value = class, 0 allowed) whose
+// node (i, j, k) sits at grid point `origin + (i, j, k) * spacing`. For every pair of face-adjacent
+// connected components of different classes, the first grid edge joining them (in x-fastest scan order)
+// is cut by `oracle.crossings`, and its first crossing becomes a seed. A one-voxel inclusion is a component
+// and so gets a seed.
+std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing);
+
+}  // namespace volmesh::detail

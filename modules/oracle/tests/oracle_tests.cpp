@@ -1,0 +1,332 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "../src/roots.hpp"
+#include "volmesh/core/error.hpp"
+#include "volmesh/oracle/analytic.hpp"
+#include "volmesh/oracle/grey_oracle.hpp"
+
+namespace volmesh {
+namespace {
+
+// ----------------------------------------------------------------------------------------- roots
+
+TEST(Roots, CubicWithThreeSimpleRoots) {
+  // (t - 0.2)(t - 0.5)(t - 0.9) = t^3 - 1.6 t^2 + 0.73 t - 0.09
+  const double c[4] = {-0.09, 0.73, -1.6, 1};
+  double r[3];
+  ASSERT_EQ(detail::sign_transitions(c, 3, 0, 1, r), 3);
+  EXPECT_NEAR(r[0], 0.2, 1e-14);
+  EXPECT_NEAR(r[1], 0.5, 1e-14);
+  EXPECT_NEAR(r[2], 0.9, 1e-14);
+}
+
+TEST(Roots, DoubleRootIsATouchNotACrossing) {
+  const double c[3] = {0.25, -1, 1};  // (t - 0.5)^2
+  double r[2];
+  EXPECT_EQ(detail::sign_transitions(c, 2, 0, 1, r), 0);
+  const double d[4] = {-0.25 * 0.7, 0.25 + 0.7, -1 - 0.7, 1};  // (t - 0.5)^2 (t - 0.7): only 0.7 changes sign
+  ASSERT_EQ(detail::sign_transitions(d, 3, 0, 1, r), 1);
+  EXPECT_NEAR(r[0], 0.7, 1e-12);
+}
+
+TEST(Roots, RootsOutsideTheIntervalAreIgnored) {
+  const double c[2] = {-2, 1};  // t = 2
+  double r[1];
+  EXPECT_EQ(detail::sign_transitions(c, 1, 0, 1, r), 0);
+}
+
+// ------------------------------------------------------------------------------------- analytic
+
+TEST(Analytic, SphereDiameterCrossesTwiceAtTheRadius) {
+  const AnalyticOracle sphere = make_sphere({1, 2, 3}, 5);
+  std::vector<Crossing> c;
+  sphere.crossings({-9, 2, 3}, {11, 2, 3}, c);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_NEAR(c[0].point.x, -4, 1e-12);
+  EXPECT_NEAR(c[1].point.x, 6, 1e-12);
+  EXPECT_EQ(c[0].before, 0);
+  EXPECT_EQ(c[0].after, 1);
+  EXPECT_EQ(c[1].before, 1);
+  EXPECT_EQ(c[1].after, 0);
+  EXPECT_EQ(sphere.subdomain_at({1, 2, 3}), 1);
+  EXPECT_EQ(sphere.subdomain_at({1, 2, 8.01}), 0);
+}
+
+TEST(Analytic, TorusAxisLineCrossesFourTimes) {
+  const AnalyticOracle torus = make_torus({0, 0, 0}, 3, 1);
+  std::vector<Crossing> c;
+  torus.crossings({-5, 0, 0}, {5, 0, 0}, c);
+  ASSERT_EQ(c.size(), 4u);
+  const double expected[4] = {-4, -2, 2, 4};
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(c[i].point.x, expected[i], 1e-10);
+  EXPECT_EQ(torus.subdomain_at({0, 0, 0}), 0);  // the hole
+  EXPECT_EQ(torus.subdomain_at({3, 0, 0}), 1);
+}
+
+TEST(Analytic, TanglecubeDiagonalCrossesFourTimes) {
+  const AnalyticOracle cube = make_tanglecube();
+  std::vector<Crossing> c;
+  cube.crossings({-2.5, -2.5, -2.5}, {2.5, 2.5, 2.5}, c);
+  ASSERT_EQ(c.size(), 4u);
+  // 3x^4 - 15x^2 + 11.8 = 0 on x = y = z
+  const double outer = std::sqrt((15 + std::sqrt(225 - 12 * 11.8)) / 6), inner = std::sqrt((15 - std::sqrt(225 - 12 * 11.8)) / 6);
+  EXPECT_NEAR(c[0].point.x, -outer, 1e-10);
+  EXPECT_NEAR(c[1].point.x, -inner, 1e-10);
+  EXPECT_NEAR(c[2].point.x, inner, 1e-10);
+  EXPECT_NEAR(c[3].point.x, outer, 1e-10);
+}
+
+TEST(Analytic, NestedSpheresLabelsInOrder) {
+  const AnalyticOracle nested = make_nested_spheres({0, 0, 0}, 1, 2, 3);
+  std::vector<Crossing> c;
+  nested.crossings({0, 0, 0}, {4, 0, 0}, c);
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_EQ(c[0].before, 1);
+  EXPECT_EQ(c[0].after, 2);
+  EXPECT_EQ(c[1].after, 3);
+  EXPECT_EQ(c[2].after, 0);
+  EXPECT_NEAR(c[1].point.x, 2, 1e-12);
+}
+
+TEST(Analytic, SeedsOnBothOfTwoSpheres) {
+  const AnalyticOracle two = make_two_spheres({-3, 0, 0}, 1.5, {3, 0, 0}, 1);
+  const auto seeds = two.seeds();
+  bool near1 = false, near2 = false;
+  for (const SurfaceSeed& s : seeds) {
+    const double d1 = std::abs(norm(s.point - Vec3{-3, 0, 0}) - 1.5), d2 = std::abs(norm(s.point - Vec3{3, 0, 0}) - 1);
+    EXPECT_LT(std::min(d1, d2), 1e-9);
+    near1 |= d1 < 1e-9;
+    near2 |= d2 < 1e-9;
+  }
+  EXPECT_TRUE(near1);
+  EXPECT_TRUE(near2);
+}
+
+// ---------------------------------------------------------------------------------- grey oracle
+
+// A rotated, anisotropic, offset grid around a sphere of radius 10 mm at `center`.
+ImageGeometry sphere_grid() {
+  ImageGeometry g;
+  g.size = {30, 26, 22};
+  g.spacing_mm = {1.0, 1.2, 1.4};
+  g.direction = rotation({0.3, 1, -0.2}, 0.4);
+  g.origin_mm = {5, -7, 2};
+  return g;
+}
+
+struct SampledSphere {
+  Vec3 center;
+  double radius = 10;
+  ImageGeometry geometry = sphere_grid();
+  std::unique_ptr<GreyLevelOracle> oracle;
+  std::unique_ptr<AnalyticOracle> truth;
+
+  SampledSphere() {
+    center = geometry.index_to_world({14.5, 12.5, 10.5});
+    // Grey values = 100 - 10 * signed distance: iso 100 is the sphere, inside above.
+    const Volume image = sample_field([&](Vec3 p) { return 100 - 10 * (norm(p - center) - radius); }, geometry);
+    GreyOracleOptions options;
+    options.iso = 100;
+    oracle = std::make_unique<GreyLevelOracle>(image, options, "sphere");
+    truth = std::make_unique<AnalyticOracle>(make_sphere(center, radius));
+  }
+  // Grid frame point -> world.
+  Vec3 world(Vec3 p) const { return oracle->grid_to_world(p); }
+};
+
+// Label changes seen by sampling the segment densely: what crossings() must report.
+int sampled_changes(const Oracle& o, Vec3 a, Vec3 b, int samples) {
+  int changes = 0;
+  Label prev = o.subdomain_at(a);
+  for (int i = 1; i <= samples; ++i) {
+    const Label l = o.subdomain_at(a + (static_cast<double>(i) / samples) * (b - a));
+    changes += l != prev;
+    prev = l;
+  }
+  return changes;
+}
+
+TEST(GreyOracle, InsideTestMatchesTruthAwayFromSurface) {
+  const SampledSphere s;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-5, 40);
+  int checked = 0;
+  for (int n = 0; n < 20000; ++n) {
+    const Vec3 p{u(rng), u(rng), u(rng)};
+    const double distance = std::abs(norm(s.world(p) - s.center) - s.radius);
+    if (distance < 1.5) continue;  // farther than one voxel diagonal-ish from the surface
+    ASSERT_EQ(s.oracle->subdomain_at(p), s.truth->subdomain_at(s.world(p))) << to_string(p);
+    ++checked;
+  }
+  EXPECT_GT(checked, 10000);
+}
+
+TEST(GreyOracle, CrossingsAreExactRootsOfTheInterpolantAndNearTheSphere) {
+  const SampledSphere s;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0, 30), len(0.5, 12);
+  std::normal_distribution<double> dir(0, 1);
+  int total = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const Vec3 a{u(rng), u(rng), u(rng)};
+    Vec3 d{dir(rng), dir(rng), dir(rng)};
+    d = (len(rng) / norm(d)) * d;
+    const Vec3 b = a + d;
+    std::vector<Crossing> got, expected;
+    s.oracle->crossings(a, b, got);
+    s.truth->crossings(s.world(a), s.world(b), expected);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_NEAR(s.oracle->value_at(got[i].point), 100, 1e-9) << "not a root of f - iso";
+      EXPECT_LT(std::abs(norm(s.world(got[i].point) - s.center) - s.radius), 0.05) << "too far from the true sphere";
+      EXPECT_NE(got[i].before, got[i].after);
+      if (i) {
+        EXPECT_GT(got[i].t, got[i - 1].t);
+        EXPECT_EQ(got[i].before, got[i - 1].after);
+      }
+    }
+    // Counts agree with the true sphere unless an endpoint or the closest approach of the segment lies
+    // within interpolation error of it (a chord shallower than that may or may not be seen).
+    const auto near_surface = [&](Vec3 p) { return std::abs(norm(s.world(p) - s.center) - s.radius) < 0.05; };
+    const Vec3 wa = s.world(a), wd = s.world(b) - wa;
+    const double t_closest = std::clamp(dot(s.center - wa, wd) / dot(wd, wd), 0.0, 1.0);
+    const bool grazing = std::abs(norm(wa + t_closest * wd - s.center) - s.radius) < 0.05;
+    if (!near_surface(a) && !near_surface(b) && !grazing) {
+      EXPECT_EQ(got.size(), expected.size()) << to_string(a) << " -> " << to_string(b);
+    }
+    // And always exactly with the interpolant itself, sampled finely.
+    EXPECT_EQ(static_cast<int>(got.size()), sampled_changes(*s.oracle, a, b, 4000)) << to_string(a) << " -> " << to_string(b);
+    total += static_cast<int>(got.size());
+  }
+  EXPECT_GT(total, 300);
+}
+
+TEST(GreyOracle, DegenerateSegmentsMatchFineSampling) {
+  const SampledSphere s;
+  const Vec3 h = s.geometry.spacing_mm;
+  const Vec3 c{14.5 * h.x, 12.5 * h.y, 10.5 * h.z};  // sphere centre in the grid frame
+  const std::vector<std::pair<Vec3, Vec3>> segments = {
+      {{0, 12 * h.y, 10 * h.z}, {29 * h.x, 12 * h.y, 10 * h.z}},        // along a grid line (in two grid planes)
+      {{0, 0, 0}, {21 * h.x, 21 * h.y, 21 * h.z}},                      // through cell corners
+      {{-20, c.y, c.z}, {60, c.y, c.z}},                                 // starts and ends outside the image
+      {{c.x, c.y, 3 * h.z}, {c.x + 20, c.y, 3 * h.z}},                   // in a grid plane
+      {c, c + Vec3{40, 1, 0.5}},                                          // from the centre out of the image
+  };
+  for (const auto& [a, b] : segments) {
+    std::vector<Crossing> got;
+    s.oracle->crossings(a, b, got);
+    EXPECT_EQ(static_cast<int>(got.size()), sampled_changes(*s.oracle, a, b, 200000)) << to_string(a) << " -> " << to_string(b);
+  }
+}
+
+TEST(GreyOracle, SegmentStartingOnTheSurface) {
+  const SampledSphere s;
+  const Vec3 h = s.geometry.spacing_mm;
+  const Vec3 c{14.5 * h.x, 12.5 * h.y, 10.5 * h.z};
+  std::vector<Crossing> first;
+  s.oracle->crossings(c, c + Vec3{30, 0, 0}, first);
+  ASSERT_EQ(first.size(), 1u);
+  const Vec3 on = first[0].point;
+  std::vector<Crossing> outward, inward;
+  s.oracle->crossings(on, on + Vec3{5, 0, 0}, outward);
+  s.oracle->crossings(on, on - Vec3{5, 0, 0}, inward);
+  // At the root itself the label is the one on whichever side the rounding puts it: at most one crossing, at t ~ 0.
+  EXPECT_LE(outward.size() + inward.size(), 1u);
+  for (const auto* list : {&outward, &inward})
+    for (const Crossing& x : *list) EXPECT_LT(x.t, 1e-9);
+}
+
+TEST(GreyOracle, ZeroLengthSegmentHasNoCrossing) {
+  const SampledSphere s;
+  std::vector<Crossing> c;
+  s.oracle->crossings({3, 4, 5}, {3, 4, 5}, c);
+  EXPECT_TRUE(c.empty());
+}
+
+TEST(GreyOracle, ObjectTouchingTheBorderIsClosed) {
+  ImageGeometry g;
+  g.size = {4, 4, 4};
+  const Volume full = sample_field([](Vec3) { return 10.0; }, g);
+  GreyOracleOptions options;
+  options.iso = 5;
+  options.outside_value = 0;
+  // All voxels are inside: the surface is in the padding layer, so a line through the image crosses twice.
+  Volume mixed = full;
+  std::get<std::vector<float>>(mixed.storage())[0] = 0;
+  const GreyLevelOracle o(mixed, options, "border");
+  std::vector<Crossing> c;
+  o.crossings({-3, 2, 2}, {6, 2, 2}, c);
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_NEAR(c[0].point.x, -0.5, 1e-12);  // halfway between outside value 0 and 10 over one voxel
+  EXPECT_NEAR(c[1].point.x, 3.5, 1e-12);
+}
+
+TEST(GreyOracle, SeedsOnFiftySmallBalls) {
+  ImageGeometry g;
+  g.size = {64, 64, 64};
+  g.spacing_mm = {1, 1, 1};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> pos(4, 60), rad(1, 3);
+  std::vector<std::pair<Vec3, double>> balls;
+  while (balls.size() < 50) {
+    const Vec3 c{pos(rng), pos(rng), pos(rng)};
+    const double r = rad(rng);
+    bool apart = true;
+    for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 2;
+    if (apart) balls.push_back({c, r});
+  }
+  const Volume image = sample_field(
+      [&](Vec3 p) {
+        double d = 1e9;
+        for (const auto& [c, r] : balls) d = std::min(d, norm(p - c) - r);
+        return -d;  // positive inside
+      },
+      g);
+  GreyOracleOptions options;
+  options.iso = 0;
+  const GreyLevelOracle o(image, options, "balls");
+  const auto seeds = o.seeds();
+  for (const auto& [c, r] : balls) {
+    bool found = false;
+    for (const SurfaceSeed& s : seeds) found |= std::abs(norm(s.point - c) - r) < 0.5;
+    EXPECT_TRUE(found) << "no seed on the ball at " << to_string(c) << " radius " << r;
+  }
+  for (const SurfaceSeed& s : seeds) EXPECT_NEAR(o.value_at(s.point), 0, 1e-9);
+}
+
+TEST(GreyOracle, IsovalueOutsideRangeIsRefused) {
+  ImageGeometry g;
+  g.size = {3, 3, 3};
+  const Volume v = sample_field([](Vec3 p) { return p.x; }, g);
+  GreyOracleOptions options;
+  options.iso = 50;
+  try {
+    GreyLevelOracle o(v, options, "ct.nrrd");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+    EXPECT_NE(std::string(e.what()).find("ct.nrrd: isovalue 50"), std::string::npos) << e.what();
+  }
+}
+
+TEST(GreyOracle, NaNVoxelsAreRefused) {
+  ImageGeometry g;
+  g.size = {3, 3, 3};
+  Volume v = sample_field([](Vec3 p) { return p.x; }, g);
+  std::get<std::vector<float>>(v.storage())[4] = std::nanf("");
+  GreyOracleOptions options;
+  options.iso = 1;
+  try {
+    GreyLevelOracle o(v, options, "ct.nrrd");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::BadData);
+    EXPECT_NE(std::string(e.what()).find("NaN"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace volmesh
