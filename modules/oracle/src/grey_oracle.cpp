@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
+#include "dda.hpp"
 #include "roots.hpp"
 #include "seeds.hpp"
 #include "volmesh/core/error.hpp"
@@ -87,55 +87,17 @@ void GreyLevelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) cons
     ua[axis] = a[axis] * inverse_spacing_[axis] + 1;
     du[axis] = (b[axis] - a[axis]) * inverse_spacing_[axis];
   }
-  // Clip [0, 1] to the padded grid; beyond it f is the outside value and nothing crosses.
-  double t0 = 0, t1 = 1;
-  for (int axis = 0; axis < 3; ++axis) {
-    const double hi = static_cast<double>(nodes_[axis] - 1);
-    if (du[axis] == 0) {
-      if (ua[axis] < 0 || ua[axis] > hi) return;
-      continue;
-    }
-    double ta = (0 - ua[axis]) / du[axis], tb = (hi - ua[axis]) / du[axis];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
-  }
-  if (!(t0 <= t1)) return;
-
-  // 3-D DDA (Amanatides and Woo) over the cells the segment passes through.
-  std::int64_t cell[3], step[3];
-  double t_next[3], t_delta[3];
-  const double t_mid = 0.5 * (t0 + t1);
-  for (int axis = 0; axis < 3; ++axis) {
-    // The start cell from a point slightly inside the clipped piece, so a start exactly on a cell face
-    // picks the cell the segment goes into.
-    const double u_start = ua[axis] + t0 * du[axis];
-    const double u_probe = ua[axis] + std::min(t0 + 1e-9 * (t1 - t0), t_mid) * du[axis];
-    cell[axis] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(u_probe)), 0, nodes_[axis] - 2);
-    if (du[axis] > 0) {
-      step[axis] = 1;
-      t_next[axis] = t0 + (static_cast<double>(cell[axis] + 1) - u_start) / du[axis];
-      t_delta[axis] = 1 / du[axis];
-    } else if (du[axis] < 0) {
-      step[axis] = -1;
-      t_next[axis] = t0 + (static_cast<double>(cell[axis]) - u_start) / du[axis];
-      t_delta[axis] = -1 / du[axis];
-    } else {
-      step[axis] = 0;
-      t_next[axis] = std::numeric_limits<double>::infinity();
-      t_delta[axis] = 0;
-    }
-  }
-
   // Crossings this close in t are one point (a touch split by rounding, or a root on a cell face).
   const double t_tolerance = 1e-9;
-  bool inside = g_at({a.x + t0 * (b.x - a.x), a.y + t0 * (b.y - a.y), a.z + t0 * (b.z - a.z)}) > 0;
-  double t_enter = t0;
-  while (true) {
-    const double t_exit = std::min({t_next[0], t_next[1], t_next[2], t1});
-    const std::int64_t i = cell[0], j = cell[1], k = cell[2];
-    const double g[8] = {node(i, j, k),         node(i + 1, j, k),         node(i, j + 1, k),         node(i + 1, j + 1, k),
-                         node(i, j, k + 1),     node(i + 1, j, k + 1),     node(i, j + 1, k + 1),     node(i + 1, j + 1, k + 1)};
+  bool inside = false;
+  bool started = false;
+  detail::walk_cells(ua, du, nodes_.data(), [&](std::int64_t i, std::int64_t j, std::int64_t k, double t_enter, double t_exit) {
+    if (!started) {
+      inside = g_at(a + t_enter * (b - a)) > 0;
+      started = true;
+    }
+    const double g[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
+                         node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
     const bool all_in = std::all_of(g, g + 8, [](double v) { return v > 0; });
     const bool all_out = std::all_of(g, g + 8, [](double v) { return v <= 0; });
     // The interpolant is a convex combination of the corners: all on one side means no root in the cell.
@@ -145,42 +107,25 @@ void GreyLevelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) cons
         detail::append_crossing(out, first, {t_enter, a + t_enter * (b - a), inside ? label_ : 0, all_in ? label_ : 0}, t_tolerance);
         inside = all_in;
       }
-    } else if (t_exit > t_enter) {
-      // f(x, y, z) = a0 + a1 x + a2 y + a3 z + a4 xy + a5 xz + a6 yz + a7 xyz in cell coordinates, and
-      // x = X0 + X1 s etc. along the segment with s = t - t_enter: a cubic in s.
-      const double a0 = g[0], a1 = g[1] - g[0], a2 = g[2] - g[0], a3 = g[4] - g[0];
-      const double a4 = g[3] - g[2] - g[1] + g[0], a5 = g[5] - g[4] - g[1] + g[0], a6 = g[6] - g[4] - g[2] + g[0];
-      const double a7 = g[7] - g[6] - g[5] - g[3] + g[4] + g[2] + g[1] - g[0];
-      const double X0 = ua[0] + t_enter * du[0] - static_cast<double>(i), X1 = du[0];
-      const double Y0 = ua[1] + t_enter * du[1] - static_cast<double>(j), Y1 = du[1];
-      const double Z0 = ua[2] + t_enter * du[2] - static_cast<double>(k), Z1 = du[2];
-      double c[4];
-      c[0] = a0 + a1 * X0 + a2 * Y0 + a3 * Z0 + a4 * X0 * Y0 + a5 * X0 * Z0 + a6 * Y0 * Z0 + a7 * X0 * Y0 * Z0;
-      c[1] = a1 * X1 + a2 * Y1 + a3 * Z1 + a4 * (X0 * Y1 + X1 * Y0) + a5 * (X0 * Z1 + X1 * Z0) + a6 * (Y0 * Z1 + Y1 * Z0) +
-             a7 * (X1 * Y0 * Z0 + X0 * Y1 * Z0 + X0 * Y0 * Z1);
-      c[2] = a4 * X1 * Y1 + a5 * X1 * Z1 + a6 * Y1 * Z1 + a7 * (X1 * Y1 * Z0 + X1 * Y0 * Z1 + X0 * Y1 * Z1);
-      c[3] = a7 * X1 * Y1 * Z1;
-      const bool start_inside = c[0] > 0;
-      if (start_inside != inside) {
-        detail::append_crossing(out, first, {t_enter, a + t_enter * (b - a), inside ? label_ : 0, start_inside ? label_ : 0}, t_tolerance);
-        inside = start_inside;
-      }
-      double roots[3];
-      const int n = detail::sign_transitions(c, 3, 0, t_exit - t_enter, roots);
-      for (int r = 0; r < n; ++r) {
-        const double t = t_enter + roots[r];
-        detail::append_crossing(out, first, {t, a + t * (b - a), inside ? label_ : 0, inside ? 0 : label_}, t_tolerance);
-        inside = !inside;
-      }
+      return;
     }
-    if (t_exit >= t1) break;
-    // Step into the next cell along the axis whose boundary comes first.
-    const int axis = t_next[0] <= t_next[1] ? (t_next[0] <= t_next[2] ? 0 : 2) : (t_next[1] <= t_next[2] ? 1 : 2);
-    cell[axis] += step[axis];
-    if (cell[axis] < 0 || cell[axis] > nodes_[axis] - 2) break;
-    t_next[axis] += t_delta[axis];
-    t_enter = t_exit;
-  }
+    if (!(t_exit > t_enter)) return;
+    double c[4];
+    detail::trilinear_cubic(g, ua[0] + t_enter * du[0] - static_cast<double>(i), du[0], ua[1] + t_enter * du[1] - static_cast<double>(j),
+                            du[1], ua[2] + t_enter * du[2] - static_cast<double>(k), du[2], c);
+    const bool start_inside = c[0] > 0;
+    if (start_inside != inside) {
+      detail::append_crossing(out, first, {t_enter, a + t_enter * (b - a), inside ? label_ : 0, start_inside ? label_ : 0}, t_tolerance);
+      inside = start_inside;
+    }
+    double roots[3];
+    const int n = detail::sign_transitions(c, 3, 0, t_exit - t_enter, roots);
+    for (int r = 0; r < n; ++r) {
+      const double t = t_enter + roots[r];
+      detail::append_crossing(out, first, {t, a + t * (b - a), inside ? label_ : 0, inside ? 0 : label_}, t_tolerance);
+      inside = !inside;
+    }
+  });
 }
 
 std::vector<SurfaceSeed> GreyLevelOracle::seeds() const {

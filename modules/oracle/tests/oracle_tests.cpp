@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include "../src/roots.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/oracle/analytic.hpp"
+#include "volmesh/image/io.hpp"
 #include "volmesh/oracle/grey_oracle.hpp"
+#include "volmesh/oracle/label_oracle.hpp"
 
 namespace volmesh {
 namespace {
@@ -326,6 +329,127 @@ TEST(GreyOracle, NaNVoxelsAreRefused) {
     EXPECT_EQ(e.code(), ErrorCode::BadData);
     EXPECT_NE(std::string(e.what()).find("NaN"), std::string::npos) << e.what();
   }
+}
+
+// --------------------------------------------------------------------------------- label oracle
+
+TEST(LabelOracle, LiverVoxelCentresGiveTheirLabel) {
+  const Volume liver = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz");
+  const LabelOracle o(liver, {}, "liver");
+  EXPECT_EQ(o.labels(), (std::vector<Label>{84, 85, 127, 255}));
+  const auto& h = liver.geometry().spacing_mm;
+  const auto& size = liver.geometry().size;
+  std::int64_t mismatches = 0, n = 0;
+  for (std::int64_t k = 0; k < size[2]; ++k)
+    for (std::int64_t j = 0; j < size[1]; ++j)
+      for (std::int64_t i = 0; i < size[0]; ++i, ++n)
+        mismatches += o.subdomain_at({static_cast<double>(i) * h.x, static_cast<double>(j) * h.y, static_cast<double>(k) * h.z}) !=
+                      static_cast<Label>(liver.value(n));
+  EXPECT_EQ(mismatches, 0);
+}
+
+struct NestedLabels {
+  ImageGeometry geometry;
+  Vec3 center;
+  std::unique_ptr<AnalyticOracle> truth;
+  std::unique_ptr<LabelOracle> oracle;
+  NestedLabels() {
+    geometry.size = {34, 30, 28};
+    geometry.spacing_mm = {0.5, 0.6, 0.7};
+    geometry.direction = rotation({1, 1, 0}, 0.3);
+    geometry.origin_mm = {-3, 4, 1};
+    center = geometry.index_to_world({16.5, 14.5, 13.5});
+    truth = std::make_unique<AnalyticOracle>(make_nested_spheres(center, 3, 5.5, 8));
+    oracle = std::make_unique<LabelOracle>(sample_labels(*truth, geometry), LabelOracleOptions{}, "nested");
+  }
+};
+
+TEST(LabelOracle, CrossingsMatchFineSamplingAndLieNearTheInterfaces) {
+  const NestedLabels s;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 18), len(0.3, 8);
+  std::normal_distribution<double> dir(0, 1);
+  int total = 0;
+  for (int n = 0; n < 1500; ++n) {
+    const Vec3 a{u(rng), u(rng), u(rng)};
+    Vec3 d{dir(rng), dir(rng), dir(rng)};
+    d = (len(rng) / norm(d)) * d;
+    std::vector<Crossing> got;
+    s.oracle->crossings(a, a + d, got);
+    EXPECT_EQ(static_cast<int>(got.size()), sampled_changes(*s.oracle, a, a + d, 4000)) << to_string(a) << " + " << to_string(d);
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      if (i) {
+        EXPECT_GT(got[i].t, got[i - 1].t);
+        EXPECT_EQ(got[i].before, got[i - 1].after);
+      }
+      // The interface between labels l and l+1 (or 3 and 0) is the sphere of radius r_l, to a voxel.
+      const Label inner = std::min(got[i].before == 0 ? 4 : got[i].before, got[i].after == 0 ? 4 : got[i].after);
+      const double r = inner == 1 ? 3 : inner == 2 ? 5.5 : 8;
+      EXPECT_LT(std::abs(norm(s.oracle->grid_to_world(got[i].point) - s.center) - r), 0.75) << got[i].before << "->" << got[i].after;
+      // Exactly on the boundary: the labels on either side differ.
+      const Vec3 step = 1e-6 * d;
+      EXPECT_NE(s.oracle->subdomain_at(got[i].point - step), s.oracle->subdomain_at(got[i].point + step));
+    }
+    total += static_cast<int>(got.size());
+  }
+  EXPECT_GT(total, 300);
+}
+
+TEST(LabelOracle, SeedsOnEveryInterface) {
+  const NestedLabels s;
+  const auto seeds = s.oracle->seeds();
+  std::set<std::pair<Label, Label>> pairs;
+  for (const SurfaceSeed& seed : seeds) pairs.insert({seed.inside, seed.outside});
+  EXPECT_EQ(pairs, (std::set<std::pair<Label, Label>>{{2, 1}, {3, 2}, {3, 0}}));
+}
+
+TEST(LabelOracle, SeedsOnFiftyLabelledBalls) {
+  ImageGeometry g;
+  g.size = {48, 48, 48};
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> pos(3, 45), rad(1, 3);
+  std::vector<std::pair<Vec3, double>> balls;
+  while (balls.size() < 50) {
+    const Vec3 c{pos(rng), pos(rng), pos(rng)};
+    const double r = rad(rng);
+    bool apart = true;
+    for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 2;
+    if (apart) balls.push_back({c, r});
+  }
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < 48; ++k)
+    for (std::int64_t j = 0; j < 48; ++j)
+      for (std::int64_t i = 0; i < 48; ++i, ++n)
+        for (std::size_t b = 0; b < balls.size(); ++b)
+          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - balls[b].first) <= balls[b].second)
+            v[n] = static_cast<std::uint8_t>(b + 1);
+  const LabelOracle o(Volume(g, std::move(v)), {}, "balls");
+  const auto seeds = o.seeds();
+  for (std::size_t b = 0; b < balls.size(); ++b) {
+    bool found = false;
+    for (const SurfaceSeed& s : seeds) found |= s.inside == static_cast<Label>(b + 1);
+    EXPECT_TRUE(found) << "no seed on ball " << b + 1;
+  }
+}
+
+TEST(LabelOracle, BadInput) {
+  ImageGeometry g;
+  g.size = {4, 4, 4};
+  const auto expect = [](auto&& make, ErrorCode code, const std::string& fragment) {
+    try {
+      make();
+      ADD_FAILURE() << "no error: " << fragment;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), code) << e.what();
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect([&] { LabelOracle(Volume(g, ScalarType::UInt8), {}, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd: label map is empty");
+  Volume one(g, ScalarType::UInt8);
+  std::get<std::vector<std::uint8_t>>(one.storage())[5] = 3;
+  expect([&] { LabelOracle(one, {{7}}, "seg.nrrd"); }, ErrorCode::InvalidArgument, "label 7 does not occur");
+  expect([&] { LabelOracle(sample_field([](Vec3) { return 1.0; }, g), {}, "ct.nrrd"); }, ErrorCode::InvalidArgument, "not a label map");
 }
 
 }  // namespace
