@@ -13,7 +13,7 @@
 namespace volmesh {
 
 LabelOracle::LabelOracle(const Volume& volume, const LabelOracleOptions& options, const std::string& source)
-    : geometry_(volume.geometry()) {
+    : grid_(volume.geometry()) {
   check_label_map(volume, source);
   const VolumeSummary summary = summarize(volume, VoxelMeaning::Labels);
   std::vector<Label> chosen = options.labels;
@@ -33,36 +33,16 @@ LabelOracle::LabelOracle(const Volume& volume, const LabelOracleOptions& options
   std::map<std::int64_t, std::uint16_t> class_of;
   for (std::size_t c = 1; c < label_of_class_.size(); ++c) class_of[label_of_class_[c]] = static_cast<std::uint16_t>(c);
 
-  for (int a = 0; a < 3; ++a) {
-    nodes_[a] = geometry_.size[a] + 2;
-    inverse_spacing_[a] = 1.0 / geometry_.spacing_mm[a];
-  }
-  classes_.assign(static_cast<std::size_t>(nodes_[0] * nodes_[1] * nodes_[2]), 0);
-  std::int64_t lo[3] = {nodes_[0], nodes_[1], nodes_[2]}, hi[3] = {-1, -1, -1};
-  volume.visit([&](const auto& v) {
-    std::size_t n = 0;
-    for (std::int64_t k = 0; k < geometry_.size[2]; ++k)
-      for (std::int64_t j = 0; j < geometry_.size[1]; ++j)
-        for (std::int64_t i = 0; i < geometry_.size[0]; ++i, ++n) {
-          const auto value = static_cast<std::int64_t>(v[n]);
-          if (value == 0) continue;
-          const auto it = class_of.find(value);
-          if (it == class_of.end()) continue;
-          classes_[static_cast<std::size_t>(i + 1 + nodes_[0] * (j + 1 + nodes_[1] * (k + 1)))] = it->second;
-          const std::int64_t index[3] = {i, j, k};
-          for (int a = 0; a < 3; ++a) {
-            lo[a] = std::min(lo[a], index[a]);
-            hi[a] = std::max(hi[a], index[a]);
-          }
-        }
+  classes_.assign(grid_.node_count(), 0);
+  box_ = grid_.fill(volume, [&](std::size_t n, double value) {
+    const auto it = value == 0 ? class_of.end() : class_of.find(static_cast<std::int64_t>(value));
+    if (it == class_of.end()) return false;
+    classes_[n] = it->second;
+    return true;
   });
-  for (int a = 0; a < 3; ++a) {
-    box_.lo[a] = static_cast<double>(lo[a] - 1) * geometry_.spacing_mm[a];
-    box_.hi[a] = static_cast<double>(hi[a] + 1) * geometry_.spacing_mm[a];
-  }
 }
 
-Vec3 LabelOracle::grid_to_world(Vec3 p) const { return geometry_.origin_mm + geometry_.direction * p; }
+Vec3 LabelOracle::grid_to_world(Vec3 p) const { return grid_.to_world(p); }
 
 std::uint16_t LabelOracle::argmax(const std::uint16_t corners[8], double x, double y, double z) {
   double w[8];
@@ -83,12 +63,7 @@ std::uint16_t LabelOracle::argmax(const std::uint16_t corners[8], double x, doub
 Label LabelOracle::subdomain_at(Vec3 p) const {
   double u[3];
   std::int64_t cell[3];
-  for (int a = 0; a < 3; ++a) {
-    u[a] = p[a] * inverse_spacing_[a] + 1;
-    if (!(u[a] >= 0 && u[a] <= static_cast<double>(nodes_[a] - 1))) return 0;
-    cell[a] = std::min(static_cast<std::int64_t>(u[a]), nodes_[a] - 2);
-    u[a] -= static_cast<double>(cell[a]);
-  }
+  if (!grid_.locate(p, cell, u)) return 0;
   const std::int64_t i = cell[0], j = cell[1], k = cell[2];
   const std::uint16_t corners[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
                                     node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
@@ -98,17 +73,14 @@ Label LabelOracle::subdomain_at(Vec3 p) const {
 void LabelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
   const std::size_t first = out.size();
   double ua[3], du[3];
-  for (int axis = 0; axis < 3; ++axis) {
-    ua[axis] = a[axis] * inverse_spacing_[axis] + 1;
-    du[axis] = (b[axis] - a[axis]) * inverse_spacing_[axis];
-  }
+  grid_.to_index(a, b, ua, du);
   const double t_tolerance = 1e-9;
   std::uint16_t current = 0;
   bool started = false;
   const auto add = [&](double t, std::uint16_t from, std::uint16_t to) {
     detail::append_crossing(out, first, {t, a + t * (b - a), label_of_class_[from], label_of_class_[to]}, t_tolerance);
   };
-  detail::walk_cells(ua, du, nodes_.data(), [&](std::int64_t i, std::int64_t j, std::int64_t k, double t_enter, double t_exit) {
+  detail::walk_cells(ua, du, grid_.nodes().data(), [&](std::int64_t i, std::int64_t j, std::int64_t k, double t_enter, double t_exit) {
     const std::uint16_t corners[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
                                       node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
     const double X0 = ua[0] + t_enter * du[0] - static_cast<double>(i), Y0 = ua[1] + t_enter * du[1] - static_cast<double>(j),
@@ -161,9 +133,9 @@ void LabelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
 
 std::vector<SurfaceSeed> LabelOracle::seeds() const {
   ImageGeometry nodes;
-  nodes.size = nodes_;
+  nodes.size = grid_.nodes();
   std::vector<std::uint16_t> classes = classes_;
-  return detail::grid_seeds(*this, Volume(nodes, std::move(classes)), -1.0 * geometry_.spacing_mm, geometry_.spacing_mm);
+  return detail::grid_seeds(*this, Volume(nodes, std::move(classes)), grid_.first_node(), grid_.spacing());
 }
 
 }  // namespace volmesh

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "volmesh/image/volume.hpp"
+#include "volmesh/oracle/detail/padded_grid.hpp"
 #include "volmesh/oracle/oracle.hpp"
 
 namespace volmesh {
@@ -42,14 +43,12 @@ class GreyLevelOracle final : public Oracle {
  private:
   // g = (f - iso) on the object side, positive inside; at padded node (i, j, k).
   double node(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return sign_ * (static_cast<double>(values_[static_cast<std::size_t>(i + nodes_[0] * (j + nodes_[1] * k))]) - iso_);
+    return sign_ * (static_cast<double>(values_[grid_.index(i, j, k)]) - iso_);
   }
   double g_at(Vec3 p) const;
 
-  ImageGeometry geometry_;
-  std::array<std::int64_t, 3> nodes_{};  // image size + 2 (one padding layer on each side)
-  Vec3 inverse_spacing_;
-  std::vector<float> values_;            // padded voxel values, x fastest
+  detail::PaddedGrid grid_;
+  std::vector<float> values_;  // padded voxel values, x fastest
   double iso_ = 0, sign_ = 1, outside_value_ = 0;
   Label label_ = 1;
   Box3 box_;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "volmesh/image/volume.hpp"
+#include "volmesh/oracle/detail/padded_grid.hpp"
 #include "volmesh/oracle/oracle.hpp"
 
 namespace volmesh {
@@ -34,14 +35,12 @@ class LabelOracle final : public Oracle {
 
  private:
   std::uint16_t node(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return classes_[static_cast<std::size_t>(i + nodes_[0] * (j + nodes_[1] * k))];
+    return classes_[grid_.index(i, j, k)];
   }
   // The arg-max class among `corners` at cell coordinates (x, y, z).
   static std::uint16_t argmax(const std::uint16_t corners[8], double x, double y, double z);
 
-  ImageGeometry geometry_;
-  std::array<std::int64_t, 3> nodes_{};
-  Vec3 inverse_spacing_;
+  detail::PaddedGrid grid_;
   std::vector<std::uint16_t> classes_;  // padded; class 0 = background, c >= 1 = label_of_class_[c]
   std::vector<Label> label_of_class_;   // increasing label values, [0] = 0
   Box3 box_;
