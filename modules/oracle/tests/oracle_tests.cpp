@@ -267,12 +267,10 @@ TEST(GreyOracle, ObjectTouchingTheBorderIsClosed) {
   EXPECT_NEAR(c[1].point.x, 3.5, 1e-12);
 }
 
-TEST(GreyOracle, SeedsOnFiftySmallBalls) {
-  ImageGeometry g;
-  g.size = {64, 64, 64};
-  g.spacing_mm = {1, 1, 1};
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> pos(4, 60), rad(1, 3);
+// 50 balls of radius 1 to 3 voxels (unit spacing), centres in [lo, hi]^3, at least 2 voxels apart.
+std::vector<std::pair<Vec3, double>> random_balls(unsigned seed, double lo, double hi) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> pos(lo, hi), rad(1, 3);
   std::vector<std::pair<Vec3, double>> balls;
   while (balls.size() < 50) {
     const Vec3 c{pos(rng), pos(rng), pos(rng)};
@@ -281,6 +279,14 @@ TEST(GreyOracle, SeedsOnFiftySmallBalls) {
     for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 2;
     if (apart) balls.push_back({c, r});
   }
+  return balls;
+}
+
+TEST(GreyOracle, SeedsOnFiftySmallBalls) {
+  ImageGeometry g;
+  g.size = {64, 64, 64};
+  g.spacing_mm = {1, 1, 1};
+  const auto balls = random_balls(3, 4, 60);
   const Volume image = sample_field(
       [&](Vec3 p) {
         double d = 1e9;
@@ -406,16 +412,7 @@ TEST(LabelOracle, SeedsOnEveryInterface) {
 TEST(LabelOracle, SeedsOnFiftyLabelledBalls) {
   ImageGeometry g;
   g.size = {48, 48, 48};
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<double> pos(3, 45), rad(1, 3);
-  std::vector<std::pair<Vec3, double>> balls;
-  while (balls.size() < 50) {
-    const Vec3 c{pos(rng), pos(rng), pos(rng)};
-    const double r = rad(rng);
-    bool apart = true;
-    for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 2;
-    if (apart) balls.push_back({c, r});
-  }
+  const auto balls = random_balls(9, 3, 45);
   std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
   std::size_t n = 0;
   for (std::int64_t k = 0; k < 48; ++k)
