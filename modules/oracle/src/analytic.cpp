@@ -4,7 +4,7 @@
 #include <cmath>
 #include <map>
 
-#include "roots.hpp"
+#include "volmesh/oracle/detail/roots.hpp"
 #include "seeds.hpp"
 #include "volmesh/core/error.hpp"
 

@@ -1,4 +1,4 @@
-#include "roots.hpp"
+#include "volmesh/oracle/detail/roots.hpp"
 
 #include <algorithm>
 #include <cmath>

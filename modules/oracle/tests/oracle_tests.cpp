@@ -5,7 +5,7 @@
 #include <random>
 #include <set>
 
-#include "../src/roots.hpp"
+#include "volmesh/oracle/detail/roots.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/oracle/analytic.hpp"
 #include "volmesh/image/io.hpp"

@@ -37,8 +37,6 @@ class LabelOracle final : public Oracle {
   std::uint16_t node(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return classes_[grid_.index(i, j, k)];
   }
-  // The arg-max class among `corners` at cell coordinates (x, y, z).
-  static std::uint16_t argmax(const std::uint16_t corners[8], double x, double y, double z);
 
   detail::PaddedGrid grid_;
   std::vector<std::uint16_t> classes_;  // padded; class 0 = background, c >= 1 = label_of_class_[c]

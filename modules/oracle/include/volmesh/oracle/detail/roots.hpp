@@ -1,4 +1,5 @@
-// Exact real roots of low-degree polynomials on an interval, and the merging of crossings (private).
+// Exact real roots of low-degree polynomials on an interval, and the merging of crossings
+// (implementation details of the oracles, shared with the OpenVDB backend).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,5 @@
-// Walking the voxel cells a segment passes through (private to the oracle module).
+// Walking the voxel cells a segment passes through (an implementation detail of the
+// oracles, shared with the OpenVDB backend).
 #pragma once
 
 #include <algorithm>
