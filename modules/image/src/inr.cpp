@@ -17,6 +17,7 @@
 #include "io_detail.hpp"
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/image/summary.hpp"
 
 namespace volmesh::detail {
 
@@ -181,7 +182,7 @@ Volume read_inr(const std::filesystem::path& path, const ReadOptions& options) {
     throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(bytes) +
                                         " bytes of voxels, the file holds " + std::to_string(got));
   if (little != host_is_little_endian() && width > 1) swap_bytes(data, static_cast<std::size_t>(geometry.voxel_count()), width);
-  check_finite(volume, source);
+  volmesh::check_finite(volume, source);
   return volume;
 }
 

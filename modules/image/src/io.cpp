@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cctype>
-#include <cmath>
 #include <sstream>
 
 #include "io_detail.hpp"
@@ -108,23 +107,6 @@ void check_allocation(const ImageGeometry& geometry, ScalarType type, std::uint6
                                         " voxels of " + std::string(to_string(type)) + " (" + human_bytes(bytes) +
                                         "), more than the " + human_bytes(static_cast<double>(max_bytes)) +
                                         " this machine can hold");
-}
-
-void check_finite(const Volume& volume, const std::string& source) {
-  if (is_integer(volume.type())) return;
-  volume.visit([&](const auto& voxels) {
-    std::int64_t bad = 0, first = -1;
-    for (std::size_t i = 0; i < voxels.size(); ++i)
-      if (!std::isfinite(static_cast<double>(voxels[i]))) {
-        if (first < 0) first = static_cast<std::int64_t>(i);
-        ++bad;
-      }
-    if (bad == 0) return;
-    const auto& size = volume.geometry().size;
-    const std::int64_t i = first % size[0], j = first / size[0] % size[1], k = first / (size[0] * size[1]);
-    throw Error(ErrorCode::BadData, source + ": " + std::to_string(bad) + " voxels are NaN or infinite (first at index " +
-                                        std::to_string(i) + "," + std::to_string(j) + "," + std::to_string(k) + ")");
-  });
 }
 
 }  // namespace detail

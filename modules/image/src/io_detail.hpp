@@ -12,9 +12,6 @@ namespace volmesh::detail {
 void check_allocation(const ImageGeometry& geometry, ScalarType type, std::uint64_t max_bytes,
                       const std::string& source);
 
-// Refuses NaN or infinite voxels, naming how many and the first one's index.
-void check_finite(const Volume& volume, const std::string& source);
-
 Volume read_inr(const std::filesystem::path& path, const ReadOptions& options);
 void write_inr(const Volume& volume, const std::filesystem::path& path, bool gzip);
 

@@ -29,6 +29,7 @@
 #include "itk_message.hpp"
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/image/summary.hpp"
 
 namespace volmesh::detail {
 
@@ -281,7 +282,7 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
   } catch (const itk::ExceptionObject& e) {
     throw Error(ErrorCode::BadData, source + ": cannot read voxels (truncated or corrupt file?): " + itk_message(e));
   }
-  check_finite(volume, source);
+  volmesh::check_finite(volume, source);
   return volume;
 }
 

@@ -1,6 +1,7 @@
 #include "volmesh/image/summary.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -72,6 +73,23 @@ VolumeSummary summarize(const Volume& volume, VoxelMeaning meaning) {
     s.labels.push_back({value, voxels, c == components.count_per_value.end() ? 0 : c->second});
   }
   return s;
+}
+
+void check_finite(const Volume& volume, const std::string& source) {
+  if (is_integer(volume.type())) return;
+  volume.visit([&](const auto& voxels) {
+    std::int64_t bad = 0, first = -1;
+    for (std::size_t i = 0; i < voxels.size(); ++i)
+      if (!std::isfinite(static_cast<double>(voxels[i]))) {
+        if (first < 0) first = static_cast<std::int64_t>(i);
+        ++bad;
+      }
+    if (bad == 0) return;
+    const auto& size = volume.geometry().size;
+    const std::int64_t i = first % size[0], j = first / size[0] % size[1], k = first / (size[0] * size[1]);
+    throw Error(ErrorCode::BadData, source + ": " + std::to_string(bad) + " voxels are NaN or infinite (first at index " +
+                                        std::to_string(i) + "," + std::to_string(j) + "," + std::to_string(k) + ")");
+  });
 }
 
 void check_isovalue(const Volume& volume, double iso, const std::string& source) {

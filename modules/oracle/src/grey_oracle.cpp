@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "volmesh/oracle/detail/cell_oracles.hpp"
 #include "seeds.hpp"
@@ -10,21 +11,28 @@
 
 namespace volmesh {
 
+double resolve_outside_value(double min, double max, const GreyOracleOptions& options, const std::string& source) {
+  if (!(options.iso > min && options.iso < max)) {
+    std::ostringstream s;
+    s.precision(10);
+    s << source << ": isovalue " << options.iso << " is outside the image's value range [" << min << ", " << max
+      << "], so there is no surface to mesh";
+    throw Error(ErrorCode::InvalidArgument, s.str());
+  }
+  if (options.label == 0) throw Error(ErrorCode::InvalidArgument, source + ": the object's label must not be 0 (0 is outside)");
+  const double outside = options.outside_value.value_or(options.inside_above ? min : max);
+  if ((options.inside_above ? 1.0 : -1.0) * (outside - options.iso) > 0)
+    throw Error(ErrorCode::InvalidArgument, source + ": outside value " + std::to_string(outside) + " is inside the object (" +
+                                                (options.inside_above ? "above" : "below") + " isovalue " + std::to_string(options.iso) + ")");
+  return outside;
+}
+
 GreyLevelOracle::GreyLevelOracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source)
     : grid_(volume.geometry()), iso_(options.iso), sign_(options.inside_above ? 1.0 : -1.0), label_(options.label) {
   // NaN voxels would make the interpolant undefined in eight cells each.
-  volume.visit([&](const auto& v) {
-    const auto bad = std::count_if(v.begin(), v.end(), [](auto x) { return !std::isfinite(static_cast<double>(x)); });
-    if (bad) throw Error(ErrorCode::BadData, source + ": " + std::to_string(bad) + " voxels are NaN or infinite");
-  });
-  check_isovalue(volume, options.iso, source);
-  if (options.label == 0) throw Error(ErrorCode::InvalidArgument, source + ": the object's label must not be 0 (0 is outside)");
+  check_finite(volume, source);
   const VolumeSummary summary = summarize(volume, VoxelMeaning::Grey);
-  outside_value_ = options.outside_value.value_or(options.inside_above ? summary.min : summary.max);
-  if (sign_ * (outside_value_ - iso_) > 0)
-    throw Error(ErrorCode::InvalidArgument, source + ": outside value " + std::to_string(outside_value_) +
-                                                " is inside the object (" + (options.inside_above ? "above" : "below") +
-                                                " isovalue " + std::to_string(iso_) + ")");
+  outside_value_ = resolve_outside_value(summary.min, summary.max, options, source);
   values_.assign(grid_.node_count(), static_cast<float>(outside_value_));
   box_ = grid_.fill(volume, [&](std::size_t n, double value) {
     values_[n] = static_cast<float>(value);

@@ -33,6 +33,9 @@ struct VolumeSummary {
 // Throws InvalidArgument when `meaning` is Labels for a floating-point image.
 VolumeSummary summarize(const Volume& volume, VoxelMeaning meaning);
 
+// Throws BadData naming `source`, how many voxels and the first one's index, if any voxel is NaN or infinite.
+void check_finite(const Volume& volume, const std::string& source);
+
 // Throws InvalidArgument naming `source` unless min < iso < max: an isovalue outside the range gives an
 // empty or full object and no surface.
 void check_isovalue(const Volume& volume, double iso, const std::string& source);

@@ -23,6 +23,11 @@ struct GreyOracleOptions {
   Label label = 1;                      // label of the object's tets
 };
 
+// Checks `options` against an image whose values span [min, max] and returns the outside value to use:
+// throws InvalidArgument naming `source` if iso is not strictly inside the range, the label is 0, or the
+// outside value lies on the object's side of iso. Shared by the dense and sparse grey-level oracles.
+double resolve_outside_value(double min, double max, const GreyOracleOptions& options, const std::string& source);
+
 class GreyLevelOracle final : public Oracle {
  public:
   // Throws InvalidArgument naming `source` if iso is outside the image's value range or the outside value
