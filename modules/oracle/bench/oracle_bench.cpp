@@ -4,12 +4,13 @@
 //
 // Queries are generated once with a fixed seed, outside the timed loop, so runs are comparable and the figure
 // holds no random-number generation. They are spread over the whole bounding box, so for the liver (52 MB of
-// nodes) cache misses are part of the figure, as they are for a refiner inserting points all over the domain.
+// nodes) cache and TLB misses are part of the figure: a worst case, as the refiner's queries have more locality.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <memory>
 #include <random>
@@ -41,7 +42,7 @@ struct Case {
   std::vector<Vec3> points;                // uniform in the bounding box
   std::vector<Segment> segments_2vox;      // uniform start, uniform direction, 2 * the largest spacing long
   std::vector<Segment> segments_2mm;       // the same, kMeshEdgeMm long
-  std::vector<Segment> segments_boundary;  // centred on a surface seed, 1 voxel each way: they cross
+  std::vector<Segment> segments_boundary;  // centred on a surface seed, 1 voxel each way, so the root finder runs
 };
 
 Vec3 uniform_in(const Box3& box, std::mt19937& rng) {
@@ -157,6 +158,7 @@ void crossings(benchmark::State& state, CaseGetter get, std::vector<Segment> Cas
   if (segments == &Case::segments_boundary) state.counters["seeds"] = static_cast<double>(c->seed_count);
 }
 
+// Registered before main runs, as BENCHMARK() does, under names "<image>/<query>".
 const bool registered = [] {
   const std::pair<const char*, CaseGetter> cases[] = {{"skull", skull}, {"liver", liver}};
   for (const auto& [name, get] : cases) {

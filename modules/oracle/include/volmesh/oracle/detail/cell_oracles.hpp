@@ -83,6 +83,8 @@ void grey_crossings(const PaddedGrid& grid, const Nodes& node, double g_outside,
 // of the trilinearly interpolated class indicators, ties to the smaller class.
 
 inline std::uint16_t corner_argmax(const std::uint16_t corners[8], double x, double y, double z) {
+  // Most cells are uniform: no weights needed.
+  if (std::all_of(corners + 1, corners + 8, [&](std::uint16_t c) { return c == corners[0]; })) return corners[0];
   double w[8];
   trilinear_weights(x, y, z, w);
   std::uint16_t best = corners[0];
@@ -128,7 +130,9 @@ void label_crossings(const PaddedGrid& grid, const Nodes& node, const std::vecto
                                       node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
     const double X0 = ua[0] + t_enter * du[0] - static_cast<double>(i), Y0 = ua[1] + t_enter * du[1] - static_cast<double>(j),
                  Z0 = ua[2] + t_enter * du[2] - static_cast<double>(k);
-    std::uint16_t here = corner_argmax(corners, std::clamp(X0, 0.0, 1.0), std::clamp(Y0, 0.0, 1.0), std::clamp(Z0, 0.0, 1.0));
+    const bool uniform = std::all_of(corners + 1, corners + 8, [&](std::uint16_t c) { return c == corners[0]; });
+    const std::uint16_t here =
+        uniform ? corners[0] : corner_argmax(corners, std::clamp(X0, 0.0, 1.0), std::clamp(Y0, 0.0, 1.0), std::clamp(Z0, 0.0, 1.0));
     if (!started) {
       current = here;
       started = true;
@@ -136,7 +140,7 @@ void label_crossings(const PaddedGrid& grid, const Nodes& node, const std::vecto
       add(t_enter, current, here);  // rounding at a face shared with the previous cell
       current = here;
     }
-    if (std::all_of(corners, corners + 8, [&](std::uint16_t c) { return c == corners[0]; }) || !(t_exit > t_enter)) return;
+    if (uniform || !(t_exit > t_enter)) return;
 
     // From the current arg-max, the next change is the earliest point where another corner label's
     // indicator overtakes the current one's: a sign transition of the cubic I_other - I_current.

@@ -1,0 +1,13 @@
+# OpenVDB stays inside this module: linked PRIVATE, included only by src/vdb_oracle.cpp. Debian installs its
+# find module under the multiarch cmake folder, and it needs Boost iostreams and TBB.
+list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)
+
+volmesh_module(oracle_vdb
+  SOURCES src/vdb_oracle.cpp
+  DEPS volmesh::core volmesh::image volmesh::oracle
+  PRIVATE_DEPS OpenVDB::openvdb)
+
+if(VOLMESH_TESTS)
+  volmesh_test(oracle_vdb_tests SOURCES tests/oracle_vdb_tests.cpp DEPS volmesh::oracle_vdb)
+endif()

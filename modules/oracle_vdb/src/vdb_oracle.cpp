@@ -1,0 +1,416 @@
+// OpenVDB stays in this file. Its exceptions are translated to volmesh::Error naming the file or source.
+#include "volmesh/oracle_vdb/vdb_oracle.hpp"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Prune.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <tuple>
+
+#include "volmesh/core/atomic_file.hpp"
+#include "volmesh/core/error.hpp"
+#include "volmesh/image/summary.hpp"
+#include "volmesh/oracle/detail/cell_oracles.hpp"
+
+namespace volmesh {
+
+namespace {
+
+using openvdb::Coord;
+using openvdb::CoordBBox;
+
+void initialize_openvdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+// Unregistered accessors: registering one with its tree takes a lock, too slow per oracle call, and the
+// trees are never modified after construction.
+template <class Grid>
+using Reader = openvdb::tree::ValueAccessor<const typename Grid::TreeType, false>;
+
+// Index -> world of a volmesh geometry as an OpenVDB transform (row vectors: world = index * M).
+openvdb::math::Transform::Ptr transform_of(const ImageGeometry& g) {
+  openvdb::math::Mat4d m = openvdb::math::Mat4d::identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) m(r, c) = g.direction.m[c][r] * g.spacing_mm[r];
+  for (int c = 0; c < 3; ++c) m(3, c) = g.origin_mm[c];
+  return openvdb::math::Transform::createLinearTransform(m);
+}
+
+// The geometry of the image whose voxel (0, 0, 0) is OpenVDB coordinate `offset` and which spans `size`.
+ImageGeometry geometry_of(const openvdb::math::Transform& t, const Coord& offset, const Coord& size, const std::string& source) {
+  if (!t.isLinear()) throw Error(ErrorCode::BadData, source + ": grid transform is not linear (frustum grids are not supported)");
+  const openvdb::math::Mat4d m = t.baseMap()->getAffineMap()->getMat4();
+  ImageGeometry g;
+  for (int r = 0; r < 3; ++r) {
+    const Vec3 axis{m(r, 0), m(r, 1), m(r, 2)};
+    g.spacing_mm[r] = norm(axis);
+    for (int c = 0; c < 3; ++c) g.direction.m[c][r] = axis[c] / g.spacing_mm[r];
+    g.size[r] = size[r];
+  }
+  const openvdb::Vec3d origin = t.indexToWorld(offset);
+  g.origin_mm = {origin.x(), origin.y(), origin.z()};
+  g.validate(source);
+  return g;
+}
+
+// One seed per connected set of boundary voxels (object voxels with a face neighbour of another class):
+// each boundary surface component gets at least one. `class_at(coord)` is the class of a voxel (0 outside).
+template <class Grid, class ClassAt>
+std::vector<SurfaceSeed> sparse_seeds(const Oracle& oracle, const Grid& grid, const ClassAt& class_at, const Coord& offset,
+                                      Vec3 spacing) {
+  static const Coord kFaces[6] = {Coord(1, 0, 0), Coord(-1, 0, 0), Coord(0, 1, 0), Coord(0, -1, 0), Coord(0, 0, 1), Coord(0, 0, -1)};
+  openvdb::BoolGrid boundary(false);
+  auto mark = boundary.getAccessor();
+  const auto visit_voxel = [&](const Coord& v) {
+    const auto c = class_at(v);
+    if (c == 0) return;
+    for (const Coord& f : kFaces)
+      if (class_at(v + f) != c) {
+        mark.setValueOn(v, true);
+        return;
+      }
+  };
+  for (auto it = grid.cbeginValueOn(); it; ++it) {
+    if (it.isVoxelValue()) {
+      visit_voxel(it.getCoord());
+      continue;
+    }
+    // A tile is uniform: only its border voxels can have a neighbour of another class.
+    const CoordBBox box = it.getBoundingBox();
+    for (int axis = 0; axis < 3; ++axis)
+      for (const int side : {box.min()[axis], box.max()[axis]}) {
+        CoordBBox face = box;
+        face.min()[axis] = face.max()[axis] = side;
+        for (auto v = face.begin(); v; ++v) visit_voxel(*v);
+      }
+  }
+  std::vector<openvdb::BoolGrid::Ptr> segments;
+  openvdb::tools::extractActiveVoxelSegmentMasks(boundary, segments);
+
+  const auto grid_point = [&](const Coord& c) {
+    return Vec3{(c.x() - offset.x()) * spacing.x, (c.y() - offset.y()) * spacing.y, (c.z() - offset.z()) * spacing.z};
+  };
+  // Each segment's smallest voxel (z, then y, then x), for a deterministic choice and order.
+  std::vector<Coord> starts;
+  for (const auto& segment : segments) {
+    Coord best;
+    bool any = false;
+    for (auto it = segment->cbeginValueOn(); it; ++it) {
+      const Coord c = it.getCoord();
+      if (!any || std::make_tuple(c.z(), c.y(), c.x()) < std::make_tuple(best.z(), best.y(), best.x())) best = c;
+      any = true;
+    }
+    if (any) starts.push_back(best);
+  }
+  std::sort(starts.begin(), starts.end(), [](const Coord& a, const Coord& b) { return std::make_tuple(a.z(), a.y(), a.x()) < std::make_tuple(b.z(), b.y(), b.x()); });
+  std::vector<SurfaceSeed> seeds;
+  std::vector<Crossing> cut;
+  for (const Coord& v : starts)
+    for (const Coord& f : kFaces) {
+      if (class_at(v + f) == class_at(v)) continue;
+      cut.clear();
+      oracle.crossings(grid_point(v), grid_point(v + f), cut);
+      if (cut.empty()) continue;
+      seeds.push_back({cut.front().point, std::max(cut.front().before, cut.front().after), std::min(cut.front().before, cut.front().after)});
+      break;
+    }
+  return seeds;
+}
+
+Box3 grid_box(const CoordBBox& active, const Coord& offset, Vec3 spacing) {
+  // One voxel beyond the object voxels holds the whole object (convex combinations in each cell).
+  Box3 box;
+  for (int a = 0; a < 3; ++a) {
+    box.lo[a] = (active.min()[a] - offset[a] - 1) * spacing[a];
+    box.hi[a] = (active.max()[a] - offset[a] + 1) * spacing[a];
+  }
+  return box;
+}
+
+class SparseGreyOracle final : public Oracle {
+  // (Defined first: the members below deduce its return type.) Padded node (i, j, k) is image voxel (i - 1, j - 1, k - 1), OpenVDB coordinate offset + that.
+  auto nodes(Reader<openvdb::FloatGrid>& reader) const {
+    return [this, &reader](std::int64_t i, std::int64_t j, std::int64_t k) {
+      const Coord c(static_cast<int>(i - 1) + offset_.x(), static_cast<int>(j - 1) + offset_.y(), static_cast<int>(k - 1) + offset_.z());
+      return sign_ * (static_cast<double>(reader.getValue(c)) - iso_);
+    };
+  }
+
+ public:
+  // The grid's background is the outside value: beyond the stored voxels f is that value, as beyond the
+  // dense oracle's image.
+  SparseGreyOracle(openvdb::FloatGrid::Ptr grid, const ImageGeometry& geometry, const Coord& offset, const GreyOracleOptions& options)
+      : values_(std::move(grid)), grid_(geometry), offset_(offset), iso_(options.iso), sign_(options.inside_above ? 1.0 : -1.0),
+        outside_value_(values_->background()), label_(options.label) {
+    // The object box: active voxels on the object's side.
+    CoordBBox inside;
+    for (auto it = values_->cbeginValueOn(); it; ++it)
+      if (sign_ * (static_cast<double>(*it) - iso_) > 0) inside.expand(it.getBoundingBox());
+    box_ = grid_box(inside, offset_, geometry.spacing_mm);
+  }
+
+  Label subdomain_at(Vec3 p) const override {
+    Reader<openvdb::FloatGrid> reader(values_->tree());
+    return detail::grey_g_at(grid_, nodes(reader), g_outside(), p) > 0 ? label_ : 0;
+  }
+  void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override {
+    Reader<openvdb::FloatGrid> reader(values_->tree());
+    detail::grey_crossings(grid_, nodes(reader), g_outside(), label_, a, b, out);
+  }
+  Box3 bounding_box() const override { return box_; }
+  std::vector<SurfaceSeed> seeds() const override {
+    Reader<openvdb::FloatGrid> reader(values_->tree());
+    const auto class_at = [&](const Coord& c) { return sign_ * (static_cast<double>(reader.getValue(c)) - iso_) > 0 ? 1 : 0; };
+    return sparse_seeds(*this, *values_, class_at, offset_, grid_.spacing());
+  }
+  std::vector<Label> labels() const override { return {label_}; }
+  Vec3 grid_to_world(Vec3 p) const override { return grid_.to_world(p); }
+
+ private:
+  double g_outside() const { return sign_ * (outside_value_ - iso_); }
+
+  openvdb::FloatGrid::Ptr values_;
+  detail::PaddedGrid grid_;
+  Coord offset_;
+  double iso_, sign_, outside_value_;
+  Label label_;
+  Box3 box_;
+};
+
+// Label classes in an Int32Grid: class 0 background, c >= 1 the c-th selected label in increasing order
+// (the dense oracle's numbering, so ties break the same way).
+class SparseLabelOracle final : public Oracle {
+  // The class at padded node (i, j, k), as for the grey oracle.
+  auto nodes(Reader<openvdb::Int32Grid>& reader) const {
+    return [this, &reader](std::int64_t i, std::int64_t j, std::int64_t k) {
+      const Coord c(static_cast<int>(i - 1) + offset_.x(), static_cast<int>(j - 1) + offset_.y(), static_cast<int>(k - 1) + offset_.z());
+      return static_cast<std::uint16_t>(reader.getValue(c));
+    };
+  }
+
+ public:
+  SparseLabelOracle(openvdb::Int32Grid::Ptr classes, const ImageGeometry& geometry, const Coord& offset, std::vector<Label> label_of_class)
+      : classes_(std::move(classes)), grid_(geometry), offset_(offset), label_of_class_(std::move(label_of_class)) {
+    box_ = grid_box(classes_->evalActiveVoxelBoundingBox(), offset_, geometry.spacing_mm);
+  }
+
+  Label subdomain_at(Vec3 p) const override {
+    Reader<openvdb::Int32Grid> reader(classes_->tree());
+    return label_of_class_[detail::label_class_at(grid_, nodes(reader), p)];
+  }
+  void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override {
+    Reader<openvdb::Int32Grid> reader(classes_->tree());
+    detail::label_crossings(grid_, nodes(reader), label_of_class_, a, b, out);
+  }
+  Box3 bounding_box() const override { return box_; }
+  std::vector<SurfaceSeed> seeds() const override {
+    Reader<openvdb::Int32Grid> reader(classes_->tree());
+    const auto class_at = [&](const Coord& c) { return reader.getValue(c); };
+    return sparse_seeds(*this, *classes_, class_at, offset_, grid_.spacing());
+  }
+  std::vector<Label> labels() const override { return {label_of_class_.begin() + 1, label_of_class_.end()}; }
+  Vec3 grid_to_world(Vec3 p) const override { return grid_.to_world(p); }
+
+ private:
+  openvdb::Int32Grid::Ptr classes_;
+  detail::PaddedGrid grid_;
+  Coord offset_;
+  std::vector<Label> label_of_class_;
+  Box3 box_;
+};
+
+// Label values found while building -> classes in increasing label order, restricted to `wanted` (all if
+// empty). Throws like the dense LabelOracle.
+std::vector<Label> choose_labels(const std::map<Label, std::int64_t>& present, const LabelOracleOptions& options, const std::string& source) {
+  std::vector<Label> chosen = options.labels;
+  if (chosen.empty())
+    for (const auto& [label, count] : present)
+      if (label != 0) chosen.push_back(label);
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  if (chosen.empty()) throw Error(ErrorCode::BadData, source + ": label map is empty (every voxel is 0), nothing to mesh");
+  for (Label l : chosen)
+    if (l == 0 || !present.count(l))
+      throw Error(ErrorCode::InvalidArgument, source + ": label " + std::to_string(l) + (l == 0 ? " is the background" : " does not occur in the image"));
+  if (chosen.size() >= 65535) throw Error(ErrorCode::InvalidArgument, source + ": more than 65534 labels");
+  chosen.insert(chosen.begin(), 0);
+  return chosen;
+}
+
+// Rewrites label values as classes in place, tiles included; unselected labels become inactive background.
+void relabel(openvdb::Int32Grid& grid, const std::vector<Label>& label_of_class) {
+  std::map<Label, std::int32_t> class_of;
+  for (std::size_t c = 1; c < label_of_class.size(); ++c) class_of[label_of_class[c]] = static_cast<std::int32_t>(c);
+  for (auto it = grid.beginValueOn(); it; ++it) {
+    const auto found = class_of.find(*it);
+    if (found != class_of.end()) {
+      it.setValue(found->second);
+    } else {
+      it.setValue(0);
+      it.setValueOff();
+    }
+  }
+  openvdb::tools::prune(grid.tree());
+  openvdb::tools::pruneInactive(grid.tree());
+}
+
+std::unique_ptr<Oracle> label_oracle_from_grid(openvdb::Int32Grid::Ptr grid, const ImageGeometry& geometry, const Coord& offset,
+                                               const LabelOracleOptions& options, const std::string& source) {
+  std::map<Label, std::int64_t> present;
+  for (auto it = grid->cbeginValueOn(); it; ++it) present[*it] += static_cast<std::int64_t>(it.getVoxelCount());
+  const std::vector<Label> label_of_class = choose_labels(present, options, source);
+  relabel(*grid, label_of_class);
+  return std::make_unique<SparseLabelOracle>(std::move(grid), geometry, offset, label_of_class);
+}
+
+}  // namespace
+
+std::unique_ptr<Oracle> make_sparse_grey_oracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source) {
+  initialize_openvdb();
+  check_finite(volume, source);
+  const VolumeSummary summary = summarize(volume, VoxelMeaning::Grey);
+  const double outside = resolve_outside_value(summary.min, summary.max, options, source);
+  // Only voxels that differ from the outside value are stored: a CT padded with air stays sparse, and the
+  // values kept are exactly the dense oracle's (float32), so both oracles agree.
+  auto grid = openvdb::FloatGrid::create(static_cast<float>(outside));
+  auto accessor = grid->getAccessor();
+  const auto& size = volume.geometry().size;
+  volume.visit([&](const auto& v) {
+    std::size_t n = 0;
+    for (std::int64_t k = 0; k < size[2]; ++k)
+      for (std::int64_t j = 0; j < size[1]; ++j)
+        for (std::int64_t i = 0; i < size[0]; ++i, ++n) {
+          const float value = static_cast<float>(v[n]);
+          if (value != static_cast<float>(outside)) accessor.setValue(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k)), value);
+        }
+  });
+  openvdb::tools::prune(grid->tree());
+  grid->setTransform(transform_of(volume.geometry()));
+  return std::make_unique<SparseGreyOracle>(grid, volume.geometry(), Coord(0, 0, 0), options);
+}
+
+std::unique_ptr<Oracle> build_sparse_label_oracle(const ImageGeometry& geometry, const std::function<void(const SlabSink&)>& produce,
+                                                  const LabelOracleOptions& options, const std::string& source) {
+  initialize_openvdb();
+  geometry.validate(source);
+  auto grid = openvdb::Int32Grid::create(0);
+  auto accessor = grid->getAccessor();
+  std::int64_t next_k = 0;
+  const SlabSink sink = [&](std::int64_t k0, const Volume& slab) {
+    const auto& s = slab.geometry().size;
+    if (k0 != next_k || s[0] != geometry.size[0] || s[1] != geometry.size[1] || k0 + s[2] > geometry.size[2])
+      throw Error(ErrorCode::Internal, source + ": slab at k = " + std::to_string(k0) + " does not continue the image");
+    if (!is_integer(slab.type())) throw Error(ErrorCode::InvalidArgument, source + ": a " + std::string(to_string(slab.type())) + " image is not a label map");
+    slab.visit([&](const auto& v) {
+      std::size_t n = 0;
+      for (std::int64_t k = 0; k < s[2]; ++k)
+        for (std::int64_t j = 0; j < s[1]; ++j)
+          for (std::int64_t i = 0; i < s[0]; ++i, ++n)
+            if (v[n] != 0)
+              accessor.setValue(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k0 + k)), static_cast<std::int32_t>(v[n]));
+    });
+    // Prune as we go so uniform interiors collapse to tiles before the next slab arrives.
+    openvdb::tools::prune(grid->tree());
+    next_k = k0 + s[2];
+  };
+  produce(sink);
+  if (next_k != geometry.size[2]) throw Error(ErrorCode::Internal, source + ": slabs ended at k = " + std::to_string(next_k));
+  grid->setTransform(transform_of(geometry));
+  return label_oracle_from_grid(grid, geometry, Coord(0, 0, 0), options, source);
+}
+
+std::unique_ptr<Oracle> make_sparse_label_oracle(const Volume& volume, const LabelOracleOptions& options, const std::string& source) {
+  check_label_map(volume, source);
+  return build_sparse_label_oracle(volume.geometry(), [&](const SlabSink& sink) { sink(0, volume); }, options, source);
+}
+
+std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const std::string& grid_name, const GreyOracleOptions& grey,
+                                        const LabelOracleOptions& labels) {
+  initialize_openvdb();
+  const std::string source = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
+  openvdb::GridBase::Ptr base;
+  try {
+    openvdb::io::File file(source);
+    file.open();
+    if (grid_name.empty()) {
+      const auto names = file.beginName();
+      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
+      base = file.readGrid(names.gridName());
+    } else {
+      if (!file.hasGrid(grid_name)) throw Error(ErrorCode::BadData, source + ": has no grid named \"" + grid_name + "\"");
+      base = file.readGrid(grid_name);
+    }
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read OpenVDB file: " + one_line(e.what()));
+  }
+  const CoordBBox active = base->evalActiveVoxelBoundingBox();
+  if (active.empty()) throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" has no active voxel");
+  const Coord offset = active.min();
+  const Coord size = active.dim();
+  const ImageGeometry geometry = geometry_of(base->transform(), offset, size, source);
+  if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
+    float min = floats->background(), max = floats->background();
+    for (auto it = floats->cbeginValueOn(); it; ++it) {
+      min = std::min(min, *it);
+      max = std::max(max, *it);
+    }
+    // The background is what lies beyond the stored voxels: it must be outside the object.
+    GreyOracleOptions with_background = grey;
+    with_background.outside_value = floats->background();
+    resolve_outside_value(min, max, with_background, source);
+    return std::make_unique<SparseGreyOracle>(floats, geometry, offset, with_background);
+  }
+  if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
+    if (ints->background() != 0) throw Error(ErrorCode::BadData, source + ": label grid background is " + std::to_string(ints->background()) + ", must be 0");
+    return label_oracle_from_grid(ints, geometry, offset, labels, source);
+  }
+  throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" is of type " + base->type() + "; volmesh reads float and int32 grids");
+}
+
+void write_vdb(const Volume& volume, const std::filesystem::path& path, const std::string& grid_name) {
+  initialize_openvdb();
+  const std::string target = path.string();
+  const ImageGeometry& g = volume.geometry();
+  openvdb::GridBase::Ptr base;
+  const auto fill = [&](auto grid) {
+    using Value = typename decltype(grid)::element_type::ValueType;
+    auto accessor = grid->getAccessor();
+    const Value background = grid->background();
+    volume.visit([&](const auto& v) {
+      std::size_t n = 0;
+      for (std::int64_t k = 0; k < g.size[2]; ++k)
+        for (std::int64_t j = 0; j < g.size[1]; ++j)
+          for (std::int64_t i = 0; i < g.size[0]; ++i, ++n)
+            if (static_cast<Value>(v[n]) != background)
+              accessor.setValue(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k)), static_cast<Value>(v[n]));
+    });
+    openvdb::tools::prune(grid->tree());
+    grid->setTransform(transform_of(g));
+    grid->setName(grid_name);
+    base = grid;
+  };
+  if (is_integer(volume.type()))
+    fill(openvdb::Int32Grid::create(0));
+  else
+    fill(openvdb::FloatGrid::create(static_cast<float>(summarize(volume, VoxelMeaning::Grey).min)));
+  AtomicOutput out(path);
+  try {
+    openvdb::io::File file(out.temporary().string());
+    file.write({base});
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write OpenVDB file: " + one_line(e.what()));
+  }
+  out.commit();
+}
+
+}  // namespace volmesh

@@ -1,0 +1,205 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <set>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/image/filters.hpp"
+#include "volmesh/image/io.hpp"
+#include "volmesh/oracle/analytic.hpp"
+#include "volmesh/oracle_vdb/vdb_oracle.hpp"
+
+namespace volmesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kTestData = VOLMESH_TESTDATA_DIR;
+
+// Dense and sparse oracles must agree exactly on labels and, to 1e-9, on crossings (issue 3).
+void expect_agreement(const Oracle& dense, const Oracle& sparse, Vec3 sparse_shift, int samples, unsigned seed) {
+  const Box3 box = dense.bounding_box();
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> ux(box.lo.x, box.hi.x), uy(box.lo.y, box.hi.y), uz(box.lo.z, box.hi.z), len(0.2, 1.0);
+  std::normal_distribution<double> dir(0, 1);
+  const double scale = norm(box.hi - box.lo);
+  int crossings = 0;
+  std::vector<Crossing> a, b;
+  for (int n = 0; n < samples; ++n) {
+    const Vec3 p{ux(rng), uy(rng), uz(rng)};
+    ASSERT_EQ(dense.subdomain_at(p), sparse.subdomain_at(p - sparse_shift)) << to_string(p);
+    Vec3 d{dir(rng), dir(rng), dir(rng)};
+    d = (0.1 * scale * len(rng) / norm(d)) * d;
+    a.clear();
+    b.clear();
+    dense.crossings(p, p + d, a);
+    sparse.crossings(p - sparse_shift, p + d - sparse_shift, b);
+    ASSERT_EQ(a.size(), b.size()) << to_string(p) << " + " << to_string(d);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_NEAR(a[i].t, b[i].t, 1e-9);
+      EXPECT_EQ(a[i].before, b[i].before);
+      EXPECT_EQ(a[i].after, b[i].after);
+    }
+    crossings += static_cast<int>(a.size());
+    const Vec3 wa = dense.grid_to_world(p), wb = sparse.grid_to_world(p - sparse_shift);
+    for (int c = 0; c < 3; ++c) ASSERT_NEAR(wa[c], wb[c], 1e-9);
+  }
+  EXPECT_GT(crossings, samples / 10) << "too few crossings for the comparison to mean much";
+}
+
+TEST(SparseOracle, SkullAgreesWithDense) {
+  const Volume skull = read_volume(kTestData + "/skull_2.9.inr");
+  GreyOracleOptions options;
+  options.iso = 2.9;
+  const GreyLevelOracle dense(skull, options, "skull");
+  const auto sparse = make_sparse_grey_oracle(skull, options, "skull");
+  expect_agreement(dense, *sparse, {}, 4000, 1);
+  EXPECT_EQ(sparse->labels(), dense.labels());
+}
+
+TEST(SparseOracle, LiverAgreesWithDense) {
+  const Volume liver = read_volume(kTestData + "/liver.inr.gz");
+  const LabelOracle dense(liver, {}, "liver");
+  const auto sparse = make_sparse_label_oracle(liver, {}, "liver");
+  EXPECT_EQ(sparse->labels(), (std::vector<Label>{84, 85, 127, 255}));
+  expect_agreement(dense, *sparse, {}, 4000, 2);
+  const LabelOracleOptions two{{85, 127}};
+  const LabelOracle dense_two(liver, two, "liver");
+  const auto sparse_two = make_sparse_label_oracle(liver, two, "liver");
+  EXPECT_EQ(sparse_two->labels(), (std::vector<Label>{85, 127}));
+  expect_agreement(dense_two, *sparse_two, {}, 2000, 3);
+}
+
+ImageGeometry rotated_grid() {
+  ImageGeometry g;
+  g.size = {40, 36, 30};
+  g.spacing_mm = {0.5, 0.6, 0.8};
+  g.direction = rotation({1, -1, 2}, 0.5);
+  g.origin_mm = {-12, 7, 30};
+  return g;
+}
+
+TEST(SparseOracle, RotatedNestedLabelsAgreeWithDense) {
+  const ImageGeometry g = rotated_grid();
+  const Vec3 c = g.index_to_world({20, 18, 15});
+  const Volume labels = sample_labels(make_nested_spheres(c, 3, 5.5, 8), g);
+  const LabelOracle dense(labels, {}, "nested");
+  const auto sparse = make_sparse_label_oracle(labels, {}, "nested");
+  expect_agreement(dense, *sparse, {}, 3000, 4);
+}
+
+TEST(SparseOracle, VdbFileRoundTripAgreesInWorldCoordinates) {
+  const fs::path folder = fs::temp_directory_path() / "volmesh_vdb_roundtrip";
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  const ImageGeometry g = rotated_grid();
+  const Vec3 c = g.index_to_world({20, 18, 15});
+  const Volume labels = sample_labels(make_nested_spheres(c, 3, 5.5, 8), g);
+  write_vdb(labels, folder / "labels.vdb", "labels");
+  const auto read = read_vdb_oracle(folder / "labels.vdb", "labels", {}, {});
+  const LabelOracle dense(labels, {}, "nested");
+  // The file's grid frame starts at its first active voxel.
+  const IndexBox active = object_box(labels, 0, true);
+  const Vec3 shift{static_cast<double>(active.lo[0]) * g.spacing_mm.x, static_cast<double>(active.lo[1]) * g.spacing_mm.y,
+                   static_cast<double>(active.lo[2]) * g.spacing_mm.z};
+  expect_agreement(dense, *read, shift, 2000, 5);
+
+  const Volume grey = sample_field([&](Vec3 p) { return 10 - norm(p - c); }, g);
+  write_vdb(grey, folder / "grey.vdb", "density");
+  GreyOracleOptions options;
+  options.iso = 4;
+  const auto read_grey = read_vdb_oracle(folder / "grey.vdb", "", options, {});
+  const GreyLevelOracle dense_grey(grey, options, "grey");
+  expect_agreement(dense_grey, *read_grey, {}, 2000, 6);  // a dense grey grid keeps voxel (0,0,0) active
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 2) << "temporary left behind";
+}
+
+TEST(SparseOracle, SeedsOnFiftyBallsAndOnBothSidesOfAShell) {
+  ImageGeometry g;
+  g.size = {48, 48, 48};
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> pos(3, 45), rad(1, 3);
+  std::vector<std::pair<Vec3, double>> balls;
+  while (balls.size() < 50) {
+    const Vec3 center{pos(rng), pos(rng), pos(rng)};
+    const double r = rad(rng);
+    bool apart = true;
+    for (const auto& [c2, r2] : balls) apart &= norm(center - c2) > r + r2 + 2;
+    if (apart) balls.push_back({center, r});
+  }
+  const AnalyticOracle none = make_sphere({-100, -100, -100}, 1);
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < 48; ++k)
+    for (std::int64_t j = 0; j < 48; ++j)
+      for (std::int64_t i = 0; i < 48; ++i, ++n)
+        for (const auto& [center, r] : balls)
+          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - center) <= r) v[n] = 1;
+  const auto sparse = make_sparse_label_oracle(Volume(g, std::move(v)), {}, "balls");
+  const auto seeds = sparse->seeds();
+  for (const auto& [center, r] : balls) {
+    bool found = false;
+    for (const SurfaceSeed& s : seeds) found |= std::abs(norm(s.point - center) - r) < 1.0;
+    EXPECT_TRUE(found) << "no seed on the ball at " << to_string(center);
+  }
+
+  // A hollow ball: one component of label 1 with two boundary surfaces, both seeded.
+  const Volume shell = sample_labels(
+      AnalyticOracle({{[](Vec3 p) { return norm(p - Vec3{24, 24, 24}) - 12; }, 2}, {[](Vec3 p) { return norm(p - Vec3{24, 24, 24}) - 6; }, 2}},
+                     [](const std::vector<bool>& in) { return in[0] && !in[1] ? 1 : 0; }, {{10, 10, 10}, {38, 38, 38}}, {1}),
+      g);
+  const auto hollow = make_sparse_label_oracle(shell, {}, "shell");
+  bool inner = false, outer = false;
+  for (const SurfaceSeed& s : hollow->seeds()) {
+    const double r = norm(s.point - Vec3{24, 24, 24});
+    inner |= std::abs(r - 6) < 1;
+    outer |= std::abs(r - 12) < 1;
+  }
+  EXPECT_TRUE(inner);
+  EXPECT_TRUE(outer);
+}
+
+TEST(SparseOracle, SlabsBuildTheSameOracle) {
+  const ImageGeometry g = rotated_grid();
+  const Volume labels = sample_labels(make_nested_spheres(g.index_to_world({20, 18, 15}), 3, 5.5, 8), g);
+  const auto whole = make_sparse_label_oracle(labels, {}, "whole");
+  const auto slabs = build_sparse_label_oracle(
+      g,
+      [&](const SlabSink& sink) {
+        for (std::int64_t k0 = 0; k0 < g.size[2]; k0 += 7) {
+          const std::int64_t depth = std::min<std::int64_t>(7, g.size[2] - k0);
+          sink(k0, crop(labels, {{0, 0, k0}, {g.size[0], g.size[1], k0 + depth}}));
+        }
+      },
+      {}, "slabs");
+  expect_agreement(*whole, *slabs, {}, 2000, 7);
+}
+
+TEST(SparseOracle, BadInput) {
+  const auto expect = [](auto&& make, ErrorCode code, const std::string& fragment) {
+    try {
+      make();
+      ADD_FAILURE() << "no error: " << fragment;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), code) << e.what();
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  expect([] { read_vdb_oracle("/nonexistent/grid.vdb", "", {}, {}); }, ErrorCode::NoInput, "/nonexistent/grid.vdb: no such file");
+  const fs::path garbage = fs::temp_directory_path() / "volmesh_garbage.vdb";
+  std::ofstream(garbage) << "not a vdb file";
+  expect([&] { read_vdb_oracle(garbage, "", {}, {}); }, ErrorCode::BadData, garbage.string() + ": cannot read OpenVDB file");
+  ImageGeometry g;
+  g.size = {4, 4, 4};
+  expect([&] { make_sparse_label_oracle(Volume(g, ScalarType::UInt8), {}, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd: label map is empty");
+  GreyOracleOptions options;
+  options.iso = 50;
+  expect([&] { make_sparse_grey_oracle(sample_field([](Vec3 p) { return p.x; }, g), options, "ct.nrrd"); }, ErrorCode::InvalidArgument,
+         "ct.nrrd: isovalue 50");
+}
+
+}  // namespace
+}  // namespace volmesh
