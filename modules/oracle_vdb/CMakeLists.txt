@@ -11,3 +11,9 @@ volmesh_module(oracle_vdb
 if(VOLMESH_TESTS)
   volmesh_test(oracle_vdb_tests SOURCES tests/oracle_vdb_tests.cpp DEPS volmesh::oracle_vdb)
 endif()
+
+if(VOLMESH_BENCH)
+  add_executable(vdb_memory_bench bench/vdb_memory_bench.cpp)
+  target_link_libraries(vdb_memory_bench PRIVATE volmesh::oracle_vdb)
+  target_compile_options(vdb_memory_bench PRIVATE -Wall -Wextra)
+endif()
