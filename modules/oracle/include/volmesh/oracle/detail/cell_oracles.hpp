@@ -79,19 +79,32 @@ void grey_crossings(const PaddedGrid& grid, const Nodes& node, double g_outside,
   });
 }
 
-// Label maps. node(i, j, k) is the class at the node (0 = background); the label at a point is the arg-max
-// of the trilinearly interpolated class indicators, ties to the smaller class.
+// Label maps. node(i, j, k) is the class at the node (0 = background), the arg-max of the class indicators
+// there; the label at a point is the arg-max of the trilinearly interpolated indicators of the classes at
+// its cell's corners, ties to the smaller class. `indicators(c, i, j, k, corners, out)` gives class c's
+// indicator at the 8 corners of cell (i, j, k) (corner order of trilinear_cubic).
 
-inline std::uint16_t corner_argmax(const std::uint16_t corners[8], double x, double y, double z) {
+// The unsmoothed indicators: 1 where the corner's class is c, else 0.
+struct CornerIndicators {
+  void operator()(std::uint16_t c, std::int64_t, std::int64_t, std::int64_t, const std::uint16_t corners[8], double out[8]) const {
+    for (int d = 0; d < 8; ++d) out[d] = corners[d] == c;
+  }
+};
+
+template <class Indicators>
+std::uint16_t cell_argmax(const std::uint16_t corners[8], const Indicators& indicators, std::int64_t i, std::int64_t j,
+                          std::int64_t k, double x, double y, double z) {
   // Most cells are uniform: no weights needed.
   if (std::all_of(corners + 1, corners + 8, [&](std::uint16_t c) { return c == corners[0]; })) return corners[0];
-  double w[8];
+  double w[8], values[8];
   trilinear_weights(x, y, z, w);
   std::uint16_t best = corners[0];
   double best_weight = -1;
   for (int c = 0; c < 8; ++c) {
+    if (std::find(corners, corners + c, corners[c]) != corners + c) continue;
+    indicators(corners[c], i, j, k, corners, values);
     double weight = 0;
-    for (int d = 0; d < 8; ++d) weight += corners[d] == corners[c] ? w[d] : 0;
+    for (int d = 0; d < 8; ++d) weight += w[d] * values[d];
     if (weight > best_weight || (weight == best_weight && corners[c] < best)) {
       best = corners[c];
       best_weight = weight;
@@ -100,22 +113,22 @@ inline std::uint16_t corner_argmax(const std::uint16_t corners[8], double x, dou
   return best;
 }
 
-template <class Nodes>
-std::uint16_t label_class_at(const PaddedGrid& grid, const Nodes& node, Vec3 p) {
+template <class Nodes, class Indicators = CornerIndicators>
+std::uint16_t label_class_at(const PaddedGrid& grid, const Nodes& node, Vec3 p, const Indicators& indicators = {}) {
   double u[3];
   std::int64_t cell[3];
   if (!grid.locate(p, cell, u)) return 0;
   const std::int64_t i = cell[0], j = cell[1], k = cell[2];
   const std::uint16_t corners[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
                                     node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
-  return corner_argmax(corners, u[0], u[1], u[2]);
+  return cell_argmax(corners, indicators, i, j, k, u[0], u[1], u[2]);
 }
 
 // Appends the label changes along [a, b]: in each cell, from the current arg-max, the earliest upward
 // sign transition of the cubic I_other - I_current over the other corner classes.
-template <class Nodes>
+template <class Nodes, class Indicators = CornerIndicators>
 void label_crossings(const PaddedGrid& grid, const Nodes& node, const std::vector<Label>& label_of_class, Vec3 a, Vec3 b,
-                     std::vector<Crossing>& out) {
+                     std::vector<Crossing>& out, const Indicators& indicators = {}) {
   const std::size_t first = out.size();
   double ua[3], du[3];
   grid.to_index(a, b, ua, du);
@@ -130,9 +143,12 @@ void label_crossings(const PaddedGrid& grid, const Nodes& node, const std::vecto
                                       node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
     const double X0 = ua[0] + t_enter * du[0] - static_cast<double>(i), Y0 = ua[1] + t_enter * du[1] - static_cast<double>(j),
                  Z0 = ua[2] + t_enter * du[2] - static_cast<double>(k);
+    const auto argmax_at = [&](double s) {
+      return cell_argmax(corners, indicators, i, j, k, std::clamp(X0 + s * du[0], 0.0, 1.0), std::clamp(Y0 + s * du[1], 0.0, 1.0),
+                         std::clamp(Z0 + s * du[2], 0.0, 1.0));
+    };
     const bool uniform = std::all_of(corners + 1, corners + 8, [&](std::uint16_t c) { return c == corners[0]; });
-    const std::uint16_t here =
-        uniform ? corners[0] : corner_argmax(corners, std::clamp(X0, 0.0, 1.0), std::clamp(Y0, 0.0, 1.0), std::clamp(Z0, 0.0, 1.0));
+    const std::uint16_t here = uniform ? corners[0] : argmax_at(0);
     if (!started) {
       current = here;
       started = true;
@@ -142,18 +158,31 @@ void label_crossings(const PaddedGrid& grid, const Nodes& node, const std::vecto
     }
     if (uniform || !(t_exit > t_enter)) return;
 
-    // From the current arg-max, the next change is the earliest point where another corner label's
+    // The corner classes' indicators, once per cell.
+    std::uint16_t classes[8];
+    double values[8][8];
+    int n_classes = 0;
+    for (int c = 0; c < 8; ++c)
+      if (std::find(classes, classes + n_classes, corners[c]) == classes + n_classes) {
+        classes[n_classes] = corners[c];
+        indicators(corners[c], i, j, k, corners, values[n_classes]);
+        ++n_classes;
+      }
+    const auto values_of = [&](std::uint16_t c) { return values[std::find(classes, classes + n_classes, c) - classes]; };
+
+    // From the current arg-max, the next change is the earliest point where another corner class's
     // indicator overtakes the current one's: a sign transition of the cubic I_other - I_current.
     double s = 0;
     const double length = t_exit - t_enter;
     for (int guard = 0; guard < 16; ++guard) {
       double best_s = length;
       std::uint16_t best = current;
-      for (int c = 0; c < 8; ++c) {
-        const std::uint16_t other = corners[c];
-        if (other == current || std::find(corners, corners + c, other) != corners + c) continue;
+      const double* mine = values_of(current);
+      for (int c = 0; c < n_classes; ++c) {
+        const std::uint16_t other = classes[c];
+        if (other == current) continue;
         double g[8], poly[4], roots[3];
-        for (int d = 0; d < 8; ++d) g[d] = (corners[d] == other) - (corners[d] == current);
+        for (int d = 0; d < 8; ++d) g[d] = values[c][d] - mine[d];
         trilinear_cubic(g, X0, du[0], Y0, du[1], Z0, du[2], poly);
         // Only changes after s, the point reached so far in this cell.
         const int n = sign_transitions(poly, 3, s, length, roots);
@@ -167,10 +196,8 @@ void label_crossings(const PaddedGrid& grid, const Nodes& node, const std::vecto
         }
       }
       if (best == current) break;
-      // Several labels may overtake at once: the arg-max just after the point decides.
-      const double probe = std::min(best_s + 1e-9 * length, length);
-      const std::uint16_t next = corner_argmax(corners, std::clamp(X0 + probe * du[0], 0.0, 1.0), std::clamp(Y0 + probe * du[1], 0.0, 1.0),
-                                        std::clamp(Z0 + probe * du[2], 0.0, 1.0));
+      // Several classes may overtake at once: the arg-max just after the point decides.
+      const std::uint16_t next = argmax_at(std::min(best_s + 1e-9 * length, length));
       add(t_enter + best_s, current, next == current ? best : next);
       current = next == current ? best : next;
       s = best_s + 1e-12 * length;
