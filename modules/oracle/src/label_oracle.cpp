@@ -7,6 +7,7 @@
 #include "volmesh/oracle/detail/cell_oracles.hpp"
 #include "seeds.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/image/filters.hpp"
 #include "volmesh/image/summary.hpp"
 
 namespace volmesh {
@@ -39,17 +40,104 @@ LabelOracle::LabelOracle(const Volume& volume, const LabelOracleOptions& options
     classes_[n] = it->second;
     return true;
   });
+  if (options.smooth_sigma_mm < 0 || !std::isfinite(options.smooth_sigma_mm))
+    throw Error(ErrorCode::InvalidArgument, source + ": smoothing sigma " + std::to_string(options.smooth_sigma_mm) + " mm must be >= 0");
+  if (options.smooth_sigma_mm > 0) smooth(options.smooth_sigma_mm);
+}
+
+void LabelOracle::smooth(double sigma_mm) {
+  const auto& nodes = grid_.nodes();
+  const std::size_t classes = label_of_class_.size();
+  // Each label's node box, grown by 3 sigma (plus one node) where its smoothed indicator is not negligible.
+  std::vector<std::array<std::int64_t, 3>> lo(classes, nodes), hi(classes, {-1, -1, -1});
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < nodes[2]; ++k)
+    for (std::int64_t j = 0; j < nodes[1]; ++j)
+      for (std::int64_t i = 0; i < nodes[0]; ++i, ++n) {
+        const std::uint16_t c = classes_[n];
+        if (c == 0) continue;
+        const std::int64_t at[3] = {i, j, k};
+        for (int a = 0; a < 3; ++a) {
+          lo[c][a] = std::min(lo[c][a], at[a]);
+          hi[c][a] = std::max(hi[c][a], at[a]);
+        }
+      }
+  smoothed_.assign(classes, Crop{});
+  std::array<std::int64_t, 3> union_lo = nodes, union_hi{-1, -1, -1};
+  for (std::size_t c = 1; c < classes; ++c) {
+    Crop& crop = smoothed_[c];
+    ImageGeometry g;
+    for (int a = 0; a < 3; ++a) {
+      const auto margin = static_cast<std::int64_t>(std::ceil(3 * sigma_mm / grid_.spacing()[a])) + 1;
+      crop.lo[a] = std::max<std::int64_t>(0, lo[c][a] - margin);
+      crop.size[a] = std::min(nodes[a] - 1, hi[c][a] + margin) - crop.lo[a] + 1;
+      g.size[a] = crop.size[a];
+      g.spacing_mm[a] = grid_.spacing()[a];
+      union_lo[a] = std::min(union_lo[a], crop.lo[a]);
+      union_hi[a] = std::max(union_hi[a], crop.lo[a] + crop.size[a] - 1);
+    }
+    std::vector<float> indicator(static_cast<std::size_t>(g.voxel_count()));
+    std::size_t m = 0;
+    for (std::int64_t k = 0; k < g.size[2]; ++k)
+      for (std::int64_t j = 0; j < g.size[1]; ++j)
+        for (std::int64_t i = 0; i < g.size[0]; ++i, ++m)
+          indicator[m] = classes_[grid_.index(crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k)] == c;
+    const Volume smoothed = gaussian_smooth(Volume(g, std::move(indicator)), sigma_mm);
+    crop.values = std::get<std::vector<float>>(smoothed.storage());
+  }
+  // The background's indicator is what the labels leave: 1 - sum of theirs (indicators sum to 1 before
+  // smoothing, and smoothing is linear), 1 beyond every label's box.
+  Crop& background = smoothed_[0];
+  background.outside = 1;
+  background.lo = union_lo;
+  for (int a = 0; a < 3; ++a) background.size[a] = union_hi[a] - union_lo[a] + 1;
+  background.values.assign(static_cast<std::size_t>(background.size[0] * background.size[1] * background.size[2]), 1.0f);
+  const auto for_each_node_of = [&](const Crop& crop, auto&& f) {
+    for (std::int64_t k = 0; k < crop.size[2]; ++k)
+      for (std::int64_t j = 0; j < crop.size[1]; ++j)
+        for (std::int64_t i = 0; i < crop.size[0]; ++i) {
+          const std::int64_t bi = crop.lo[0] + i - union_lo[0], bj = crop.lo[1] + j - union_lo[1], bk = crop.lo[2] + k - union_lo[2];
+          f(static_cast<std::size_t>(i + crop.size[0] * (j + crop.size[1] * k)),
+            static_cast<std::size_t>(bi + background.size[0] * (bj + background.size[1] * bk)), crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k);
+        }
+  };
+  for (std::size_t c = 1; c < classes; ++c)
+    for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::int64_t, std::int64_t, std::int64_t) {
+      background.values[in_background] -= smoothed_[c].values[at];
+    });
+  // Node classes become the arg-max of the smoothed indicators (ties to the smaller class: strict > in
+  // increasing class order, background first).
+  std::vector<float> best = background.values;
+  std::fill(classes_.begin(), classes_.end(), 0);
+  for (std::size_t c = 1; c < classes; ++c)
+    for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::int64_t i, std::int64_t j, std::int64_t k) {
+      if (smoothed_[c].values[at] > best[in_background]) {
+        best[in_background] = smoothed_[c].values[at];
+        classes_[grid_.index(i, j, k)] = static_cast<std::uint16_t>(c);
+      }
+    });
+}
+
+std::size_t LabelOracle::stored_indicator_values() const {
+  std::size_t total = 0;
+  for (const Crop& crop : smoothed_) total += crop.values.size();
+  return total;
 }
 
 Vec3 LabelOracle::grid_to_world(Vec3 p) const { return grid_.to_world(p); }
 
 Label LabelOracle::subdomain_at(Vec3 p) const {
-  return label_of_class_[detail::label_class_at(grid_, [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); }, p)];
+  const auto nodes = [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); };
+  if (smoothed_.empty()) return label_of_class_[detail::label_class_at(grid_, nodes, p)];
+  return label_of_class_[detail::label_class_at(grid_, nodes, p, smoothed_indicators())];
 }
 
 void LabelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
-  detail::label_crossings(grid_, [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); },
-                          label_of_class_, a, b, out);
+  const auto nodes = [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); };
+  if (smoothed_.empty())
+    detail::label_crossings(grid_, nodes, label_of_class_, a, b, out);
+  else
+    detail::label_crossings(grid_, nodes, label_of_class_, a, b, out, smoothed_indicators());
 }
 
 std::vector<SurfaceSeed> LabelOracle::seeds() const {

@@ -1,11 +1,13 @@
 // The multi-label oracle over a segmentation: each label has an indicator function (1 on its voxels, 0
-// elsewhere), trilinearly interpolated; the label at a point is the arg-max of the indicators (ties go to
-// the smaller label, background first). Inside a voxel cell only the labels of its 8 corners compete, and
-// two indicators are equal where a cubic along the segment vanishes, so crossings are exact.
+// elsewhere; optionally Gaussian-smoothed), trilinearly interpolated; the label at a point is the arg-max
+// of the indicators (ties go to the smaller label, background first). Inside a voxel cell only the labels
+// that win at its 8 corners compete, and two indicators are equal where a cubic along the segment
+// vanishes, so crossings are exact for this interpolant.
 //
 // One layer of background surrounds the image, so every labelled region is closed.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -18,6 +20,10 @@ namespace volmesh {
 struct LabelOracleOptions {
   // The labels to mesh; empty = every non-zero label of the image. Other voxels count as background (0).
   std::vector<Label> labels;
+  // Gaussian smoothing of the indicators, standard deviation in mm; 0 = none (the voxels' own labels).
+  // Smoothing turns voxel staircases into smooth interfaces; a structure thinner than about sigma may
+  // vanish. Each label's smoothed indicator is stored only over its box grown by 3 sigma.
+  double smooth_sigma_mm = 0;
 };
 
 class LabelOracle final : public Oracle {
@@ -33,13 +39,37 @@ class LabelOracle final : public Oracle {
   std::vector<Label> labels() const override { return {label_of_class_.begin() + 1, label_of_class_.end()}; }
   Vec3 grid_to_world(Vec3 p) const override;
 
+  // Smoothed indicator values kept in memory (0 without smoothing): the memory cost of smoothing.
+  std::size_t stored_indicator_values() const;
+
  private:
   std::uint16_t node(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return classes_[grid_.index(i, j, k)];
   }
 
+  // A smoothed indicator over a box of padded nodes; `outside` beyond it.
+  struct Crop {
+    std::array<std::int64_t, 3> lo{}, size{};
+    std::vector<float> values;
+    float outside = 0;
+    double at(std::int64_t i, std::int64_t j, std::int64_t k) const {
+      i -= lo[0], j -= lo[1], k -= lo[2];
+      if (i < 0 || j < 0 || k < 0 || i >= size[0] || j >= size[1] || k >= size[2]) return outside;
+      return values[static_cast<std::size_t>(i + size[0] * (j + size[1] * k))];
+    }
+  };
+  void smooth(double sigma_mm);
+  // Class c's smoothed indicator at the 8 corners of cell (i, j, k), for the cell templates.
+  auto smoothed_indicators() const {
+    return [this](std::uint16_t c, std::int64_t i, std::int64_t j, std::int64_t k, const std::uint16_t*, double out[8]) {
+      const Crop& crop = smoothed_[c];
+      for (int d = 0; d < 8; ++d) out[d] = crop.at(i + (d & 1), j + ((d >> 1) & 1), k + (d >> 2));
+    };
+  }
+
   detail::PaddedGrid grid_;
   std::vector<std::uint16_t> classes_;  // padded; class 0 = background, c >= 1 = label_of_class_[c]
+  std::vector<Crop> smoothed_;          // per class (background first); empty without smoothing  // padded; class 0 = background, c >= 1 = label_of_class_[c]
   std::vector<Label> label_of_class_;   // increasing label values, [0] = 0
   Box3 box_;
 };
