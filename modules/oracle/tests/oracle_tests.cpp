@@ -60,6 +60,15 @@ TEST(Analytic, SphereDiameterCrossesTwiceAtTheRadius) {
   EXPECT_EQ(sphere.subdomain_at({1, 2, 8.01}), 0);
 }
 
+TEST(Analytic, TangentSegmentDoesNotCross) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 2);
+  std::vector<Crossing> c;
+  sphere.crossings({2, -3, 0}, {2, 3, 0}, c);  // touches the sphere at (2, 0, 0)
+  EXPECT_TRUE(c.empty());
+  sphere.crossings({1.999, -3, 0}, {1.999, 3, 0}, c);  // a shallow chord does cross, twice
+  EXPECT_EQ(c.size(), 2u);
+}
+
 TEST(Analytic, TorusAxisLineCrossesFourTimes) {
   const AnalyticOracle torus = make_torus({0, 0, 0}, 3, 1);
   std::vector<Crossing> c;
@@ -307,6 +316,69 @@ TEST(GreyOracle, SeedsOnFiftySmallBalls) {
   for (const SurfaceSeed& s : seeds) EXPECT_NEAR(o.value_at(s.point), 0, 1e-9);
 }
 
+TEST(GreyOracle, SampledTorusMatchesTruth) {
+  ImageGeometry g;
+  g.size = {44, 44, 18};
+  g.spacing_mm = {0.5, 0.5, 0.6};
+  g.direction = rotation({0.2, 0.1, 1}, 0.3);
+  g.origin_mm = {-11, -10, -5};
+  const Vec3 center = g.index_to_world({21.5, 21.5, 8.5});
+  // The torus axis is the world z axis through `center`; grey values = -distance to the tube.
+  const auto tube_distance = [&](Vec3 p) {
+    const Vec3 q = p - center;
+    return std::hypot(std::hypot(q.x, q.y) - 6, q.z) - 2;
+  };
+  const Volume image = sample_field([&](Vec3 p) { return -tube_distance(p); }, g);
+  GreyOracleOptions options;
+  options.iso = 0;
+  const GreyLevelOracle o(image, options, "torus");
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> ux(0, 21.5), uz(0, 10.2), len(0.5, 6);
+  std::normal_distribution<double> dir(0, 1);
+  int crossings = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const Vec3 a{ux(rng), ux(rng), uz(rng)};
+    if (std::abs(tube_distance(o.grid_to_world(a))) > 0.6) {
+      ASSERT_EQ(o.subdomain_at(a), tube_distance(o.grid_to_world(a)) < 0 ? 1 : 0) << to_string(a);
+    }
+    Vec3 d{dir(rng), dir(rng), dir(rng)};
+    d = (len(rng) / norm(d)) * d;
+    std::vector<Crossing> got;
+    o.crossings(a, a + d, got);
+    for (const Crossing& c : got) EXPECT_LT(std::abs(tube_distance(o.grid_to_world(c.point))), 0.05);
+    crossings += static_cast<int>(got.size());
+  }
+  EXPECT_GT(crossings, 300);
+}
+
+TEST(GreyOracle, SegmentLyingInAFlatIsosurfaceDoesNotCross) {
+  ImageGeometry g;
+  g.size = {8, 8, 8};
+  const Volume ramp = sample_field([](Vec3 p) { return p.x; }, g);  // trilinear reproduces it exactly
+  GreyOracleOptions options;
+  options.iso = 3;
+  const GreyLevelOracle o(ramp, options, "ramp");
+  std::vector<Crossing> c;
+  o.crossings({3, 1, 1}, {3, 6, 5}, c);  // inside the plane f = iso: f > iso nowhere on it
+  EXPECT_TRUE(c.empty());
+  o.crossings({1, 1, 1}, {5, 6, 5}, c);
+  ASSERT_EQ(c.size(), 1u);
+  EXPECT_NEAR(c[0].point.x, 3, 1e-12);
+}
+
+TEST(GreyOracle, OneVoxelInclusionGetsASeed) {
+  ImageGeometry g;
+  g.size = {9, 9, 9};
+  Volume v(g, ScalarType::Float32);
+  std::get<std::vector<float>>(v.storage())[static_cast<std::size_t>(v.linear_index(4, 5, 3))] = 10;
+  GreyOracleOptions options;
+  options.iso = 5;
+  const GreyLevelOracle o(v, options, "dot");
+  const auto seeds = o.seeds();
+  ASSERT_FALSE(seeds.empty());
+  EXPECT_LT(norm(seeds[0].point - Vec3{4, 5, 3}), 1.0);
+}
+
 TEST(GreyOracle, IsovalueOutsideRangeIsRefused) {
   ImageGeometry g;
   g.size = {3, 3, 3};
@@ -429,6 +501,19 @@ TEST(LabelOracle, SeedsOnFiftyLabelledBalls) {
     for (const SurfaceSeed& s : seeds) found |= s.inside == static_cast<Label>(b + 1);
     EXPECT_TRUE(found) << "no seed on ball " << b + 1;
   }
+}
+
+TEST(LabelOracle, OneVoxelInclusionGetsASeed) {
+  ImageGeometry g;
+  g.size = {9, 9, 9};
+  Volume v(g, ScalarType::UInt8);
+  auto& voxels = std::get<std::vector<std::uint8_t>>(v.storage());
+  std::fill(voxels.begin(), voxels.end(), 2);
+  voxels[static_cast<std::size_t>(v.linear_index(4, 5, 3))] = 7;  // one voxel of 7 inside a block of 2
+  const LabelOracle o(v, {}, "dot");
+  bool found = false;
+  for (const SurfaceSeed& s : o.seeds()) found |= s.inside == 7 && s.outside == 2 && norm(s.point - Vec3{4, 5, 3}) < 1.0;
+  EXPECT_TRUE(found);
 }
 
 TEST(LabelOracle, BadInput) {
