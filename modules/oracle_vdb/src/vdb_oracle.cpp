@@ -262,6 +262,9 @@ void relabel(openvdb::Int32Grid& grid, const std::vector<Label>& label_of_class)
 
 std::unique_ptr<Oracle> label_oracle_from_grid(openvdb::Int32Grid::Ptr grid, const ImageGeometry& geometry, const Coord& offset,
                                                const LabelOracleOptions& options, const std::string& source) {
+  if (options.smooth_sigma_mm != 0)
+    throw Error(ErrorCode::InvalidArgument, source + ": the sparse (OpenVDB) label oracle has no smoothing yet; use the dense oracle "
+                                                     "or smoothing 0");
   std::map<Label, std::int64_t> present;
   for (auto it = grid->cbeginValueOn(); it; ++it) present[*it] += static_cast<std::int64_t>(it.getVoxelCount());
   const std::vector<Label> label_of_class = choose_labels(present, options, source);

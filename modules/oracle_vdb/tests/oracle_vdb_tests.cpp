@@ -195,6 +195,11 @@ TEST(SparseOracle, BadInput) {
   ImageGeometry g;
   g.size = {4, 4, 4};
   expect([&] { make_sparse_label_oracle(Volume(g, ScalarType::UInt8), {}, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd: label map is empty");
+  Volume one(g, ScalarType::UInt8);
+  std::get<std::vector<std::uint8_t>>(one.storage())[5] = 3;
+  LabelOracleOptions smooth;
+  smooth.smooth_sigma_mm = 1;
+  expect([&] { make_sparse_label_oracle(one, smooth, "seg.nrrd"); }, ErrorCode::InvalidArgument, "seg.nrrd: the sparse (OpenVDB) label oracle has no smoothing");
   GreyOracleOptions options;
   options.iso = 50;
   expect([&] { make_sparse_grey_oracle(sample_field([](Vec3 p) { return p.x; }, g), options, "ct.nrrd"); }, ErrorCode::InvalidArgument,

@@ -21,7 +21,8 @@
 
 namespace volmesh {
 
-// Dense image -> sparse oracle. Same errors as the dense oracles' constructors.
+// Dense image -> sparse oracle. Same errors as the dense oracles' constructors; label smoothing
+// (LabelOracleOptions::smooth_sigma_mm) is not available here yet and is refused (InvalidArgument).
 std::unique_ptr<Oracle> make_sparse_grey_oracle(const Volume& volume, const GreyOracleOptions& options,
                                                 const std::string& source);
 std::unique_ptr<Oracle> make_sparse_label_oracle(const Volume& volume, const LabelOracleOptions& options,
