@@ -3,6 +3,7 @@
 // that starts with the path.
 #include <gdcmDirectory.h>
 #include <gdcmScanner.h>
+#include <gdcmTrace.h>
 #include <gdcmUIDGenerator.h>
 #include <itkGDCMImageIO.h>
 #include <itkGDCMSeriesFileNames.h>
@@ -558,6 +559,13 @@ void write_series_as(const Volume& volume, const std::vector<T>& voxels, const f
     const fs::path file = folder / ("slice" + std::to_string(100000 + k).substr(1) + ".dcm");
     writer->SetFileName(file.string());
     try {
+      // GDCM warns on stderr, for every slice, that the photometric interpretation it is about to write is
+      // not set yet; the file gets MONOCHROME2. Library code does not print, so that warning is silenced.
+      struct QuietGdcm {
+        bool was = gdcm::Trace::GetWarningFlag();
+        QuietGdcm() { gdcm::Trace::WarningOff(); }
+        ~QuietGdcm() { gdcm::Trace::SetWarning(was); }
+      } quiet;
       writer->Update();
     } catch (const itk::ExceptionObject& e) {
       throw Error(ErrorCode::CannotCreateOutput, file.string() + ": cannot write DICOM slice: " + itk_message(e));

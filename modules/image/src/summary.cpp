@@ -54,6 +54,12 @@ std::string number(double v) {
 
 }  // namespace
 
+std::map<std::int64_t, std::int64_t> label_voxel_counts(const Volume& volume) {
+  if (!is_integer(volume.type()))
+    throw Error(ErrorCode::InvalidArgument, "a " + std::string(to_string(volume.type())) + " image has no labels");
+  return value_counts(volume, std::numeric_limits<std::size_t>::max());
+}
+
 VolumeSummary summarize(const Volume& volume, VoxelMeaning meaning) {
   VolumeSummary s;
   s.geometry = volume.geometry();

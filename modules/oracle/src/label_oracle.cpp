@@ -12,24 +12,26 @@
 
 namespace volmesh {
 
+std::vector<Label> label_classes(const std::vector<Label>& present, const LabelOracleOptions& options, const std::string& source) {
+  std::vector<Label> chosen = options.labels.empty() ? present : options.labels;
+  std::sort(chosen.begin(), chosen.end());
+  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
+  if (chosen.empty()) throw Error(ErrorCode::BadData, source + ": label map is empty (every voxel is 0), nothing to mesh");
+  for (Label l : chosen)
+    if (l == 0 || std::find(present.begin(), present.end(), l) == present.end())
+      throw Error(ErrorCode::InvalidArgument, source + ": label " + std::to_string(l) + (l == 0 ? " is the background" : " does not occur in the image"));
+  if (chosen.size() >= 65535) throw Error(ErrorCode::InvalidArgument, source + ": more than 65534 labels");
+  chosen.insert(chosen.begin(), 0);
+  return chosen;
+}
+
 LabelOracle::LabelOracle(const Volume& volume, const LabelOracleOptions& options, const std::string& source)
     : grid_(volume.geometry()) {
   check_label_map(volume, source);
-  const VolumeSummary summary = summarize(volume, VoxelMeaning::Labels);
-  std::vector<Label> chosen = options.labels;
-  if (chosen.empty())
-    for (const LabelInfo& l : summary.labels)
-      if (l.value != 0) chosen.push_back(static_cast<Label>(l.value));
-  std::sort(chosen.begin(), chosen.end());
-  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
-  for (Label l : chosen) {
-    const bool present = std::any_of(summary.labels.begin(), summary.labels.end(), [l](const LabelInfo& i) { return i.value == l; });
-    if (l == 0 || !present)
-      throw Error(ErrorCode::InvalidArgument, source + ": label " + std::to_string(l) + (l == 0 ? " is the background" : " does not occur in the image"));
-  }
-  if (chosen.size() >= 65535) throw Error(ErrorCode::InvalidArgument, source + ": more than 65534 labels");
-  label_of_class_.push_back(0);
-  label_of_class_.insert(label_of_class_.end(), chosen.begin(), chosen.end());
+  std::vector<Label> present;
+  for (const auto& [value, voxels] : label_voxel_counts(volume))
+    if (value != 0) present.push_back(static_cast<Label>(value));
+  label_of_class_ = label_classes(present, options, source);
   std::map<std::int64_t, std::uint16_t> class_of;
   for (std::size_t c = 1; c < label_of_class_.size(); ++c) class_of[label_of_class_[c]] = static_cast<std::uint16_t>(c);
 

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <set>
 #include <tuple>
 
 #include "volmesh/core/atomic_file.hpp"
@@ -225,24 +226,6 @@ class SparseLabelOracle final : public Oracle {
   Box3 box_;
 };
 
-// Label values found while building -> classes in increasing label order, restricted to `wanted` (all if
-// empty). Throws like the dense LabelOracle.
-std::vector<Label> choose_labels(const std::map<Label, std::int64_t>& present, const LabelOracleOptions& options, const std::string& source) {
-  std::vector<Label> chosen = options.labels;
-  if (chosen.empty())
-    for (const auto& [label, count] : present)
-      if (label != 0) chosen.push_back(label);
-  std::sort(chosen.begin(), chosen.end());
-  chosen.erase(std::unique(chosen.begin(), chosen.end()), chosen.end());
-  if (chosen.empty()) throw Error(ErrorCode::BadData, source + ": label map is empty (every voxel is 0), nothing to mesh");
-  for (Label l : chosen)
-    if (l == 0 || !present.count(l))
-      throw Error(ErrorCode::InvalidArgument, source + ": label " + std::to_string(l) + (l == 0 ? " is the background" : " does not occur in the image"));
-  if (chosen.size() >= 65535) throw Error(ErrorCode::InvalidArgument, source + ": more than 65534 labels");
-  chosen.insert(chosen.begin(), 0);
-  return chosen;
-}
-
 // Rewrites label values as classes in place, tiles included; unselected labels become inactive background.
 void relabel(openvdb::Int32Grid& grid, const std::vector<Label>& label_of_class) {
   std::map<Label, std::int32_t> class_of;
@@ -265,9 +248,10 @@ std::unique_ptr<Oracle> label_oracle_from_grid(openvdb::Int32Grid::Ptr grid, con
   if (options.smooth_sigma_mm != 0)
     throw Error(ErrorCode::InvalidArgument, source + ": the sparse (OpenVDB) label oracle has no smoothing yet; use the dense oracle "
                                                      "or smoothing 0");
-  std::map<Label, std::int64_t> present;
-  for (auto it = grid->cbeginValueOn(); it; ++it) present[*it] += static_cast<std::int64_t>(it.getVoxelCount());
-  const std::vector<Label> label_of_class = choose_labels(present, options, source);
+  std::set<Label> values;
+  for (auto it = grid->cbeginValueOn(); it; ++it)
+    if (*it != 0) values.insert(*it);
+  const std::vector<Label> label_of_class = label_classes({values.begin(), values.end()}, options, source);
   relabel(*grid, label_of_class);
   return std::make_unique<SparseLabelOracle>(std::move(grid), geometry, offset, label_of_class);
 }

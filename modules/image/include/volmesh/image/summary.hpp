@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct VolumeSummary {
   bool is_label_map = false;
   std::vector<LabelInfo> labels;  // label maps only, by increasing value, including 0 if present
 };
+
+// Voxel count per value of an integer image (no connected components: cheap).
+std::map<std::int64_t, std::int64_t> label_voxel_counts(const Volume& volume);
 
 // Throws InvalidArgument when `meaning` is Labels for a floating-point image.
 VolumeSummary summarize(const Volume& volume, VoxelMeaning meaning);

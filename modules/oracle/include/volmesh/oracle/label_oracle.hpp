@@ -26,6 +26,12 @@ struct LabelOracleOptions {
   double smooth_sigma_mm = 0;
 };
 
+// The labels to mesh, in class order: [0] = background, then the chosen labels increasing. `present` are
+// the non-zero label values the image holds. Throws BadData naming `source` if nothing is left to mesh,
+// InvalidArgument for a requested label that is 0 or absent, or for more than 65534 labels. Shared by the
+// dense and sparse label oracles so both number classes (and so break ties) the same way.
+std::vector<Label> label_classes(const std::vector<Label>& present, const LabelOracleOptions& options, const std::string& source);
+
 class LabelOracle final : public Oracle {
  public:
   // Throws BadData naming `source` for an empty label map, InvalidArgument for a floating-point image or a
