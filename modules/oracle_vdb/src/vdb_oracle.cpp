@@ -258,25 +258,55 @@ std::unique_ptr<Oracle> label_oracle_from_grid(openvdb::Int32Grid::Ptr grid, con
 
 }  // namespace
 
-std::unique_ptr<Oracle> make_sparse_grey_oracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source) {
+std::unique_ptr<Oracle> make_sparse_grey_oracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source,
+                                                int narrow_band_vox) {
   initialize_openvdb();
   check_finite(volume, source);
+  if (narrow_band_vox < 0) throw Error(ErrorCode::InvalidArgument, source + ": narrow band of " + std::to_string(narrow_band_vox) + " voxels");
   const VolumeSummary summary = summarize(volume, VoxelMeaning::Grey);
   const double outside = resolve_outside_value(summary.min, summary.max, options, source);
-  // Only voxels that differ from the outside value are stored: a CT padded with air stays sparse, and the
-  // values kept are exactly the dense oracle's (float32), so both oracles agree.
-  auto grid = openvdb::FloatGrid::create(static_cast<float>(outside));
-  auto accessor = grid->getAccessor();
+  const double sign = options.inside_above ? 1.0 : -1.0;
   const auto& size = volume.geometry().size;
-  volume.visit([&](const auto& v) {
-    std::size_t n = 0;
+  std::vector<float> values(static_cast<std::size_t>(volume.voxel_count()));
+  volume.visit([&](const auto& v) { std::transform(v.begin(), v.end(), values.begin(), [](auto x) { return static_cast<float>(x); }); });
+  const auto index = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return static_cast<std::size_t>(i + size[0] * (j + size[1] * k)); };
+  const auto inside = [&](std::size_t n) { return sign * (static_cast<double>(values[n]) - options.iso) > 0; };
+
+  // Voxels kept exactly: within the band of a voxel with a face neighbour on the other side of iso (the
+  // corners of every cell the isovalue crosses are within one voxel of such a voxel), and the image's
+  // border voxels, whose cells with the padding layer may be crossed too.
+  std::vector<std::uint8_t> keep(values.size(), narrow_band_vox == 0);
+  if (narrow_band_vox > 0) {
+    const std::int64_t r = narrow_band_vox;
     for (std::int64_t k = 0; k < size[2]; ++k)
       for (std::int64_t j = 0; j < size[1]; ++j)
-        for (std::int64_t i = 0; i < size[0]; ++i, ++n) {
-          const float value = static_cast<float>(v[n]);
-          if (value != static_cast<float>(outside)) accessor.setValue(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k)), value);
+        for (std::int64_t i = 0; i < size[0]; ++i) {
+          const std::size_t n = index(i, j, k);
+          const bool border = i == 0 || j == 0 || k == 0 || i == size[0] - 1 || j == size[1] - 1 || k == size[2] - 1;
+          bool surface = border && inside(n);
+          for (int axis = 0; axis < 3 && !surface; ++axis) {
+            const std::int64_t at[3] = {i, j, k};
+            if (at[axis] + 1 >= size[axis]) continue;
+            std::int64_t next[3] = {i, j, k};
+            ++next[axis];
+            surface = inside(n) != inside(index(next[0], next[1], next[2]));
+          }
+          if (!surface) continue;
+          for (std::int64_t dk = std::max<std::int64_t>(0, k - r); dk <= std::min(size[2] - 1, k + r); ++dk)
+            for (std::int64_t dj = std::max<std::int64_t>(0, j - r); dj <= std::min(size[1] - 1, j + r); ++dj)
+              for (std::int64_t di = std::max<std::int64_t>(0, i - r); di <= std::min(size[0] - 1, i + r); ++di) keep[index(di, dj, dk)] = 1;
         }
-  });
+  }
+  const float interior = static_cast<float>(options.inside_above ? summary.max : summary.min);
+  auto grid = openvdb::FloatGrid::create(static_cast<float>(outside));
+  auto accessor = grid->getAccessor();
+  for (std::int64_t k = 0; k < size[2]; ++k)
+    for (std::int64_t j = 0; j < size[1]; ++j)
+      for (std::int64_t i = 0; i < size[0]; ++i) {
+        const std::size_t n = index(i, j, k);
+        const float value = keep[n] ? values[n] : (inside(n) ? interior : static_cast<float>(outside));
+        if (value != static_cast<float>(outside)) accessor.setValue(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k)), value);
+      }
   openvdb::tools::prune(grid->tree());
   grid->setTransform(transform_of(volume.geometry()));
   return std::make_unique<SparseGreyOracle>(grid, volume.geometry(), Coord(0, 0, 0), options);

@@ -55,9 +55,12 @@ TEST(SparseOracle, SkullAgreesWithDense) {
   GreyOracleOptions options;
   options.iso = 2.9;
   const GreyLevelOracle dense(skull, options, "skull");
-  const auto sparse = make_sparse_grey_oracle(skull, options, "skull");
-  expect_agreement(dense, *sparse, {}, 4000, 1);
-  EXPECT_EQ(sparse->labels(), dense.labels());
+  for (int band : {0, 1, 2}) {
+    SCOPED_TRACE("narrow band " + std::to_string(band));
+    const auto sparse = make_sparse_grey_oracle(skull, options, "skull", band);
+    expect_agreement(dense, *sparse, {}, 4000, 1);
+    EXPECT_EQ(sparse->labels(), dense.labels());
+  }
 }
 
 TEST(SparseOracle, LiverAgreesWithDense) {

@@ -23,8 +23,14 @@ namespace volmesh {
 
 // Dense image -> sparse oracle. Same errors as the dense oracles' constructors; label smoothing
 // (LabelOracleOptions::smooth_sigma_mm) is not available here yet and is refused (InvalidArgument).
+//
+// Grey levels keep exact values only in a narrow band of `narrow_band_vox` voxels around the cells that the
+// isovalue crosses; farther inside, voxels take one constant value on the object's side (so interiors
+// collapse into tiles), farther outside they are background. Labels and crossings are unchanged by this
+// (every cell with a crossing has all its corners in the band), only f's value away from the surface.
+// 0 keeps every voxel that differs from the outside value.
 std::unique_ptr<Oracle> make_sparse_grey_oracle(const Volume& volume, const GreyOracleOptions& options,
-                                                const std::string& source);
+                                                const std::string& source, int narrow_band_vox = 2);
 std::unique_ptr<Oracle> make_sparse_label_oracle(const Volume& volume, const LabelOracleOptions& options,
                                                  const std::string& source);
 
