@@ -1,0 +1,6 @@
+volmesh_module(mesh
+  SOURCES src/tet_mesh.cpp src/check.cpp src/quality.cpp src/primitives.cpp
+  DEPS volmesh::core)
+if(VOLMESH_TESTS)
+  volmesh_test(mesh_tests SOURCES tests/mesh_tests.cpp DEPS volmesh::mesh)
+endif()

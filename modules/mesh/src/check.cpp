@@ -1,0 +1,155 @@
+#include "volmesh/mesh/check.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <set>
+#include <tuple>
+
+#include "mesh_detail.hpp"
+
+namespace volmesh {
+
+bool MeshCheck::ok() const {
+  return inverted_tets == 0 && bad_vertex_ids == 0 && overshared_faces == 0 && nonmanifold_edges == 0 && unused_vertices == 0 &&
+         missing_faces == 0 && spurious_faces == 0 && misoriented_faces == 0;
+}
+
+namespace {
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent;
+  explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) { parent[find(a)] = find(b); }
+};
+
+double triangle_area(const TetMesh& m, const Face& f) {
+  return 0.5 * norm(cross(m.points[f.v[1]] - m.points[f.v[0]], m.points[f.v[2]] - m.points[f.v[0]]));
+}
+
+void note(std::vector<std::string>& findings, std::int64_t count, const std::string& what, std::int64_t first = -1) {
+  if (count == 0) return;
+  std::string line = std::to_string(count) + " " + what;
+  if (first >= 0) line += " (first: " + std::to_string(first) + ")";
+  findings.push_back(line);
+}
+
+}  // namespace
+
+MeshCheck check_mesh(const TetMesh& mesh) {
+  MeshCheck r;
+  const std::size_t n_points = mesh.points.size();
+  std::int64_t first_inverted = -1, first_bad = -1;
+  std::vector<bool> used(n_points, false);
+  std::vector<bool> tet_ok(mesh.tets.size(), true);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    const Tet& tet = mesh.tets[t];
+    if (std::any_of(tet.v.begin(), tet.v.end(), [&](VertexId v) { return v >= n_points; })) {
+      if (first_bad < 0) first_bad = static_cast<std::int64_t>(t);
+      ++r.bad_vertex_ids;
+      tet_ok[t] = false;
+      continue;
+    }
+    for (VertexId v : tet.v) used[v] = true;
+    const double volume = signed_volume(mesh, tet);
+    if (!(volume > 0)) {
+      if (first_inverted < 0) first_inverted = static_cast<std::int64_t>(t);
+      ++r.inverted_tets;
+    }
+    LabelTopology& l = r.labels[tet.label];
+    ++l.tets;
+    l.volume_mm3 += volume;
+  }
+  for (const Face& f : mesh.faces)
+    if (std::any_of(f.v.begin(), f.v.end(), [&](VertexId v) { return v >= n_points; })) ++r.bad_vertex_ids;
+  r.unused_vertices = std::count(used.begin(), used.end(), false);
+  note(r.findings, r.inverted_tets, "inverted or flat tets", first_inverted);
+  note(r.findings, r.bad_vertex_ids, "tets or faces with vertex ids beyond the point list", first_bad);
+  note(r.findings, r.unused_vertices, "vertices used by no tet");
+  if (r.bad_vertex_ids) return r;  // the rest would index out of bounds
+
+  // Conformity and the faces the labels imply.
+  const std::vector<detail::TetFace> all = detail::tet_faces(mesh);
+  UnionFind tets(mesh.tets.size());
+  for (std::size_t i = 0; i < all.size();) {
+    std::size_t j = i + 1;
+    while (j < all.size() && all[j].key == all[i].key) ++j;
+    if (j - i > 2) ++r.overshared_faces;
+    if (j - i == 2 && mesh.tets[all[i].tet].label == mesh.tets[all[i + 1].tet].label) tets.unite(all[i].tet, all[i + 1].tet);
+    i = j;
+  }
+  note(r.findings, r.overshared_faces, "triangles shared by more than two tets (non-conforming)");
+  std::map<MeshLabel, std::set<std::uint32_t>> roots;
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) roots[mesh.tets[t].label].insert(tets.find(static_cast<std::uint32_t>(t)));
+  for (auto& [label, set] : roots) r.labels[label].components = static_cast<int>(set.size());
+
+  const std::vector<Face> expected = derive_faces(mesh);
+  using Key = std::tuple<std::array<VertexId, 3>, MeshLabel, MeshLabel>;
+  const auto key_of = [](const Face& f) {
+    auto k = f.v;
+    std::sort(k.begin(), k.end());
+    return Key{k, f.inside, f.outside};
+  };
+  std::map<Key, const Face*> wanted;
+  for (const Face& f : expected) wanted[key_of(f)] = &f;
+  std::set<Key> listed;
+  for (const Face& f : mesh.faces) {
+    const Key k = key_of(f);
+    listed.insert(k);
+    const auto it = wanted.find(k);
+    if (it == wanted.end()) {
+      ++r.spurious_faces;
+      continue;
+    }
+    // Same triangle, same labels: the orientation must match the derived one (an even permutation).
+    const auto& w = it->second->v;
+    const bool same = (f.v[0] == w[0] && f.v[1] == w[1]) || (f.v[0] == w[1] && f.v[1] == w[2]) || (f.v[0] == w[2] && f.v[1] == w[0]);
+    if (!same) ++r.misoriented_faces;
+  }
+  for (const auto& [k, f] : wanted)
+    if (!listed.count(k)) ++r.missing_faces;
+  note(r.findings, r.missing_faces, "label changes between tets with no boundary/interface triangle listed");
+  note(r.findings, r.spurious_faces, "listed triangles that are not a label change");
+  note(r.findings, r.misoriented_faces, "triangles whose normal points into their inside label");
+
+  // Each label's boundary surface (every derived face with the label on one side): closed, manifold,
+  // its Euler characteristic and components.
+  std::map<MeshLabel, std::vector<const Face*>> surfaces;
+  for (const Face& f : expected) {
+    surfaces[f.inside].push_back(&f);
+    if (f.outside != 0) surfaces[f.outside].push_back(&f);
+  }
+  for (auto& [label, faces] : surfaces) {
+    std::map<std::pair<VertexId, VertexId>, std::vector<std::uint32_t>> edges;
+    std::set<VertexId> vertices;
+    for (std::uint32_t i = 0; i < faces.size(); ++i)
+      for (int e = 0; e < 3; ++e) {
+        const VertexId a = faces[i]->v[e], b = faces[i]->v[(e + 1) % 3];
+        edges[{std::min(a, b), std::max(a, b)}].push_back(i);
+        vertices.insert(a);
+      }
+    UnionFind parts(faces.size());
+    for (const auto& [edge, users] : edges) {
+      if (users.size() != 2) ++r.nonmanifold_edges;
+      for (std::size_t u = 1; u < users.size(); ++u) parts.unite(users[0], users[u]);
+    }
+    std::set<std::uint32_t> components;
+    double area = 0;
+    for (std::uint32_t i = 0; i < faces.size(); ++i) {
+      components.insert(parts.find(i));
+      area += triangle_area(mesh, *faces[i]);
+    }
+    LabelTopology& l = r.labels[label];
+    l.surface_components = static_cast<int>(components.size());
+    l.euler_characteristic = static_cast<std::int64_t>(vertices.size()) - static_cast<std::int64_t>(edges.size()) + static_cast<std::int64_t>(faces.size());
+    l.boundary_area_mm2 = area;
+  }
+  note(r.findings, r.nonmanifold_edges, "boundary edges not shared by exactly two triangles of a label's surface");
+  return r;
+}
+
+}  // namespace volmesh

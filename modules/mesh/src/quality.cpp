@@ -1,0 +1,121 @@
+#include "volmesh/mesh/quality.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "mesh_detail.hpp"
+
+namespace volmesh {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+}
+
+TetQuality tet_quality(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+  const Vec3 p[4] = {a, b, c, d};
+  // Outward face normals (length = twice the face area), face f opposite vertex f.
+  Vec3 n[4];
+  double area_sum = 0;
+  for (int f = 0; f < 4; ++f) {
+    const int* k = detail::kOutwardFace[f];
+    n[f] = cross(p[k[1]] - p[k[0]], p[k[2]] - p[k[0]]);
+    area_sum += 0.5 * norm(n[f]);
+  }
+  TetQuality q;
+  q.min_dihedral_deg = 180;
+  q.max_dihedral_deg = 0;
+  // The dihedral angle at the edge shared by faces f and g is pi minus the angle between their outward normals.
+  for (int f = 0; f < 4; ++f)
+    for (int g = f + 1; g < 4; ++g) {
+      const double cosine = std::clamp(-dot(n[f], n[g]) / (norm(n[f]) * norm(n[g])), -1.0, 1.0);
+      const double angle = std::isfinite(cosine) ? std::acos(cosine) * 180 / kPi : 0;
+      q.min_dihedral_deg = std::min(q.min_dihedral_deg, angle);
+      q.max_dihedral_deg = std::max(q.max_dihedral_deg, angle);
+    }
+  const Vec3 u = b - a, v = c - a, w = d - a;
+  const double six_volume = dot(u, cross(v, w));
+  // Circumcentre offset from a: (|u|^2 v x w + |v|^2 w x u + |w|^2 u x v) / (2 u . (v x w)).
+  const Vec3 offset = (1 / (2 * six_volume)) * (dot(u, u) * cross(v, w) + dot(v, v) * cross(w, u) + dot(w, w) * cross(u, v));
+  const double circumradius = norm(offset);
+  const double inradius = std::abs(six_volume) / 2 / area_sum;  // 3 V / sum of face areas
+  double shortest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4; ++i)
+    for (int j = i + 1; j < 4; ++j) shortest = std::min(shortest, norm(p[j] - p[i]));
+  q.radius_ratio = six_volume == 0 ? 0 : inradius / circumradius;
+  q.radius_edge = six_volume == 0 ? std::numeric_limits<double>::infinity() : circumradius / shortest;
+  return q;
+}
+
+void Histogram::add(double value) {
+  if (counts.empty() || !std::isfinite(value)) return;
+  const double position = (value - lo) / (hi - lo) * static_cast<double>(counts.size());
+  const auto bin = static_cast<std::int64_t>(std::floor(position));
+  ++counts[static_cast<std::size_t>(std::clamp<std::int64_t>(bin, 0, static_cast<std::int64_t>(counts.size()) - 1))];
+}
+
+QualityReport quality_report(const TetMesh& mesh) {
+  QualityReport r;
+  r.tets = static_cast<std::int64_t>(mesh.tets.size());
+  if (mesh.tets.empty()) return r;
+  r.min_dihedral_deg = 180;
+  r.min_radius_ratio = 1;
+  double ratio_sum = 0;
+  for (const Tet& t : mesh.tets) {
+    const TetQuality q = tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]);
+    r.min_dihedral_deg = std::min(r.min_dihedral_deg, q.min_dihedral_deg);
+    r.max_dihedral_deg = std::max(r.max_dihedral_deg, q.max_dihedral_deg);
+    r.min_radius_ratio = std::min(r.min_radius_ratio, q.radius_ratio);
+    r.max_radius_edge = std::max(r.max_radius_edge, q.radius_edge);
+    ratio_sum += q.radius_ratio;
+    r.tets_below_10_deg += q.min_dihedral_deg < 10;
+    r.tets_above_170_deg += q.max_dihedral_deg > 170;
+    r.min_dihedral.add(q.min_dihedral_deg);
+    r.max_dihedral.add(q.max_dihedral_deg);
+    r.radius_ratio.add(q.radius_ratio);
+  }
+  r.mean_radius_ratio = ratio_sum / static_cast<double>(mesh.tets.size());
+  return r;
+}
+
+std::vector<double> min_dihedral_per_tet(const TetMesh& mesh) {
+  std::vector<double> angles;
+  angles.reserve(mesh.tets.size());
+  for (const Tet& t : mesh.tets)
+    angles.push_back(tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]).min_dihedral_deg);
+  return angles;
+}
+
+DistanceStats boundary_distance(const TetMesh& mesh, const std::function<double(Vec3)>& distance, int samples_per_face) {
+  DistanceStats s;
+  double sum = 0;
+  const auto add = [&](Vec3 p) {
+    const double d = std::abs(distance(p));
+    s.max_mm = std::max(s.max_mm, d);
+    sum += d;
+    ++s.samples;
+  };
+  std::vector<bool> seen(mesh.points.size(), false);
+  for (const Face& f : mesh.faces) {
+    for (VertexId v : f.v)
+      if (!seen[v]) {
+        seen[v] = true;
+        add(mesh.points[v]);
+      }
+    // Interior samples at fixed barycentric points: the centroid, then towards each vertex.
+    const Vec3 a = mesh.points[f.v[0]], b = mesh.points[f.v[1]], c = mesh.points[f.v[2]];
+    const Vec3 centroid = (1.0 / 3) * (a + b + c);
+    for (int k = 0; k < samples_per_face; ++k) {
+      if (k == 0) {
+        add(centroid);
+        continue;
+      }
+      const Vec3 corner = k % 3 == 1 ? a : (k % 3 == 2 ? b : c);
+      add(centroid + 0.5 * (corner - centroid));
+    }
+  }
+  s.mean_mm = s.samples ? sum / static_cast<double>(s.samples) : 0;
+  return s;
+}
+
+}  // namespace volmesh

@@ -1,0 +1,146 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "volmesh/mesh/check.hpp"
+#include "volmesh/mesh/primitives.hpp"
+#include "volmesh/mesh/quality.hpp"
+
+namespace volmesh {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+TetMesh two_label_box() {
+  return make_box_mesh({0, 0, 0}, {2, 1, 1}, {8, 4, 4}, [](Vec3 c) { return c.x < 1 ? 3 : 7; });
+}
+
+TEST(Quality, RegularTetrahedron) {
+  const Vec3 a{1, 1, 1}, b{1, -1, -1}, c{-1, 1, -1}, d{-1, -1, 1};
+  const TetQuality q = orientation(a, b, c, d) > 0 ? tet_quality(a, b, c, d) : tet_quality(a, b, d, c);
+  EXPECT_NEAR(q.min_dihedral_deg, std::acos(1.0 / 3) * 180 / kPi, 1e-9);  // 70.53 degrees
+  EXPECT_NEAR(q.max_dihedral_deg, q.min_dihedral_deg, 1e-9);
+  EXPECT_NEAR(q.radius_ratio, 1.0 / 3, 1e-12);
+  EXPECT_NEAR(q.radius_edge, std::sqrt(6.0) / 4, 1e-12);
+}
+
+TEST(Quality, SliverHasTinyAndHugeDihedralsAndNoRadiusRatio) {
+  // Four nearly coplanar points around a square: the classic sliver.
+  const TetQuality q = tet_quality({0, 0, 0}, {1, 0, 0.01}, {1, 1, 0}, {0, 1, 0.01});
+  const TetQuality r = q.min_dihedral_deg > 0 ? q : tet_quality({0, 0, 0}, {1, 0, 0.01}, {0, 1, 0.01}, {1, 1, 0});
+  EXPECT_LT(r.min_dihedral_deg, 3);
+  EXPECT_GT(r.max_dihedral_deg, 175);
+  EXPECT_LT(r.radius_ratio, 0.02);
+}
+
+TEST(BoxMesh, IsValidWithTwoClosedLabels) {
+  const TetMesh mesh = two_label_box();
+  EXPECT_EQ(mesh.tets.size(), 8u * 4 * 4 * 6);
+  const MeshCheck check = check_mesh(mesh);
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+  ASSERT_EQ(check.labels.size(), 2u);
+  for (const auto& [label, topology] : check.labels) {
+    EXPECT_EQ(topology.components, 1) << label;
+    EXPECT_EQ(topology.surface_components, 1) << label;
+    EXPECT_EQ(topology.euler_characteristic, 2) << label;  // a closed sphere-like surface
+    EXPECT_NEAR(topology.volume_mm3, 1.0, 1e-12) << label;
+    EXPECT_NEAR(topology.boundary_area_mm2, 6.0, 1e-12) << label;
+  }
+  EXPECT_EQ(face_label_pairs(mesh), (std::vector<std::array<MeshLabel, 2>>{{3, 0}, {3, 7}, {7, 0}}));
+  // Interface normals point from 3 (x < 1) into 7.
+  for (const Face& f : mesh.faces)
+    if (f.outside == 7) {
+      const Vec3 n = cross(mesh.points[f.v[1]] - mesh.points[f.v[0]], mesh.points[f.v[2]] - mesh.points[f.v[0]]);
+      EXPECT_GT(n.x, 0);
+    }
+}
+
+TEST(BallMesh, BoundaryOnTheSphereAndVolumeClose) {
+  const Vec3 c{10, -4, 2};
+  const TetMesh ball = make_ball_mesh(c, 5, 10);
+  const MeshCheck check = check_mesh(ball);
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, 2);
+  EXPECT_NEAR(check.labels.at(1).volume_mm3, 4.0 / 3 * kPi * 125, 0.03 * 4.0 / 3 * kPi * 125);
+  const DistanceStats d = boundary_distance(ball, [&](Vec3 p) { return norm(p - c) - 5; });
+  EXPECT_GT(d.samples, 0);
+  EXPECT_LT(d.max_mm, 0.2);  // chords of a 5 mm sphere at this resolution
+  for (const Face& f : ball.faces)
+    for (VertexId v : f.v) EXPECT_NEAR(norm(ball.points[v] - c), 5, 1e-12);
+  const QualityReport q = quality_report(ball);
+  EXPECT_EQ(q.tets, static_cast<std::int64_t>(ball.tets.size()));
+  // The cube-to-sphere map flattens the tets at the cube's corners: measured 2.4 degrees at n = 10.
+  EXPECT_GT(q.min_dihedral_deg, 1);
+  std::int64_t total = 0;
+  for (auto n : q.radius_ratio.counts) total += n;
+  EXPECT_EQ(total, q.tets);
+}
+
+TEST(Check, FindsEachDefect) {
+  {
+    TetMesh m = two_label_box();
+    std::swap(m.tets[5].v[0], m.tets[5].v[1]);
+    const MeshCheck c = check_mesh(m);
+    EXPECT_EQ(c.inverted_tets, 1);
+    EXPECT_FALSE(c.ok());
+    ASSERT_FALSE(c.findings.empty());
+    EXPECT_NE(c.findings.front().find("first: 5"), std::string::npos) << c.findings.front();
+  }
+  {
+    TetMesh m = two_label_box();
+    m.faces.pop_back();
+    EXPECT_EQ(check_mesh(m).missing_faces, 1);
+  }
+  {
+    TetMesh m = two_label_box();
+    std::swap(m.faces[0].v[1], m.faces[0].v[2]);
+    EXPECT_EQ(check_mesh(m).misoriented_faces, 1);
+  }
+  {
+    TetMesh m = two_label_box();
+    Face wrong = m.faces[0];
+    wrong.outside = 99;  // a label change that is not there
+    m.faces.push_back(wrong);
+    EXPECT_EQ(check_mesh(m).spurious_faces, 1);
+  }
+  {
+    TetMesh m = two_label_box();
+    m.points.push_back({5, 5, 5});
+    EXPECT_EQ(check_mesh(m).unused_vertices, 1);
+  }
+  {
+    TetMesh m = two_label_box();
+    m.tets.push_back(m.tets[0]);
+    EXPECT_GE(check_mesh(m).overshared_faces, 1);
+  }
+  {
+    TetMesh m = two_label_box();
+    m.tets[0].v[3] = 100000;
+    EXPECT_EQ(check_mesh(m).bad_vertex_ids, 1);
+  }
+  {
+    // Two cubes touching along an edge only: that edge is pinched (four triangles of one label's surface).
+    TetMesh m = make_box_mesh({0, 0, 0}, {2, 2, 1}, {2, 2, 1}, [](Vec3 c) { return (c.x < 1) == (c.y < 1) ? 1 : 0; });
+    m.tets.erase(std::remove_if(m.tets.begin(), m.tets.end(), [](const Tet& t) { return t.label == 0; }), m.tets.end());
+    m.faces = derive_faces(m);
+    EXPECT_GT(check_mesh(m).nonmanifold_edges, 0);
+  }
+}
+
+TEST(Orientation, MirroredMeshIsFixed) {
+  TetMesh m = two_label_box();
+  for (Vec3& p : m.points) p.x = -p.x;  // a reflection turns every tet inside out
+  EXPECT_EQ(check_mesh(m).inverted_tets, static_cast<std::int64_t>(m.tets.size()));
+  EXPECT_EQ(fix_orientation(m), m.tets.size());
+  const MeshCheck c = check_mesh(m);
+  EXPECT_TRUE(c.ok()) << (c.findings.empty() ? "" : c.findings.front());
+}
+
+TEST(Histogram, ClampsAndCounts) {
+  Histogram h{0, 10, std::vector<std::int64_t>(5)};
+  for (double v : {-1.0, 0.0, 1.9, 2.0, 9.99, 10.0, 42.0}) h.add(v);
+  EXPECT_EQ(h.counts, (std::vector<std::int64_t>{3, 1, 0, 0, 3}));
+}
+
+}  // namespace
+}  // namespace volmesh
