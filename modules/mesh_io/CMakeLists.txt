@@ -1,0 +1,13 @@
+# VTK stays inside this module: linked PRIVATE, included only by src/vtu.cpp. The other formats are
+# written by hand, so only one translation unit pays VTK's compile time.
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(nlohmann_json 3 REQUIRED)
+
+volmesh_module(mesh_io
+  SOURCES src/mesh_io.cpp src/gmsh.cpp src/medit.cpp src/abaqus.cpp src/surfaces.cpp src/vtu.cpp src/report.cpp
+  DEPS volmesh::core volmesh::mesh
+  PRIVATE_DEPS ${VTK_LIBRARIES} nlohmann_json::nlohmann_json)
+
+if(VOLMESH_TESTS)
+  volmesh_test(mesh_io_tests SOURCES tests/gmsh_tests.cpp tests/formats_tests.cpp tests/vtu_tests.cpp DEPS volmesh::mesh_io)
+endif()

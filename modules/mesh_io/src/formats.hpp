@@ -1,0 +1,38 @@
+// The format back ends behind write_mesh / read_mesh (private to the mesh_io module). Each writes to the
+// exact path it is given (the dispatcher hands it the temporary of an AtomicOutput) and throws
+// Error(CannotCreateOutput) naming `target` (the user's path) if it cannot; readers throw as mesh_io.hpp says.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "volmesh/mesh_io/mesh_io.hpp"
+
+namespace volmesh::detail {
+
+// gmsh.cpp
+void write_msh(const TetMesh& mesh, const std::filesystem::path& file, MeshFormat format, const MeshWriteOptions& options,
+               const std::string& target);
+TetMesh read_msh(const std::filesystem::path& path);
+
+// medit.cpp
+void write_medit(const TetMesh& mesh, const std::filesystem::path& file, const MeshWriteOptions& options, const std::string& target);
+TetMesh read_medit(const std::filesystem::path& path);
+
+// abaqus.cpp
+void write_abaqus(const TetMesh& mesh, const std::filesystem::path& file, const MeshWriteOptions& options, const std::string& target);
+
+// surfaces.cpp: STL (binary) and PLY (binary little-endian) of the selected faces
+void write_stl(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
+               const std::string& target);
+void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
+               const std::string& target);
+
+// vtu.cpp (VTK): `faces_file` receives the triangles ("<stem>.faces.vtu")
+void write_vtu(const TetMesh& mesh, const std::filesystem::path& file, const std::filesystem::path& faces_file,
+               const std::string& target);
+TetMesh read_vtu(const std::filesystem::path& path);
+
+}  // namespace volmesh::detail

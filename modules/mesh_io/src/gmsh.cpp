@@ -1,0 +1,830 @@
+// Gmsh MSH files (https://gmsh.info/doc/texinfo/gmsh.html#MSH-file-format): writer of 4.1 ASCII, 4.1 binary
+// and 2.2 ASCII, reader of 4.1 and 2.x, ASCII and binary.
+//
+// Layout written (4.1), mirroring what Gmsh itself writes for a discrete model:
+// - one volume entity per tet label, entity tag = physical tag = the label, bounded by the surfaces of its
+//   label pairs (sign +: the triangles' normals point out of the volume, which is Gmsh's convention);
+// - one surface entity per (inside, outside) label pair, entity tag = physical tag = 1 + its index in
+//   face_label_pairs(mesh);
+// - every node classified on the first surface that holds it, else on the volume of its first tet, as Gmsh
+//   classifies nodes, so per-entity queries (gmsh.model.mesh.getNodes(2, tag)) give the boundary nodes;
+// - node tag = vertex index + 1, so readers that assume contiguous tags (dolfinx) work;
+// - coordinates in the shortest text that reads back to the same double, so a round trip is exact.
+// Binary files use the host's byte order, with the endianness marker the format defines; the reader swaps
+// bytes when the marker says the file came from a host of the other order.
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "formats.hpp"
+#include "volmesh/core/error.hpp"
+
+namespace volmesh::detail {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kGmshTriangle = 2;
+constexpr int kGmshTetrahedron = 4;
+
+// ---------------------------------------------------------------------------------------------------------
+// Writing
+
+// What both versions write: the entities and the elements classified on them.
+struct Classes {
+  std::vector<MeshLabel> labels;                   // volume entities, increasing
+  std::vector<std::array<MeshLabel, 2>> pairs;     // surface entities, increasing
+  std::vector<std::vector<std::size_t>> tets_of;   // per label: indices into mesh.tets
+  std::vector<std::vector<std::size_t>> faces_of;  // per pair: indices into mesh.faces
+};
+
+template <class T, class Key>
+std::size_t index_in(const std::vector<T>& sorted, const Key& key) {
+  return static_cast<std::size_t>(std::lower_bound(sorted.begin(), sorted.end(), key) - sorted.begin());
+}
+
+Classes classify(const TetMesh& mesh, const MeshWriteOptions& options, const std::string& target) {
+  Classes c;
+  c.labels = tet_labels(mesh);
+  c.pairs = face_label_pairs(mesh);
+  for (MeshLabel label : c.labels)
+    if (label <= 0)
+      throw Error(ErrorCode::InvalidArgument, target + ": tet label " + std::to_string(label) +
+                                                  " cannot be a Gmsh physical tag (tags are positive)");
+  const auto check_name = [&](const std::string& name) {
+    if (name.find_first_of("\"\n\r") != std::string::npos)
+      throw Error(ErrorCode::InvalidArgument,
+                  target + ": physical name '" + name + "' holds a quote or a line break, which MSH cannot store");
+  };
+  for (MeshLabel label : c.labels) check_name(label_name(options, label));
+  for (const auto& [inside, outside] : c.pairs) check_name(pair_name(options, inside, outside));
+  if (c.labels.empty() && c.pairs.empty() && !mesh.points.empty())
+    throw Error(ErrorCode::InvalidArgument, target + ": no tetrahedra or triangles to classify the " +
+                                                std::to_string(mesh.points.size()) + " points on");
+  const std::size_t n = mesh.points.size();
+  c.tets_of.resize(c.labels.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    for (VertexId v : mesh.tets[t].v)
+      if (v >= n)
+        throw Error(ErrorCode::InvalidArgument, target + ": tet " + std::to_string(t) + " names vertex " +
+                                                    std::to_string(v) + " of " + std::to_string(n));
+    c.tets_of[index_in(c.labels, mesh.tets[t].label)].push_back(t);
+  }
+  c.faces_of.resize(c.pairs.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Face& face = mesh.faces[f];
+    for (VertexId v : face.v)
+      if (v >= n)
+        throw Error(ErrorCode::InvalidArgument, target + ": face " + std::to_string(f) + " names vertex " +
+                                                    std::to_string(v) + " of " + std::to_string(n));
+    c.faces_of[index_in(c.pairs, std::array<MeshLabel, 2>{face.inside, face.outside})].push_back(f);
+  }
+  return c;
+}
+
+// The writer of both encodings of 4.1 (and of 2.2 ASCII): a field is a raw value in binary, a token in ASCII.
+class MshOut {
+ public:
+  MshOut(const fs::path& file, const std::string& target, bool binary)
+      : out_(file, std::ios::binary), target_(target), binary_(binary) {
+    if (!out_) throw Error(ErrorCode::CannotCreateOutput, target_ + ": cannot open for writing");
+  }
+
+  void text(std::string_view s) {
+    buffer_ += s;
+    flush_if_full();
+  }
+  // The end of a section's data: binary data is followed by a line break before the $End line.
+  void end_section(std::string_view name) {
+    if (binary_) buffer_ += '\n';
+    buffer_ += "$End";
+    buffer_ += name;
+    buffer_ += '\n';
+  }
+  void int_field(int v) { binary_ ? raw(v) : number(v); }
+  void size_field(std::size_t v) { binary_ ? raw(static_cast<std::uint64_t>(v)) : number(v); }
+  void double_field(double v) { binary_ ? raw(v) : number(v); }
+  // ASCII fields are laid out one record a line, as Gmsh writes them; binary fields are not separated.
+  void end_line() {
+    if (!binary_) buffer_ += '\n';
+    line_start_ = true;
+    flush_if_full();
+  }
+  void finish() {
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    out_.flush();
+    if (!out_) throw Error(ErrorCode::CannotCreateOutput, target_ + ": write failed (disk full?)");
+  }
+
+ private:
+  template <class T>
+  void raw(T v) {
+    char bytes[sizeof(T)];
+    std::memcpy(bytes, &v, sizeof(T));
+    buffer_.append(bytes, sizeof(T));
+  }
+  template <class T>
+  void number(T v) {
+    char chars[32];
+    // to_chars without a precision writes the shortest text that parses back to the same double.
+    const auto end = std::to_chars(chars, chars + sizeof(chars), v).ptr;
+    if (!line_start_) buffer_ += ' ';
+    buffer_.append(chars, end);
+    line_start_ = false;
+  }
+  void flush_if_full() {
+    if (buffer_.size() < (1u << 20)) return;
+    out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    buffer_.clear();
+  }
+
+  std::ofstream out_;
+  std::string target_;
+  bool binary_;
+  bool line_start_ = true;
+  std::string buffer_;
+};
+
+void write_physical_names(MshOut& out, const Classes& c, const MeshWriteOptions& options) {
+  out.text("$PhysicalNames\n" + std::to_string(c.pairs.size() + c.labels.size()) + "\n");
+  for (std::size_t p = 0; p < c.pairs.size(); ++p)
+    out.text("2 " + std::to_string(p + 1) + " \"" + pair_name(options, c.pairs[p][0], c.pairs[p][1]) + "\"\n");
+  for (MeshLabel label : c.labels) out.text("3 " + std::to_string(label) + " \"" + label_name(options, label) + "\"\n");
+  out.text("$EndPhysicalNames\n");
+}
+
+struct Box {
+  Vec3 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+          std::numeric_limits<double>::infinity()};
+  Vec3 hi = -1.0 * lo;
+  void add(Vec3 p) {
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min(lo[i], p[i]);
+      hi[i] = std::max(hi[i], p[i]);
+    }
+  }
+};
+
+void write_box(MshOut& out, const Box& box) {
+  for (int i = 0; i < 3; ++i) out.double_field(box.lo[i]);
+  for (int i = 0; i < 3; ++i) out.double_field(box.hi[i]);
+}
+
+void write_v41(MshOut& out, const TetMesh& mesh, const Classes& c, const MeshWriteOptions& options, bool binary) {
+  const std::size_t n_pairs = c.pairs.size(), n_labels = c.labels.size(), n_entities = n_pairs + n_labels;
+  out.text(binary ? "$MeshFormat\n4.1 1 8\n" : "$MeshFormat\n4.1 0 8\n");
+  if (binary) {
+    const int one = 1;
+    out.text(std::string_view(reinterpret_cast<const char*>(&one), sizeof(one)));
+    out.text("\n");
+  }
+  out.text("$EndMeshFormat\n");
+  write_physical_names(out, c, options);
+
+  // Entity e < n_pairs is surface e + 1; entity n_pairs + l is the volume of c.labels[l].
+  std::vector<Box> boxes(n_entities);
+  std::vector<std::size_t> entity_of(mesh.points.size(), n_entities);
+  for (std::size_t p = 0; p < n_pairs; ++p)
+    for (std::size_t f : c.faces_of[p])
+      for (VertexId v : mesh.faces[f].v) {
+        boxes[p].add(mesh.points[v]);
+        if (entity_of[v] == n_entities) entity_of[v] = p;
+      }
+  for (std::size_t l = 0; l < n_labels; ++l)
+    for (std::size_t t : c.tets_of[l])
+      for (VertexId v : mesh.tets[t].v) {
+        boxes[n_pairs + l].add(mesh.points[v]);
+        if (entity_of[v] == n_entities) entity_of[v] = n_pairs + l;
+      }
+  // Points in no element still have to be written (vertex ids are kept); they go on the first entity.
+  for (std::size_t& e : entity_of)
+    if (e == n_entities) e = n_labels ? n_pairs : 0;
+
+  out.text("$Entities\n");
+  out.size_field(0);
+  out.size_field(0);
+  out.size_field(n_pairs);
+  out.size_field(n_labels);
+  out.end_line();
+  for (std::size_t p = 0; p < n_pairs; ++p) {
+    out.int_field(static_cast<int>(p + 1));
+    write_box(out, boxes[p]);
+    out.size_field(1);
+    out.int_field(static_cast<int>(p + 1));
+    out.size_field(0);
+    out.end_line();
+  }
+  for (std::size_t l = 0; l < n_labels; ++l) {
+    const MeshLabel label = c.labels[l];
+    std::vector<int> bounding;
+    for (std::size_t p = 0; p < n_pairs; ++p) {
+      if (c.pairs[p][0] == label) bounding.push_back(static_cast<int>(p + 1));
+      if (c.pairs[p][1] == label) bounding.push_back(-static_cast<int>(p + 1));
+    }
+    out.int_field(label);
+    write_box(out, boxes[n_pairs + l]);
+    out.size_field(1);
+    out.int_field(label);
+    out.size_field(bounding.size());
+    for (int s : bounding) out.int_field(s);
+    out.end_line();
+  }
+  out.end_section("Entities");
+
+  const auto entity_dim = [&](std::size_t e) { return e < n_pairs ? 2 : 3; };
+  const auto entity_tag = [&](std::size_t e) { return e < n_pairs ? static_cast<int>(e + 1) : c.labels[e - n_pairs]; };
+  std::vector<std::vector<VertexId>> nodes_of(n_entities);
+  for (std::size_t v = 0; v < mesh.points.size(); ++v) nodes_of[entity_of[v]].push_back(static_cast<VertexId>(v));
+  const std::size_t node_blocks = static_cast<std::size_t>(
+      std::count_if(nodes_of.begin(), nodes_of.end(), [](const auto& b) { return !b.empty(); }));
+  out.text("$Nodes\n");
+  out.size_field(node_blocks);
+  out.size_field(mesh.points.size());
+  out.size_field(mesh.points.empty() ? 0 : 1);
+  out.size_field(mesh.points.size());
+  out.end_line();
+  for (std::size_t e = 0; e < n_entities; ++e) {
+    if (nodes_of[e].empty()) continue;
+    out.int_field(entity_dim(e));
+    out.int_field(entity_tag(e));
+    out.int_field(0);
+    out.size_field(nodes_of[e].size());
+    out.end_line();
+    for (VertexId v : nodes_of[e]) {
+      out.size_field(std::size_t{v} + 1);
+      out.end_line();
+    }
+    for (VertexId v : nodes_of[e]) {
+      const Vec3 p = mesh.points[v];
+      out.double_field(p.x);
+      out.double_field(p.y);
+      out.double_field(p.z);
+      out.end_line();
+    }
+  }
+  out.end_section("Nodes");
+
+  const std::size_t n_elements = mesh.faces.size() + mesh.tets.size();
+  out.text("$Elements\n");
+  out.size_field(n_entities);
+  out.size_field(n_elements);
+  out.size_field(n_elements ? 1 : 0);
+  out.size_field(n_elements);
+  out.end_line();
+  std::size_t tag = 0;
+  for (std::size_t e = 0; e < n_entities; ++e) {
+    const bool surface = e < n_pairs;
+    const std::vector<std::size_t>& members = surface ? c.faces_of[e] : c.tets_of[e - n_pairs];
+    out.int_field(entity_dim(e));
+    out.int_field(entity_tag(e));
+    out.int_field(surface ? kGmshTriangle : kGmshTetrahedron);
+    out.size_field(members.size());
+    out.end_line();
+    for (std::size_t m : members) {
+      out.size_field(++tag);
+      if (surface)
+        for (VertexId v : mesh.faces[m].v) out.size_field(std::size_t{v} + 1);
+      else
+        for (VertexId v : mesh.tets[m].v) out.size_field(std::size_t{v} + 1);
+      out.end_line();
+    }
+  }
+  out.end_section("Elements");
+}
+
+// 2.2: every element carries its physical and elementary tags (the same number here), which is what MFEM and
+// the older solvers read.
+void write_v22(MshOut& out, const TetMesh& mesh, const Classes& c, const MeshWriteOptions& options) {
+  out.text("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n");
+  write_physical_names(out, c, options);
+  out.text("$Nodes\n");
+  out.size_field(mesh.points.size());
+  out.end_line();
+  for (std::size_t v = 0; v < mesh.points.size(); ++v) {
+    out.size_field(v + 1);
+    out.double_field(mesh.points[v].x);
+    out.double_field(mesh.points[v].y);
+    out.double_field(mesh.points[v].z);
+    out.end_line();
+  }
+  out.end_section("Nodes");
+  out.text("$Elements\n");
+  out.size_field(mesh.faces.size() + mesh.tets.size());
+  out.end_line();
+  std::size_t tag = 0;
+  for (std::size_t p = 0; p < c.pairs.size(); ++p)
+    for (std::size_t f : c.faces_of[p]) {
+      for (std::size_t field : {++tag, std::size_t{kGmshTriangle}, std::size_t{2}, p + 1, p + 1}) out.size_field(field);
+      for (VertexId v : mesh.faces[f].v) out.size_field(std::size_t{v} + 1);
+      out.end_line();
+    }
+  for (std::size_t l = 0; l < c.labels.size(); ++l)
+    for (std::size_t t : c.tets_of[l]) {
+      out.size_field(++tag);
+      for (int field : {kGmshTetrahedron, 2, c.labels[l], c.labels[l]}) out.int_field(field);
+      for (VertexId v : mesh.tets[t].v) out.size_field(std::size_t{v} + 1);
+      out.end_line();
+    }
+  out.end_section("Elements");
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Reading
+
+struct ElementShape {
+  int nodes = 0;
+  int dim = 0;
+};
+
+// The element types of the MSH format (its "elm-type" table), so that elements other than tets and
+// triangles can be stepped over, and volume elements volmesh cannot represent are refused, not dropped.
+std::optional<ElementShape> element_shape(std::int64_t type) {
+  static const std::map<std::int64_t, ElementShape> shapes = {
+      {1, {2, 1}},   {2, {3, 2}},   {3, {4, 2}},   {4, {4, 3}},   {5, {8, 3}},   {6, {6, 3}},   {7, {5, 3}},
+      {8, {3, 1}},   {9, {6, 2}},   {10, {9, 2}},  {11, {10, 3}}, {12, {27, 3}}, {13, {18, 3}}, {14, {14, 3}},
+      {15, {1, 0}},  {16, {8, 2}},  {17, {20, 3}}, {18, {15, 3}}, {19, {13, 3}}, {20, {9, 2}},  {21, {10, 2}},
+      {22, {12, 2}}, {23, {15, 2}}, {24, {15, 2}}, {25, {21, 2}}, {26, {4, 1}},  {27, {5, 1}},  {28, {6, 1}},
+      {29, {20, 3}}, {30, {35, 3}}, {31, {56, 3}}, {92, {64, 3}}, {93, {125, 3}}};
+  const auto it = shapes.find(type);
+  if (it == shapes.end()) return std::nullopt;
+  return it->second;
+}
+
+class MshReader {
+ public:
+  MshReader(std::string data, std::string path) : data_(std::move(data)), path_(std::move(path)) {}
+
+  TetMesh read() {
+    skip_space();
+    if (data_.compare(pos_, 11, "$MeshFormat") != 0) fail("not a Gmsh MSH file (it does not start with $MeshFormat)");
+    next_section();
+    read_format();
+    bool have_nodes = false;
+    for (std::string name = next_section(); !name.empty(); name = next_section()) {
+      if (name == "$Entities" && version_ == 4) {
+        read_entities();
+      } else if (name == "$Nodes") {
+        version_ == 4 ? read_nodes_v4() : read_nodes_v2();
+        have_nodes = true;
+      } else if (name == "$Elements") {
+        version_ == 4 ? read_elements_v4() : read_elements_v2();
+        have_elements_ = true;
+      } else {
+        skip_section(name);
+      }
+    }
+    section_.clear();
+    if (!have_nodes) fail("no $Nodes section");
+    if (!have_elements_) fail("no $Elements section");
+    mesh_.faces = derive_faces(mesh_);
+    return std::move(mesh_);
+  }
+
+ private:
+  // -- errors: "<path>: <section>, line <n>: <what>" (byte offsets in binary files)
+  [[noreturn]] void fail(const std::string& what) const {
+    std::string where;
+    if (!section_.empty()) {
+      where = section_ + ", ";
+      if (binary_)
+        where += "byte " + std::to_string(pos_);
+      else
+        where += "line " +
+                 std::to_string(
+                     1 + std::count(data_.begin(),
+                                    data_.begin() + static_cast<std::ptrdiff_t>(std::min(pos_, data_.size())), '\n'));
+      where += ": ";
+    }
+    throw Error(ErrorCode::BadData, path_ + ": " + where + what);
+  }
+  [[noreturn]] void fail_end() const {
+    fail("unexpected end of file (truncated? no $End" + section_.substr(std::min<std::size_t>(1, section_.size())) +
+         ")");
+  }
+
+  // -- text
+  static bool space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
+  void skip_space() {
+    while (pos_ < data_.size() && space(data_[pos_])) ++pos_;
+  }
+  // The rest of the current line, without its line break and trailing blanks; consumes the line break only,
+  // so binary data may follow it.
+  std::string_view line() {
+    if (pos_ >= data_.size()) fail_end();
+    const std::size_t end = std::min(data_.find('\n', pos_), data_.size());
+    std::string_view s(data_.data() + pos_, end - pos_);
+    pos_ = std::min(end + 1, data_.size());
+    while (!s.empty() && space(s.back())) s.remove_suffix(1);
+    return s;
+  }
+  // The next section header ("$Nodes"), or "" at the end of the file.
+  std::string next_section() {
+    skip_space();
+    if (pos_ >= data_.size()) return {};
+    const std::size_t start = pos_;
+    const std::string_view s = line();
+    if (s.empty() || s[0] != '$') {
+      pos_ = start;
+      fail("expected a section header ($Name), found '" + excerpt(s) + "'");
+    }
+    section_ = std::string(s);
+    return section_;
+  }
+  void expect_end() {
+    const std::string end = "$End" + section_.substr(1);
+    skip_space();
+    if (pos_ >= data_.size()) fail("missing " + end + " (truncated file?)");
+    const std::size_t start = pos_;
+    const std::string_view s = line();
+    if (s != end) {
+      pos_ = start;
+      fail("expected " + end + ", found '" + excerpt(s) + "' (a count smaller than the data, or a missing " + end +
+           ")");
+    }
+  }
+  void skip_section(const std::string& name) {
+    const std::string end = "\n$End" + name.substr(1);
+    const std::size_t at = data_.find(end, pos_ - 1);
+    if (at == std::string::npos) fail("missing $End" + name.substr(1));
+    pos_ = at + 1;
+    line();
+  }
+  static std::string excerpt(std::string_view s) {
+    std::string e(s.substr(0, 40));
+    for (char& c : e)
+      if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
+    return e;
+  }
+  std::string_view token() {
+    skip_space();
+    if (pos_ >= data_.size()) fail_end();
+    const std::size_t start = pos_;
+    while (pos_ < data_.size() && !space(data_[pos_])) ++pos_;
+    return std::string_view(data_.data() + start, pos_ - start);
+  }
+  [[noreturn]] void fail_token(std::string_view t, const char* expected) {
+    pos_ -= t.size();
+    if (!t.empty() && t[0] == '$')
+      fail("expected " + std::string(expected) + ", found '" + excerpt(t) + "' (a count larger than what follows)");
+    fail("expected " + std::string(expected) + ", found '" + excerpt(t) + "'");
+  }
+  template <class T>
+  T text_integer(const char* expected) {
+    const std::string_view t = token();
+    T v{};
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || end != t.data() + t.size()) fail_token(t, expected);
+    return v;
+  }
+  double text_double() {
+    std::string_view t = token();
+    const std::string_view whole = t;
+    if (t.size() > 1 && t[0] == '+') t.remove_prefix(1);
+    double v = 0;
+    const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || end != t.data() + t.size() || !std::isfinite(v)) fail_token(whole, "a finite number");
+    return v;
+  }
+
+  // -- binary
+  template <class T>
+  T raw() {
+    if (data_.size() - pos_ < sizeof(T)) fail_end();
+    char bytes[sizeof(T)];
+    std::memcpy(bytes, data_.data() + pos_, sizeof(T));
+    if (swap_) std::reverse(bytes, bytes + sizeof(T));
+    pos_ += sizeof(T);
+    T v;
+    std::memcpy(&v, bytes, sizeof(T));
+    return v;
+  }
+
+  // -- fields of either encoding, as the spec types them
+  int int_field() {
+    if (binary_) return raw<std::int32_t>();
+    const std::int64_t v = text_integer<std::int64_t>("an integer");
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      fail("integer " + std::to_string(v) + " out of range");
+    return static_cast<int>(v);
+  }
+  std::uint64_t size_field() {
+    return binary_ ? raw<std::uint64_t>() : text_integer<std::uint64_t>("a non-negative integer");
+  }
+  double double_field() {
+    if (!binary_) return text_double();
+    const double v = raw<double>();
+    if (!std::isfinite(v)) fail("a coordinate is not finite");
+    return v;
+  }
+  // A count read from the file must fit in what is left of it, so a corrupt count fails here instead of
+  // allocating or looping for ever: every item takes at least `min_bytes`.
+  void check_room(std::uint64_t count, std::uint64_t min_bytes, const char* what) {
+    if (count > (data_.size() - pos_) / min_bytes)
+      fail("the count " + std::to_string(count) + " of " + what + " is larger than what follows (truncated file?)");
+  }
+  // Bytes taken at least by one field of each type: a digit and a separator in ASCII.
+  std::uint64_t int_bytes() const { return binary_ ? 4 : 2; }
+  std::uint64_t size_bytes() const { return binary_ ? 8 : 2; }
+  std::uint64_t double_bytes() const { return binary_ ? 8 : 2; }
+
+  // -- sections
+  void read_format() {
+    const std::string_view header = line();
+    const std::size_t a = header.find_first_of(" \t");
+    const std::string_view version = header.substr(0, a);
+    std::string rest(a == std::string_view::npos ? std::string_view() : header.substr(a));
+    int file_type = -1, data_size = -1;
+    char extra = 0;
+    if (std::sscanf(rest.c_str(), "%d %d %c", &file_type, &data_size, &extra) != 2 ||
+        (file_type != 0 && file_type != 1))
+      fail("expected 'version file-type data-size', found '" + excerpt(header) + "'");
+    if (version == "4.1")
+      version_ = 4;
+    else if (version.size() >= 2 && version.substr(0, 2) == "2.")
+      version_ = 2;
+    else
+      fail("unsupported MSH version " + excerpt(version) + " (volmesh reads 2.2 and 4.1)");
+    binary_ = file_type == 1;
+    if (binary_) {
+      if (data_size != 8) fail("unsupported data size " + std::to_string(data_size) + " (binary files need 8)");
+      const std::int32_t one = raw<std::int32_t>();
+      if (one != 1) {
+        swap_ = true;
+        pos_ -= 4;
+        if (raw<std::int32_t>() != 1) fail("bad endianness marker");
+      }
+    }
+    expect_end();
+  }
+
+  // Physical tag of each volume entity (the label of its tets); entities without one keep their own tag.
+  void read_entities() {
+    const std::uint64_t points = size_field(), curves = size_field(), surfaces = size_field(), volumes = size_field();
+    for (int dim = 0; dim <= 3; ++dim) {
+      const std::uint64_t count = dim == 0 ? points : dim == 1 ? curves : dim == 2 ? surfaces : volumes;
+      check_room(count, int_bytes() + 3 * double_bytes() + size_bytes(), "entities");
+      for (std::uint64_t i = 0; i < count; ++i) {
+        const int tag = int_field();
+        for (int k = 0; k < (dim == 0 ? 3 : 6); ++k) double_field();
+        const std::uint64_t n_physical = size_field();
+        check_room(n_physical, int_bytes(), "physical tags");
+        for (std::uint64_t k = 0; k < n_physical; ++k) {
+          const int physical = int_field();
+          if (dim == 3 && k == 0) volume_label_[tag] = physical;
+        }
+        if (dim == 0) continue;
+        const std::uint64_t n_bounding = size_field();
+        check_room(n_bounding, int_bytes(), "bounding entities");
+        for (std::uint64_t k = 0; k < n_bounding; ++k) int_field();
+      }
+    }
+    expect_end();
+  }
+
+  // Nodes are numbered by increasing tag once their section is read: the tags 1..N that Gmsh and volmesh write
+  // become vertex ids 0..N-1 whatever the order of the entity blocks, and sparse tags keep their order.
+  void number_nodes() {
+    if (have_elements_) fail("a $Nodes section after $Elements is not supported");
+    if (nodes_.size() > std::numeric_limits<VertexId>::max()) fail("too many nodes");
+    std::sort(nodes_.begin(), nodes_.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    mesh_.points.resize(nodes_.size());
+    contiguous_ = true;
+    for (std::size_t i = 0; i < nodes_.size(); ++i) {
+      if (i > 0 && nodes_[i].first == nodes_[i - 1].first)
+        fail("node tag " + std::to_string(nodes_[i].first) + " defined twice");
+      mesh_.points[i] = nodes_[i].second;
+      contiguous_ = contiguous_ && nodes_[i].first == i + 1;
+    }
+    node_index_.clear();
+    if (!contiguous_)
+      for (std::size_t i = 0; i < nodes_.size(); ++i) node_index_.emplace(nodes_[i].first, static_cast<VertexId>(i));
+  }
+  VertexId node(std::uint64_t tag, std::uint64_t element) {
+    if (contiguous_) {
+      if (tag >= 1 && tag <= mesh_.points.size()) return static_cast<VertexId>(tag - 1);
+    } else if (const auto it = node_index_.find(tag); it != node_index_.end()) {
+      return it->second;
+    }
+    fail("element " + std::to_string(element) + " references node " + std::to_string(tag) +
+         ", which $Nodes does not define");
+  }
+  // A 3-D element becomes a tet of `label`; other elements are only checked to name existing nodes.
+  void add_element(std::uint64_t tag, std::int64_t type, const std::vector<std::uint64_t>& nodes, MeshLabel label) {
+    Tet tet;
+    for (std::size_t k = 0; k < nodes.size(); ++k) {
+      const VertexId v = node(nodes[k], tag);
+      if (k < 4) tet.v[k] = v;
+    }
+    if (type == kGmshTetrahedron) {
+      tet.label = label;
+      mesh_.tets.push_back(tet);
+    }
+  }
+  ElementShape shape_of(std::int64_t type) {
+    const std::optional<ElementShape> shape = element_shape(type);
+    if (!shape) fail("unknown element type " + std::to_string(type));
+    if (shape->dim == 3 && type != kGmshTetrahedron)
+      fail("element type " + std::to_string(type) +
+           " is a volume element other than the 4-node tetrahedron (type 4), which volmesh cannot represent");
+    return *shape;
+  }
+  MeshLabel label_of(std::int64_t label) {
+    if (label < std::numeric_limits<MeshLabel>::min() || label > std::numeric_limits<MeshLabel>::max())
+      fail("tag " + std::to_string(label) + " does not fit a 32-bit label");
+    return static_cast<MeshLabel>(label);
+  }
+
+  void read_nodes_v4() {
+    const std::uint64_t blocks = size_field(), total = size_field();
+    size_field();
+    size_field();
+    check_room(total, size_bytes() + 3 * double_bytes(), "nodes");
+    const std::size_t before = nodes_.size();
+    nodes_.reserve(before + total);
+    check_room(blocks, 3 * int_bytes() + size_bytes(), "node blocks");
+    std::vector<std::uint64_t> tags;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+      const int dim = int_field();
+      int_field();
+      const int parametric = int_field();
+      const std::uint64_t n = size_field();
+      if (dim < 0 || dim > 3) fail("entity dimension " + std::to_string(dim));
+      const int extra = parametric ? dim : 0;
+      check_room(n, size_bytes() + (3 + extra) * double_bytes(), "nodes in a block");
+      tags.resize(n);
+      for (std::uint64_t& t : tags) t = size_field();
+      for (std::uint64_t t : tags) {
+        Vec3 p;
+        p.x = double_field();
+        p.y = double_field();
+        p.z = double_field();
+        for (int k = 0; k < extra; ++k) double_field();
+        nodes_.emplace_back(t, p);
+      }
+    }
+    if (nodes_.size() - before != total)
+      fail("the header announces " + std::to_string(total) + " nodes, the blocks hold " +
+           std::to_string(nodes_.size() - before));
+    number_nodes();
+    expect_end();
+  }
+
+  void read_elements_v4() {
+    const std::uint64_t blocks = size_field(), total = size_field();
+    size_field();
+    size_field();
+    check_room(blocks, 3 * int_bytes() + size_bytes(), "element blocks");
+    std::uint64_t read = 0;
+    std::vector<std::uint64_t> nodes;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+      const int dim = int_field();
+      const int entity = int_field();
+      const int type = int_field();
+      const std::uint64_t n = size_field();
+      const ElementShape shape = shape_of(type);
+      check_room(n, (1 + shape.nodes) * size_bytes(), "elements in a block");
+      const auto physical = dim == 3 ? volume_label_.find(entity) : volume_label_.end();
+      const MeshLabel label = label_of(physical != volume_label_.end() ? physical->second : entity);
+      nodes.resize(static_cast<std::size_t>(shape.nodes));
+      for (std::uint64_t e = 0; e < n; ++e) {
+        const std::uint64_t tag = size_field();
+        for (std::uint64_t& v : nodes) v = size_field();
+        add_element(tag, type, nodes, label);
+      }
+      read += n;
+    }
+    if (read != total)
+      fail("the header announces " + std::to_string(total) + " elements, the blocks hold " + std::to_string(read));
+    expect_end();
+  }
+
+  // 2.x: the counts are text lines even in binary files.
+  std::uint64_t count_line() {
+    const bool was_binary = binary_;
+    binary_ = false;
+    const std::uint64_t count = text_integer<std::uint64_t>("a count");
+    binary_ = was_binary;
+    if (binary_) {
+      // The count's line break, and nothing else, comes before the binary data.
+      if (pos_ < data_.size() && data_[pos_] == '\r') ++pos_;
+      if (pos_ >= data_.size() || data_[pos_] != '\n') fail("expected a line break after the count");
+      ++pos_;
+    }
+    return count;
+  }
+
+  void read_nodes_v2() {
+    const std::uint64_t count = count_line();
+    check_room(count, binary_ ? 28 : 8, "nodes");
+    nodes_.reserve(nodes_.size() + count);
+    for (std::uint64_t i = 0; i < count; ++i) {
+      const std::uint64_t tag =
+          binary_ ? static_cast<std::uint64_t>(static_cast<std::uint32_t>(raw<std::int32_t>())) : size_field();
+      Vec3 p;
+      p.x = double_field();
+      p.y = double_field();
+      p.z = double_field();
+      nodes_.emplace_back(tag, p);
+    }
+    number_nodes();
+    expect_end();
+  }
+
+  // The label of a 2.x element: its physical tag, else its elementary tag; an untagged mesh is one region,
+  // label 1 (0 would mean "outside every tissue").
+  MeshLabel label_v2(const std::vector<std::int64_t>& tags) {
+    if (!tags.empty() && tags[0] != 0) return label_of(tags[0]);
+    if (tags.size() >= 2) return label_of(tags[1]);
+    return 1;
+  }
+
+  void read_elements_v2() {
+    const std::uint64_t count = count_line();
+    check_room(count, binary_ ? 12 : 8, "elements");
+    std::vector<std::int64_t> tags;
+    std::vector<std::uint64_t> nodes;
+    if (!binary_) {
+      for (std::uint64_t i = 0; i < count; ++i) {
+        const std::uint64_t tag = size_field();
+        const std::int64_t type = text_integer<std::int64_t>("an element type");
+        const ElementShape shape = shape_of(type);
+        const std::uint64_t n_tags = size_field();
+        check_room(n_tags, 2, "element tags");
+        tags.resize(n_tags);
+        for (std::int64_t& t : tags) t = text_integer<std::int64_t>("an integer tag");
+        nodes.resize(static_cast<std::size_t>(shape.nodes));
+        for (std::uint64_t& v : nodes) v = size_field();
+        add_element(tag, type, nodes, label_v2(tags));
+      }
+    } else {
+      // Binary 2.x: groups of (type, number of elements, number of tags), then those elements as ints.
+      for (std::uint64_t read = 0; read < count;) {
+        const std::int32_t type = raw<std::int32_t>(), n = raw<std::int32_t>(), n_tags = raw<std::int32_t>();
+        if (n <= 0 || n_tags < 0 || static_cast<std::uint64_t>(n) > count - read) fail("bad element group header");
+        const ElementShape shape = shape_of(type);
+        check_room(static_cast<std::uint64_t>(n),
+                   4 * (1 + static_cast<std::uint64_t>(n_tags) + static_cast<std::uint64_t>(shape.nodes)),
+                   "elements in a group");
+        tags.resize(static_cast<std::size_t>(n_tags));
+        nodes.resize(static_cast<std::size_t>(shape.nodes));
+        for (std::int32_t e = 0; e < n; ++e) {
+          const std::uint64_t tag = static_cast<std::uint32_t>(raw<std::int32_t>());
+          for (std::int64_t& t : tags) t = raw<std::int32_t>();
+          for (std::uint64_t& v : nodes) v = static_cast<std::uint32_t>(raw<std::int32_t>());
+          add_element(tag, type, nodes, label_v2(tags));
+        }
+        read += static_cast<std::uint64_t>(n);
+      }
+    }
+    expect_end();
+  }
+
+  std::string data_;
+  std::string path_;
+  std::size_t pos_ = 0;
+  std::string section_;
+  int version_ = 0;
+  bool binary_ = false;
+  bool swap_ = false;
+  std::map<int, int> volume_label_;
+  bool have_elements_ = false;
+  std::vector<std::pair<std::uint64_t, Vec3>> nodes_;  // (tag, position) as read
+  bool contiguous_ = true;                             // tags are 1..N: no map needed
+  std::unordered_map<std::uint64_t, VertexId> node_index_;
+  TetMesh mesh_;
+};
+
+}  // namespace
+
+void write_msh(const TetMesh& mesh, const fs::path& file, MeshFormat format, const MeshWriteOptions& options,
+               const std::string& target) {
+  const Classes c = classify(mesh, options, target);
+  MshOut out(file, target, format == MeshFormat::Msh41Binary);
+  if (format == MeshFormat::Msh22Ascii)
+    write_v22(out, mesh, c, options);
+  else
+    write_v41(out, mesh, c, options, format == MeshFormat::Msh41Binary);
+  out.finish();
+}
+
+TetMesh read_msh(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::NoInput, path.string() + ": cannot open");
+  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw Error(ErrorCode::NoInput, path.string() + ": read failed");
+  return MshReader(std::move(data), path.string()).read();
+}
+
+}  // namespace volmesh::detail

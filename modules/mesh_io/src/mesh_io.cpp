@@ -1,0 +1,114 @@
+// Format dispatch and atomic output for the mesh writers; the formats themselves are in their own files.
+#include "volmesh/mesh_io/mesh_io.hpp"
+
+#include <algorithm>
+#include <cctype>
+
+#include "formats.hpp"
+#include "volmesh/core/atomic_file.hpp"
+#include "volmesh/core/error.hpp"
+
+namespace volmesh {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_extension(const fs::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+}  // namespace
+
+MeshFormat mesh_format_for(const fs::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".vtu") return MeshFormat::Vtu;
+  if (ext == ".msh") return MeshFormat::Msh41Ascii;
+  if (ext == ".mesh") return MeshFormat::Medit;
+  if (ext == ".inp") return MeshFormat::Abaqus;
+  if (ext == ".stl") return MeshFormat::Stl;
+  if (ext == ".ply") return MeshFormat::Ply;
+  throw Error(ErrorCode::InvalidArgument, path.string() + ": unknown mesh format (expected .vtu .msh .mesh .inp .stl .ply)");
+}
+
+MeshFormat parse_mesh_format(std::string_view name) {
+  for (MeshFormat f : {MeshFormat::Vtu, MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii, MeshFormat::Medit,
+                       MeshFormat::Abaqus, MeshFormat::Stl, MeshFormat::Ply})
+    if (to_string(f) == name) return f;
+  throw Error(ErrorCode::InvalidArgument, "--format " + std::string(name) + ": expected vtu, msh41, msh41-binary, msh22, mesh, inp, stl or ply");
+}
+
+std::string_view to_string(MeshFormat format) noexcept {
+  switch (format) {
+    case MeshFormat::Vtu: return "vtu";
+    case MeshFormat::Msh41Ascii: return "msh41";
+    case MeshFormat::Msh41Binary: return "msh41-binary";
+    case MeshFormat::Msh22Ascii: return "msh22";
+    case MeshFormat::Medit: return "mesh";
+    case MeshFormat::Abaqus: return "inp";
+    case MeshFormat::Stl: return "stl";
+    case MeshFormat::Ply: return "ply";
+  }
+  return "unknown";
+}
+
+std::string label_name(const MeshWriteOptions& options, MeshLabel label) {
+  if (label == 0) return "outside";
+  const auto it = options.label_names.find(label);
+  return it != options.label_names.end() ? it->second : "label_" + std::to_string(label);
+}
+
+std::string pair_name(const MeshWriteOptions& options, MeshLabel inside, MeshLabel outside) {
+  return label_name(options, inside) + "_" + label_name(options, outside);
+}
+
+void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, const MeshWriteOptions& options) {
+  const std::string target = path.string();
+  AtomicOutput out(path);
+  switch (format) {
+    case MeshFormat::Vtu: {
+      // Both files or neither: the faces file is committed first, then the mesh.
+      fs::path faces_path = path;
+      faces_path.replace_extension(".faces.vtu");
+      AtomicOutput faces(faces_path);
+      detail::write_vtu(mesh, out.temporary(), faces.temporary(), target);
+      faces.commit();
+      break;
+    }
+    case MeshFormat::Msh41Ascii:
+    case MeshFormat::Msh41Binary:
+    case MeshFormat::Msh22Ascii: detail::write_msh(mesh, out.temporary(), format, options, target); break;
+    case MeshFormat::Medit: detail::write_medit(mesh, out.temporary(), options, target); break;
+    case MeshFormat::Abaqus: detail::write_abaqus(mesh, out.temporary(), options, target); break;
+    case MeshFormat::Stl: detail::write_stl(mesh, out.temporary(), std::nullopt, target); break;
+    case MeshFormat::Ply: detail::write_ply(mesh, out.temporary(), std::nullopt, target); break;
+  }
+  out.commit();
+}
+
+void write_surface(const TetMesh& mesh, const fs::path& path, std::optional<std::array<MeshLabel, 2>> pair) {
+  const std::string target = path.string();
+  const MeshFormat format = mesh_format_for(path);
+  if (format != MeshFormat::Stl && format != MeshFormat::Ply)
+    throw Error(ErrorCode::InvalidArgument, target + ": surfaces are written as .stl or .ply");
+  AtomicOutput out(path);
+  if (format == MeshFormat::Stl)
+    detail::write_stl(mesh, out.temporary(), pair, target);
+  else
+    detail::write_ply(mesh, out.temporary(), pair, target);
+  out.commit();
+}
+
+TetMesh read_mesh(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file");
+  const std::string ext = lower_extension(path);
+  if (ext == ".vtu") return detail::read_vtu(path);
+  if (ext == ".msh") return detail::read_msh(path);
+  if (ext == ".mesh") return detail::read_medit(path);
+  throw Error(ErrorCode::BadData, path.string() + ": cannot read this mesh format (readable: .vtu .msh .mesh)");
+}
+
+}  // namespace volmesh

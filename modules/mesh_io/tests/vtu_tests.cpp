@@ -1,0 +1,306 @@
+// The VTU writer and reader (through VTK) and the quality report (SVG and JSON).
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <string>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/mesh/check.hpp"
+#include "volmesh/mesh/primitives.hpp"
+#include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesh_io/mesh_io.hpp"
+#include "volmesh/mesh_io/report.hpp"
+
+namespace volmesh {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A fresh folder per test, removed afterwards.
+class TempFolder {
+ public:
+  explicit TempFolder(const std::string& name)
+      : path_(fs::temp_directory_path() / ("volmesh_vtu_tests_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempFolder() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out << bytes;
+}
+
+bool has_temporaries(const fs::path& folder) {
+  for (const auto& entry : fs::directory_iterator(folder))
+    if (entry.path().filename().string().rfind(".tmp-", 0) == 0) return true;
+  return false;
+}
+
+TetMesh two_label_box() {
+  return make_box_mesh({-1, 0, 0.5}, {1, 1, 1.5}, {4, 2, 2}, [](Vec3 c) { return c.x < 0 ? 3 : 7; });
+}
+
+// The BadData error of reading `path`, whose message must start with the path.
+void expect_bad_data(const fs::path& path) {
+  try {
+    read_mesh(path);
+    FAIL() << path << " was read without error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind(path.string(), 0), 0u) << e.what();
+  }
+}
+
+void expect_round_trip(const TetMesh& mesh, const fs::path& folder) {
+  const fs::path file = folder / "mesh.vtu";
+  write_mesh(mesh, file);
+  EXPECT_TRUE(fs::exists(folder / "mesh.faces.vtu"));
+  EXPECT_FALSE(has_temporaries(folder));
+
+  const TetMesh back = read_mesh(file);
+  ASSERT_EQ(back.points.size(), mesh.points.size());
+  for (std::size_t i = 0; i < mesh.points.size(); ++i) {
+    EXPECT_EQ(back.points[i].x, mesh.points[i].x) << "point " << i;
+    EXPECT_EQ(back.points[i].y, mesh.points[i].y) << "point " << i;
+    EXPECT_EQ(back.points[i].z, mesh.points[i].z) << "point " << i;
+  }
+  ASSERT_EQ(back.tets.size(), mesh.tets.size());
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
+    EXPECT_EQ(back.tets[t].v, mesh.tets[t].v) << "tet " << t;
+    EXPECT_EQ(back.tets[t].label, mesh.tets[t].label) << "tet " << t;
+  }
+  const std::vector<Face> expected = derive_faces(mesh);
+  ASSERT_EQ(back.faces.size(), expected.size());
+  for (std::size_t f = 0; f < expected.size(); ++f) {
+    EXPECT_EQ(back.faces[f].v, expected[f].v) << "face " << f;
+    EXPECT_EQ(back.faces[f].inside, expected[f].inside) << "face " << f;
+    EXPECT_EQ(back.faces[f].outside, expected[f].outside) << "face " << f;
+  }
+}
+
+TEST(Vtu, BoxWithTwoLabelsRoundTripsExactly) {
+  TempFolder folder("box");
+  expect_round_trip(two_label_box(), folder.path());
+}
+
+TEST(Vtu, BallRoundTripsExactly) {
+  TempFolder folder("ball");
+  expect_round_trip(make_ball_mesh({10.25, -3.5, 7}, 2.5, 4), folder.path());
+}
+
+TEST(Vtu, FilesNameTheirArraysAndTheLpsSpace) {
+  TempFolder folder("arrays");
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  // The XML header is text before the appended binary block, so the array names can be read directly.
+  const std::string mesh = read_bytes(folder.path() / "box.vtu");
+  EXPECT_NE(mesh.find("Name=\"Label\""), std::string::npos);
+  EXPECT_NE(mesh.find("Name=\"MinDihedral\""), std::string::npos);
+  EXPECT_NE(mesh.find("Name=\"SPACE\""), std::string::npos);
+  const std::string faces = read_bytes(folder.path() / "box.faces.vtu");
+  EXPECT_NE(faces.find("Name=\"LabelPair\""), std::string::npos);
+  EXPECT_NE(faces.find("NumberOfComponents=\"2\""), std::string::npos);
+  EXPECT_NE(faces.find("Name=\"SPACE\""), std::string::npos);
+}
+
+TEST(Vtu, ReaderFallsBackToOtherToolsLabelNames) {
+  TempFolder folder("fallback");
+  const TetMesh box = two_label_box();
+  write_mesh(box, folder.path() / "box.vtu");
+  const std::string bytes = read_bytes(folder.path() / "box.vtu");
+  const std::string label = "Name=\"Label\"";
+  ASSERT_NE(bytes.find(label), std::string::npos);
+  // Appended-data offsets count from the start of the binary block, so renaming an array in the header is safe.
+  std::string renamed = bytes;
+  renamed.replace(renamed.find(label), label.size(), "Name=\"MaterialIds\"");
+  write_bytes(folder.path() / "materials.vtu", renamed);
+  const TetMesh materials = read_mesh(folder.path() / "materials.vtu");
+  ASSERT_EQ(materials.tets.size(), box.tets.size());
+  for (std::size_t t = 0; t < box.tets.size(); ++t) EXPECT_EQ(materials.tets[t].label, box.tets[t].label);
+
+  std::string unlabeled = bytes;
+  unlabeled.replace(unlabeled.find(label), label.size(), "Name=\"Tissue\"");
+  write_bytes(folder.path() / "unlabeled.vtu", unlabeled);
+  for (const Tet& t : read_mesh(folder.path() / "unlabeled.vtu").tets) EXPECT_EQ(t.label, 1);
+}
+
+TEST(Vtu, TruncatedFileIsBadData) {
+  TempFolder folder("truncated");
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  const std::string bytes = read_bytes(folder.path() / "box.vtu");
+  for (std::size_t keep : {bytes.size() / 4, bytes.size() / 2, bytes.size() - 40}) {
+    const fs::path cut = folder.path() / ("cut_" + std::to_string(keep) + ".vtu");
+    write_bytes(cut, bytes.substr(0, keep));
+    expect_bad_data(cut);
+  }
+}
+
+// VTK sized a buffer from a corrupt compression header and threw std::length_error through read_mesh.
+TEST(Vtu, CorruptCompressedDataIsBadData) {
+  TempFolder folder("corrupt");
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  std::string bytes = read_bytes(folder.path() / "box.vtu");
+  const std::size_t data = bytes.find("<AppendedData");
+  ASSERT_NE(data, std::string::npos);
+  for (std::size_t i = data + 100; i < bytes.size() - 100; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0x5a);
+  write_bytes(folder.path() / "corrupt.vtu", bytes);
+  expect_bad_data(folder.path() / "corrupt.vtu");
+}
+
+TEST(Vtu, GarbageFileIsBadData) {
+  TempFolder folder("garbage");
+  std::string noise;
+  unsigned state = 12345;
+  for (int i = 0; i < 4096; ++i) {
+    state = state * 1103515245u + 12345u;
+    noise += static_cast<char>(state >> 24);
+  }
+  write_bytes(folder.path() / "noise.vtu", noise);
+  expect_bad_data(folder.path() / "noise.vtu");
+  write_bytes(folder.path() / "empty.vtu", "");
+  expect_bad_data(folder.path() / "empty.vtu");
+  write_bytes(folder.path() / "other.vtu",
+              "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\"><PolyData/></VTKFile>\n");
+  expect_bad_data(folder.path() / "other.vtu");
+}
+
+TEST(Vtu, FileWithoutTetrahedraIsBadData) {
+  TempFolder folder("no_tets");
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  // The faces file is a valid grid of triangles only.
+  const fs::path faces = folder.path() / "box.faces.vtu";
+  expect_bad_data(faces);
+  try {
+    read_mesh(faces);
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no tetrahedra"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Vtu, MissingFolderIsCannotCreateOutput) {
+  TempFolder folder("missing");
+  try {
+    write_mesh(two_label_box(), folder.path() / "absent" / "box.vtu");
+    FAIL() << "wrote into a missing folder";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput) << e.what();
+  }
+}
+
+TEST(Report, JsonHasEveryFigure) {
+  const TetMesh box = two_label_box();
+  const QualityReport quality = quality_report(box);
+  const MeshCheck check = check_mesh(box);
+  const nlohmann::json j = nlohmann::json::parse(quality_json(quality, check));
+  EXPECT_EQ(j["quality"]["tets"].get<std::int64_t>(), static_cast<std::int64_t>(box.tets.size()));
+  EXPECT_NEAR(j["quality"]["min_dihedral_deg"].get<double>(), quality.min_dihedral_deg, 1e-9);
+  for (const char* name : {"min_dihedral_deg", "max_dihedral_deg", "radius_ratio"}) {
+    const auto& h = j["quality"]["histograms"][name];
+    std::int64_t total = 0;
+    for (const auto& c : h["counts"]) total += c.get<std::int64_t>();
+    EXPECT_EQ(total, static_cast<std::int64_t>(box.tets.size())) << name;
+    EXPECT_LT(h["lo"].get<double>(), h["hi"].get<double>()) << name;
+  }
+  EXPECT_NEAR(j["quality"]["histograms"]["radius_ratio"]["hi"].get<double>(), 1.0 / 3.0, 1e-15);
+  EXPECT_TRUE(j["check"]["ok"].get<bool>());
+  EXPECT_EQ(j["check"]["inverted_tets"].get<int>(), 0);
+  EXPECT_TRUE(j["check"]["findings"].empty());
+  // Each label is half of the 2 x 1 x 1 box.
+  for (const char* label : {"3", "7"}) {
+    const auto& t = j["check"]["labels"][label];
+    EXPECT_NEAR(t["volume_mm3"].get<double>(), 1.0, 1e-12) << label;
+    EXPECT_NEAR(t["boundary_area_mm2"].get<double>(), 6.0, 1e-12) << label;
+    EXPECT_EQ(t["tets"].get<std::int64_t>(), static_cast<std::int64_t>(box.tets.size() / 2)) << label;
+    EXPECT_EQ(t["components"].get<int>(), 1) << label;
+    EXPECT_EQ(t["euler_characteristic"].get<int>(), 2) << label;
+  }
+}
+
+TEST(Report, JsonListsFindingsOfABrokenMesh) {
+  TetMesh box = two_label_box();
+  std::swap(box.tets[0].v[2], box.tets[0].v[3]);
+  const nlohmann::json j = nlohmann::json::parse(quality_json(quality_report(box), check_mesh(box)));
+  EXPECT_FALSE(j["check"]["ok"].get<bool>());
+  EXPECT_EQ(j["check"]["inverted_tets"].get<int>(), 1);
+  EXPECT_FALSE(j["check"]["findings"].empty());
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + what.size())) ++n;
+  return n;
+}
+
+TEST(Report, SvgIsAStandaloneDocumentWithTwoHistograms) {
+  const QualityReport quality = quality_report(make_ball_mesh({0, 0, 0}, 1, 4));
+  const std::string svg = quality_svg(quality, "ball <R=1> & \"more\"");
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u);
+  EXPECT_NE(svg.find("<svg xmlns=\"http://www.w3.org/2000/svg\""), std::string::npos);
+  ASSERT_GE(svg.size(), 7u);
+  EXPECT_EQ(svg.substr(svg.find_last_not_of('\n') - 5, 6), "</svg>");
+  EXPECT_EQ(count(svg, "<rect class=\"bar\""), quality.min_dihedral.counts.size() + quality.radius_ratio.counts.size());
+  // Every element opened is closed (self-closing ones aside).
+  EXPECT_EQ(count(svg, "<text"), count(svg, "</text>"));
+  EXPECT_EQ(count(svg, "<g>"), 2u);
+  EXPECT_EQ(count(svg, "</g>"), 2u);
+  // The title is escaped, and the summary figures are there.
+  EXPECT_NE(svg.find("ball &lt;R=1&gt; &amp; &quot;more&quot;"), std::string::npos);
+  EXPECT_EQ(svg.find("<R=1>"), std::string::npos);
+  EXPECT_NE(svg.find(std::to_string(quality.tets) + " tets"), std::string::npos);
+  EXPECT_NE(svg.find("tets &lt; 10"), std::string::npos);
+}
+
+TEST(Report, RadiusRatioBarsHaveUnitArea) {
+  // Kuhn's tets are congruent: one bin holds every tet, so its density is 1 / bin width = 50 / (1/3) = 150.
+  const QualityReport quality = quality_report(two_label_box());
+  const std::string svg = quality_svg(quality, "box");
+  EXPECT_NE(svg.find(">150</text>"), std::string::npos);
+  // The y axis ends at 150 (ticks every 50), so that bar, and only it, is as high as the plot (290 units).
+  EXPECT_EQ(count(svg, "height=\"290.00\""), 1u);
+}
+
+TEST(Report, SvgOfAnEmptyReportHasNoNaN) {
+  const std::string svg = quality_svg(QualityReport{}, "empty");
+  // Not inside a word ("dominant-baseline"): a number printed as nan or inf.
+  EXPECT_FALSE(std::regex_search(svg, std::regex("(^|[^a-z])-?(nan|inf)", std::regex::icase)));
+  EXPECT_EQ(count(svg, "<rect class=\"bar\""),
+            QualityReport{}.min_dihedral.counts.size() + QualityReport{}.radius_ratio.counts.size());
+}
+
+TEST(Report, TextFileIsWrittenAtomically) {
+  TempFolder folder("text");
+  const fs::path file = folder.path() / "report.json";
+  write_text_file(file, "{\"a\": 1}\n");
+  write_text_file(file, "{\"a\": 2}\n");
+  EXPECT_EQ(read_bytes(file), "{\"a\": 2}\n");
+  EXPECT_FALSE(has_temporaries(folder.path()));
+  try {
+    write_text_file(folder.path() / "absent" / "report.json", "x");
+    FAIL() << "wrote into a missing folder";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput);
+    EXPECT_NE(std::string(e.what()).find("report.json"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace volmesh
