@@ -23,6 +23,9 @@ packages=(
   zlib1g-dev
   # tests and benchmarks; python3 checks JSON output in the end-to-end tests
   libgtest-dev libgmock-dev libbenchmark-dev python3
+  # the real readers and solvers the exported meshes are tested against: meshio, Gmsh (program and
+  # python API), CalculiX (a linear static solve of the .inp), dolfinx (reads .msh, solves Poisson), VTK python
+  python3-meshio gmsh python3-gmsh calculix-ccx python3-dolfinx python3-vtk9
 )
 
 missing=()

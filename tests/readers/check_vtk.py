@@ -1,0 +1,163 @@
+#!/usr/bin/env python3
+"""Opens the .vtu meshes written by write_test_meshes with VTK's own reader and checks what a VTK user
+(ParaView, 3D Slicer) would rely on: counts, the "Label" / "MinDihedral" cell arrays, field data SPACE = LPS,
+the "LabelPair" of every face, positive tets and outward boundary normals.
+
+Usage: /usr/bin/python3 check_vtk.py FOLDER   (FOLDER holds box.vtu, ball.vtu, their .faces.vtu and expected.json)
+Exits 0 and prints "check_vtk: N checks passed", or non-zero with the first failure.
+"""
+import json
+import os
+import sys
+from collections import Counter
+
+# ctest runs this with Debian's python3 (tests/CMakeLists.txt), which sees python3-vtk9.
+try:
+    from vtkmodules.vtkCommonCore import VTK_DOUBLE, vtkCommand
+    from vtkmodules.vtkCommonDataModel import VTK_TETRA, VTK_TRIANGLE
+    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+except ImportError:
+    sys.exit("check_vtk: cannot import VTK's python bindings (Debian: apt-get install python3-vtk9)")
+
+checks = 0
+
+
+def check(condition, message):
+    global checks
+    if not condition:
+        sys.exit(f"check_vtk: FAILED: {message}")
+    checks += 1
+
+
+def read(path):
+    """The grid in `path`; any error or warning VTK reports fails the check."""
+    check(os.path.exists(path), f"{path} exists")
+    messages = []
+    reader = vtkXMLUnstructuredGridReader()
+    for event in (vtkCommand.ErrorEvent, vtkCommand.WarningEvent):
+        reader.AddObserver(event, lambda obj, ev: messages.append(ev))
+    reader.SetFileName(path)
+    reader.Update()
+    check(not messages and reader.GetErrorCode() == 0, f"{path}: VTK reads it without error ({messages})")
+    return reader.GetOutput()
+
+
+def values(array):
+    return [array.GetValue(i) for i in range(array.GetNumberOfValues())]
+
+
+def space_is_lps(grid, path):
+    space = grid.GetFieldData().GetAbstractArray("SPACE")
+    check(space is not None, f"{path}: field data SPACE exists")
+    check(space.GetNumberOfValues() == 1 and space.GetValue(0) == "LPS", f"{path}: SPACE is \"LPS\"")
+
+
+def cell_points(grid, c):
+    ids = grid.GetCell(c).GetPointIds()
+    return [grid.GetPoint(ids.GetId(k)) for k in range(ids.GetNumberOfIds())]
+
+
+def sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def six_volume(p):
+    return dot(sub(p[1], p[0]), cross(sub(p[2], p[0]), sub(p[3], p[0])))
+
+
+def check_mesh(folder, name, expected):
+    path = os.path.join(folder, name + ".vtu")
+    grid = read(path)
+    n = grid.GetNumberOfCells()
+    check(grid.GetNumberOfPoints() == expected["points"],
+          f"{path}: {grid.GetNumberOfPoints()} points, expected {expected['points']}")
+    check(n == expected["tets"], f"{path}: {n} cells, expected {expected['tets']} tets")
+    check(all(grid.GetCellType(c) == VTK_TETRA for c in range(n)), f"{path}: every cell is a VTK_TETRA")
+    check(grid.GetPoints().GetDataType() == VTK_DOUBLE, f"{path}: points are Float64")
+
+    labels = grid.GetCellData().GetArray("Label")
+    check(labels is not None, f"{path}: cell array Label exists")
+    check(labels.GetNumberOfComponents() == 1 and labels.GetNumberOfTuples() == n,
+          f"{path}: Label has one value per cell")
+    per_label = {str(label): count for label, count in Counter(values(labels)).items()}
+    check(per_label == expected["tets_per_label"],
+          f"{path}: tets per label {per_label}, expected {expected['tets_per_label']}")
+
+    dihedral = grid.GetCellData().GetArray("MinDihedral")
+    check(dihedral is not None, f"{path}: cell array MinDihedral exists")
+    check(dihedral.GetNumberOfTuples() == n, f"{path}: MinDihedral has one value per cell")
+    check(all(0 < a <= 90 for a in values(dihedral)), f"{path}: MinDihedral values are angles in (0, 90] degrees")
+
+    space_is_lps(grid, path)
+
+    # VTK's node order for a linear tetrahedron: det(v1 - v0, v2 - v0, v3 - v0) > 0.
+    inverted = [c for c in range(n) if six_volume(cell_points(grid, c)) <= 0]
+    check(not inverted, f"{path}: {len(inverted)} tets with non-positive volume (first: {inverted[:1]})")
+    return grid
+
+
+def check_faces(folder, name, expected, mesh):
+    path = os.path.join(folder, name + ".faces.vtu")
+    grid = read(path)
+    n = grid.GetNumberOfCells()
+    check(n == expected["faces"], f"{path}: {n} cells, expected {expected['faces']} faces")
+    check(all(grid.GetCellType(c) == VTK_TRIANGLE for c in range(n)), f"{path}: every cell is a VTK_TRIANGLE")
+    pairs = grid.GetCellData().GetArray("LabelPair")
+    check(pairs is not None, f"{path}: cell array LabelPair exists")
+    check(pairs.GetNumberOfComponents() == 2 and pairs.GetNumberOfTuples() == n,
+          f"{path}: LabelPair has 2 components per cell")
+    pair_of = [(int(pairs.GetComponent(c, 0)), int(pairs.GetComponent(c, 1))) for c in range(n)]
+    per_pair = {f"{a}_{b}": count for (a, b), count in Counter(pair_of).items()}
+    check(per_pair == expected["face_pairs"],
+          f"{path}: faces per label pair {per_pair}, expected {expected['face_pairs']}")
+    inside = grid.GetCellData().GetArray("Label")
+    check(inside is not None and values(inside) == [a for a, _ in pair_of],
+          f"{path}: Label is the inside label of LabelPair")
+    space_is_lps(grid, path)
+
+    # A face's normal points from its inside label to its outside one: away from the centroid of the inside
+    # label's tets, for these convex tissues, on the outer boundary.
+    centroid_of = {}
+    labels = mesh.GetCellData().GetArray("Label")
+    for c in range(mesh.GetNumberOfCells()):
+        label = labels.GetValue(c)
+        s, count = centroid_of.get(label, ((0.0, 0.0, 0.0), 0))
+        p = cell_points(mesh, c)
+        centre = tuple(sum(q[k] for q in p) / 4 for k in range(3))
+        centroid_of[label] = (tuple(s[k] + centre[k] for k in range(3)), count + 1)
+    wrong = 0
+    for c in range(n):
+        if pair_of[c][1] != 0:
+            continue
+        s, count = centroid_of[pair_of[c][0]]
+        centre = tuple(s[k] / count for k in range(3))
+        a, b, d = cell_points(grid, c)
+        normal = cross(sub(b, a), sub(d, a))
+        wrong += dot(normal, sub(a, centre)) <= 0
+    check(wrong == 0, f"{path}: {wrong} boundary faces whose normal points into their tissue")
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit("usage: check_vtk.py FOLDER")
+    folder = sys.argv[1]
+    check(os.path.exists(os.path.join(folder, "expected.json")),
+          f"{folder}/expected.json exists (written by write_test_meshes)")
+    with open(os.path.join(folder, "expected.json")) as f:
+        expected = json.load(f)
+    for name in ("box", "ball"):
+        mesh = check_mesh(folder, name, expected[name])
+        check_faces(folder, name, expected[name], mesh)
+    print(f"check_vtk: {checks} checks passed")
+
+
+if __name__ == "__main__":
+    main()
