@@ -9,6 +9,7 @@
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/pipeline/inspect.hpp"
+#include "volmesh/pipeline/stats.hpp"
 
 #ifndef VOLMESH_VERSION
 #error "VOLMESH_VERSION must be defined by the build"
@@ -23,6 +24,7 @@ int main(int argc, char** argv) {
       "  volmesh info testdata/skull_2.9.inr --iso 2.9\n"
       "  volmesh info testdata/liver.inr.gz\n"
       "  volmesh info /data/ct_folder --series 1.2.840.113619.2.55.3\n"
+      "  volmesh stats mesh.msh --json\n"
       "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry.");
 
   volmesh::InspectOptions inspect;
@@ -36,6 +38,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "grey", "labels"}));
   info->add_option("--iso", iso, "Grey-level isovalue to check against the value range");
   info->add_flag("--json", json, "Print the summary as JSON");
+
+  std::string mesh_path, svg_path;
+  bool stats_json = false, strict = false;
+  CLI::App* stats = app.add_subcommand("stats", "Validate a tetrahedral mesh and report its quality (any tool's mesh)");
+  stats->add_option("MESH", mesh_path, "Mesh file (.vtu .msh .mesh)")->required();
+  stats->add_flag("--json", stats_json, "Print the report as JSON");
+  stats->add_flag("--strict", strict, "Exit 65 if the mesh has defects (inverted tets, holes, non-conforming faces)");
+  stats->add_option("--svg", svg_path, "Also write the quality histograms as an SVG image");
 
   try {
     app.parse(argc, argv);
@@ -58,6 +68,15 @@ int main(int argc, char** argv) {
       inspect.iso = iso;
       const volmesh::ImageReport report = volmesh::inspect_image(image, inspect);
       std::cout << (json ? volmesh::to_json(report) : volmesh::to_text(report));
+    }
+    if (stats->parsed()) {
+      const volmesh::MeshStats report = volmesh::mesh_stats(mesh_path);
+      std::cout << (stats_json ? volmesh::to_json(report) : volmesh::to_text(report));
+      if (!svg_path.empty()) volmesh::write_stats_svg(report, svg_path);
+      if (strict && !report.check.ok()) {
+        std::cerr << "volmesh: error: " << mesh_path << ": mesh has defects: " << report.check.findings.front() << "\n";
+        return volmesh::exit_status(volmesh::ErrorCode::BadData);
+      }
     }
     return 0;
   } catch (const volmesh::Error& e) {
