@@ -1,7 +1,6 @@
 // The hand-written formats: Medit (.mesh, written and read), Abaqus/CalculiX (.inp), STL and PLY surfaces.
 // Every file goes through write_mesh / write_surface, so the atomic temporary-and-rename path is exercised.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "test_support.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/primitives.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
@@ -24,64 +24,21 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A folder of its own for each test, removed afterwards.
-class TempFolder {
- public:
-  TempFolder() {
-    const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("volmesh_formats_" + std::to_string(::getpid()) + "_" + test->test_suite_name() + "_" + test->name());
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempFolder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-void expect_no_temporaries(const fs::path& folder) {
-  for (const auto& entry : fs::directory_iterator(folder))
-    EXPECT_NE(entry.path().filename().string().rfind(".tmp-", 0), 0u) << "left behind: " << entry.path();
-}
-
-TetMesh two_label_box() {
-  return make_box_mesh({0, 0, 0}, {2, 1, 1}, {4, 2, 2}, [](Vec3 c) { return c.x < 1 ? 3 : 7; });
-}
-
-const MeshWriteOptions kBoxNames{{{3, "bone"}, {7, "brain"}}};
-
-std::string read_text(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
-void write_text(const fs::path& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-}
+using test::expect_no_temporaries;
+using test::expect_same_faces;
+using test::kBoxNames;
+using test::read_bytes;
+using test::TempFolder;
+using test::two_label_box;
+using test::write_bytes;
 
 std::array<VertexId, 3> sorted(std::array<VertexId, 3> v) {
   std::sort(v.begin(), v.end());
   return v;
 }
 
-void expect_same_faces(const std::vector<Face>& a, const std::vector<Face>& b) {
-  ASSERT_EQ(a.size(), b.size());
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].v, b[i].v) << "face " << i;
-    EXPECT_EQ(a[i].inside, b[i].inside) << "face " << i;
-    EXPECT_EQ(a[i].outside, b[i].outside) << "face " << i;
-  }
-}
-
+// Local, not shared with gmsh_tests: these formats keep the tets' order, so it is compared, and the faces read
+// must be both what was written and what the tets derive.
 void expect_same_mesh(const TetMesh& read, const TetMesh& written) {
   ASSERT_EQ(read.points.size(), written.points.size());
   for (std::size_t i = 0; i < read.points.size(); ++i)
@@ -98,7 +55,7 @@ void expect_same_mesh(const TetMesh& read, const TetMesh& written) {
 // The message of the Error(BadData) that reading `text` as a Medit file throws ("" if it reads).
 std::string medit_error(const TempFolder& folder, const std::string& text) {
   const fs::path path = folder / "bad.mesh";
-  write_text(path, text);
+  write_bytes(path, text);
   try {
     read_mesh(path);
   } catch (const Error& e) {
@@ -124,7 +81,7 @@ TEST(MeditRoundTrip, TriangleRefsAreThePairIndexListedInComments) {
   TempFolder folder;
   const TetMesh mesh = two_label_box();
   write_mesh(mesh, folder / "box.mesh", kBoxNames);
-  const std::string text = read_text(folder / "box.mesh");
+  const std::string text = read_bytes(folder / "box.mesh");
   // face_label_pairs: (3, 0), (3, 7), (7, 0).
   EXPECT_NE(text.find("# ref 1 = bone_outside"), std::string::npos);
   EXPECT_NE(text.find("# ref 2 = bone_brain"), std::string::npos);
@@ -165,7 +122,7 @@ TEST(MeditRead, CommentsAnyCaseAnyOrderAndUnknownSections) {
       "1.0E+00 1 1 2 # scientific notation\n"
       "end\n"
       "anything after End is ignored\n";
-  write_text(folder / "hand.mesh", text);
+  write_bytes(folder / "hand.mesh", text);
   const TetMesh mesh = read_mesh(folder / "hand.mesh");
   ASSERT_EQ(mesh.points.size(), 5u);
   EXPECT_TRUE(mesh.points[4] == (Vec3{1, 1, 1}));
@@ -217,7 +174,7 @@ TEST(MeditRead, BadInputNamesFileAndSection) {
   // A real file cut in the middle.
   TetMesh box = two_label_box();
   write_mesh(box, folder / "box.mesh");
-  const std::string full = read_text(folder / "box.mesh");
+  const std::string full = read_bytes(folder / "box.mesh");
   const std::string cut = full.substr(0, full.find("Tetrahedra") + (full.size() - full.find("Tetrahedra")) / 2);
   EXPECT_NE(medit_error(folder, cut).find("Tetrahedra"), std::string::npos);
 }
@@ -327,7 +284,7 @@ TEST(AbaqusWrite, TissueNamesBecomeValidSetNames) {
   TempFolder folder;
   const TetMesh mesh = two_label_box();
   write_mesh(mesh, folder / "box.inp", MeshWriteOptions{{{3, "cortical bone"}, {7, "7-brain"}}});
-  const std::string text = read_text(folder / "box.inp");
+  const std::string text = read_bytes(folder / "box.inp");
   EXPECT_NE(text.find("ELSET=cortical_bone\n"), std::string::npos);
   EXPECT_NE(text.find("ELSET=L7_brain\n"), std::string::npos);
   EXPECT_NE(text.find("NAME=cortical_bone_7_brain\n"), std::string::npos);
@@ -350,7 +307,7 @@ struct StlTriangle {
 };
 
 std::vector<StlTriangle> read_stl(const fs::path& path) {
-  const std::string bytes = read_text(path);
+  const std::string bytes = read_bytes(path);
   EXPECT_GE(bytes.size(), 84u);
   EXPECT_NE(bytes.rfind("solid", 0), 0u) << "a binary STL header must not start with 'solid'";
   std::uint32_t count;
@@ -419,7 +376,7 @@ struct Ply {
 };
 
 Ply read_ply(const fs::path& path, std::size_t vertex_count, std::size_t face_count) {
-  const std::string bytes = read_text(path);
+  const std::string bytes = read_bytes(path);
   const std::size_t end = bytes.find("end_header\n");
   Ply ply;
   if (end == std::string::npos) {

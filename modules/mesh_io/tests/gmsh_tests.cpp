@@ -2,20 +2,18 @@
 // tools write (sparse node tags, 2.2 binary, untagged elements), and malformed files failing with
 // Error(BadData) naming the file.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <random>
 #include <string>
 #include <tuple>
 #include <vector>
 
 #include "../src/formats.hpp"
+#include "test_support.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/primitives.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
@@ -25,37 +23,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class GmshFolder {
- public:
-  explicit GmshFolder(const std::string& name)
-      : path_(fs::temp_directory_path() / ("volmesh_gmsh_tests_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~GmshFolder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
-
-TetMesh two_label_box() {
-  return make_box_mesh({0, 0, 0}, {2, 1, 1}, {4, 2, 2}, [](Vec3 c) { return c.x < 1 ? 3 : 7; });
-}
-const MeshWriteOptions kBoxNames{{{3, "bone"}, {7, "brain"}}};
-
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-void spit(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
+using test::expect_same_faces;
+using test::kBoxNames;
+using test::read_bytes;
+using test::TempFolder;
+using test::two_label_box;
+using test::write_bytes;
 
 std::vector<std::tuple<std::array<VertexId, 4>, MeshLabel>> sorted_tets(const TetMesh& mesh) {
   std::vector<std::tuple<std::array<VertexId, 4>, MeshLabel>> tets;
@@ -64,17 +37,13 @@ std::vector<std::tuple<std::array<VertexId, 4>, MeshLabel>> sorted_tets(const Te
   return tets;
 }
 
+// Local, not shared with formats_tests: MSH stores tets per volume entity, so their order does not survive and
+// they are compared as sorted lists, where the other formats must keep the order.
 void expect_same_mesh(const TetMesh& read, const TetMesh& written) {
   ASSERT_EQ(read.points.size(), written.points.size());
   for (std::size_t i = 0; i < read.points.size(); ++i) ASSERT_EQ(read.points[i], written.points[i]) << "point " << i;
   EXPECT_EQ(sorted_tets(read), sorted_tets(written));
-  const std::vector<Face> derived = derive_faces(written);
-  ASSERT_EQ(read.faces.size(), derived.size());
-  for (std::size_t i = 0; i < derived.size(); ++i) {
-    EXPECT_EQ(read.faces[i].v, derived[i].v) << "face " << i;
-    EXPECT_EQ(read.faces[i].inside, derived[i].inside) << "face " << i;
-    EXPECT_EQ(read.faces[i].outside, derived[i].outside) << "face " << i;
-  }
+  expect_same_faces(read.faces, derive_faces(written));
 }
 
 // The message of the Error(BadData) that reading `path` throws ("" if it does not throw that).
@@ -88,6 +57,7 @@ std::string bad_data_message(const fs::path& path) {
   return "";
 }
 
+// Local, not shared with vtu_tests' expect_bad_data: this one also requires "path: " and a message part.
 void expect_bad_data(const fs::path& path, const std::string& expected_part) {
   const std::string message = bad_data_message(path);
   EXPECT_EQ(message.rfind(path.string() + ": ", 0), 0u) << message;
@@ -97,7 +67,7 @@ void expect_bad_data(const fs::path& path, const std::string& expected_part) {
 constexpr MeshFormat kMshFormats[] = {MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii};
 
 TEST(GmshRoundTrip, TwoLabelBoxIsExactInEveryFormat) {
-  GmshFolder folder("box");
+  TempFolder folder;
   const TetMesh box = two_label_box();
   for (MeshFormat format : kMshFormats) {
     SCOPED_TRACE(std::string(to_string(format)));
@@ -108,7 +78,7 @@ TEST(GmshRoundTrip, TwoLabelBoxIsExactInEveryFormat) {
 }
 
 TEST(GmshRoundTrip, BallIsExactInEveryFormat) {
-  GmshFolder folder("ball");
+  TempFolder folder;
   // Coordinates from the cube-to-sphere map have full 53-bit mantissas: a lossy decimal would show here.
   const TetMesh ball = make_ball_mesh({0.1, -20.3, 7.7}, 12.5, 4);
   for (MeshFormat format : kMshFormats) {
@@ -120,10 +90,10 @@ TEST(GmshRoundTrip, BallIsExactInEveryFormat) {
 }
 
 TEST(GmshWriter, PhysicalGroupsAreNamedAfterLabelsAndPairs) {
-  GmshFolder folder("names");
+  TempFolder folder;
   const fs::path path = folder / "box.msh";
   write_mesh(two_label_box(), path, kBoxNames);
-  const std::string text = slurp(path);
+  const std::string text = read_bytes(path);
   // face_label_pairs order: (3, 0), (3, 7), (7, 0).
   for (const char* line : {"\n5\n", "\n2 1 \"bone_outside\"\n", "\n2 2 \"bone_brain\"\n", "\n2 3 \"brain_outside\"\n",
                            "\n3 3 \"bone\"\n", "\n3 7 \"brain\"\n"})
@@ -131,10 +101,10 @@ TEST(GmshWriter, PhysicalGroupsAreNamedAfterLabelsAndPairs) {
 }
 
 TEST(GmshWriter, VolumesAreBoundedByTheirSurfacesWithOutwardSigns) {
-  GmshFolder folder("entities");
+  TempFolder folder;
   const fs::path path = folder / "box.msh";
   write_mesh(two_label_box(), path, kBoxNames);
-  const std::string text = slurp(path);
+  const std::string text = read_bytes(path);
   // Volume 3 (x in [0, 1]) has surfaces 1 = (3, 0) and 2 = (3, 7) with normals pointing out of it; volume 7 has
   // surface 2 pointing in, and 3 = (7, 0) out.
   EXPECT_NE(text.find("\n3 0 0 0 1 1 1 1 3 2 1 2\n"), std::string::npos) << text.substr(0, 800);
@@ -152,7 +122,7 @@ TEST(GmshWriter, ReportsAFailedWriteNamingTheTarget) {
 }
 
 TEST(GmshWriter, RefusesLabelsThatCannotBePhysicalTags) {
-  GmshFolder folder("label0");
+  TempFolder folder;
   TetMesh box = two_label_box();
   for (Tet& t : box.tets) t.label = 0;
   const fs::path path = folder / "zero.msh";
@@ -170,9 +140,9 @@ TEST(GmshWriter, RefusesLabelsThatCannotBePhysicalTags) {
 // Gmsh and other tools number nodes as they please: sparse tags, several blocks, parametric coordinates,
 // point and line elements, and a volume with no physical group (its tets take the entity tag).
 TEST(GmshReader, ReadsSparseNodeTagsAndEntitiesWithoutPhysicalGroups) {
-  GmshFolder folder("sparse");
+  TempFolder folder;
   const fs::path path = folder / "sparse.msh";
-  spit(path,
+  write_bytes(path,
        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n"
        "$PhysicalNames\n1\n3 42 \"tissue with spaces\"\n$EndPhysicalNames\n"
        "$Entities\n1 0 1 2\n"
@@ -211,9 +181,9 @@ TEST(GmshReader, ReadsSparseNodeTagsAndEntitiesWithoutPhysicalGroups) {
 }
 
 TEST(GmshReader, Reads22WithSparseTagsAndElementaryTagsWhenNoPhysical) {
-  GmshFolder folder("v22");
+  TempFolder folder;
   const fs::path path = folder / "old.msh";
-  spit(path,
+  write_bytes(path,
        "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n"
        "$Nodes\n5\n7 0 0 0\n3 1 0 0\n11 0 1 0\n2 0 0 1\n8 1 1 1\n$EndNodes\n"
        "$Elements\n4\n"
@@ -235,7 +205,7 @@ TEST(GmshReader, Reads22WithSparseTagsAndElementaryTagsWhenNoPhysical) {
 
 // MSH 2.2 binary: text counts, then (type, count, tags) headers and int fields in the host's byte order.
 TEST(GmshReader, Reads22Binary) {
-  GmshFolder folder("v22bin");
+  TempFolder folder;
   const fs::path path = folder / "bin.msh";
   std::string bytes = "$MeshFormat\n2.2 1 8\n";
   const auto put_int = [&](std::int32_t v) { bytes.append(reinterpret_cast<const char*>(&v), 4); };
@@ -250,7 +220,7 @@ TEST(GmshReader, Reads22Binary) {
   bytes += "\n$EndNodes\n$Elements\n1\n";
   for (std::int32_t v : {4, 1, 2, 1, 9, 77, 100, 101, 102, 103}) put_int(v);
   bytes += "\n$EndElements\n";
-  spit(path, bytes);
+  write_bytes(path, bytes);
   const TetMesh mesh = read_mesh(path);
   ASSERT_EQ(mesh.points.size(), 4u);
   EXPECT_EQ(mesh.points[3], (Vec3{0, 0, 0.1}));
@@ -261,91 +231,91 @@ TEST(GmshReader, Reads22Binary) {
 }
 
 TEST(GmshReader, TruncatedFilesAreBadDataNamingTheFile) {
-  GmshFolder folder("truncated");
+  TempFolder folder;
   for (MeshFormat format : kMshFormats) {
     SCOPED_TRACE(std::string(to_string(format)));
     const fs::path whole = folder / "whole.msh", cut = folder / "cut.msh";
     write_mesh(two_label_box(), whole, format, kBoxNames);
-    const std::string bytes = slurp(whole);
-    spit(cut, bytes.substr(0, bytes.size() / 2));
+    const std::string bytes = read_bytes(whole);
+    write_bytes(cut, bytes.substr(0, bytes.size() / 2));
     expect_bad_data(cut, "");
   }
 }
 
 TEST(GmshReader, GarbageIsNotAnMshFile) {
-  GmshFolder folder("garbage");
+  TempFolder folder;
   const fs::path path = folder / "garbage.msh";
-  spit(path, "solid cube\n  facet normal 0 0 1\n\x01\x02\xff");
+  write_bytes(path, "solid cube\n  facet normal 0 0 1\n\x01\x02\xff");
   expect_bad_data(path, "not a Gmsh MSH file");
-  spit(path, "");
+  write_bytes(path, "");
   expect_bad_data(path, "not a Gmsh MSH file");
 }
 
 TEST(GmshReader, MissingEndElementsIsBadData) {
-  GmshFolder folder("noend");
+  TempFolder folder;
   const fs::path path = folder / "noend.msh";
   write_mesh(two_label_box(), path, kBoxNames);
-  std::string text = slurp(path);
+  std::string text = read_bytes(path);
   text.erase(text.find("$EndElements"));
-  spit(path, text);
+  write_bytes(path, text);
   expect_bad_data(path, "$EndElements");
 }
 
 TEST(GmshReader, UnknownNodeIsBadDataNamingTheNode) {
-  GmshFolder folder("unknown");
+  TempFolder folder;
   for (MeshFormat format : {MeshFormat::Msh41Ascii, MeshFormat::Msh22Ascii}) {
     SCOPED_TRACE(std::string(to_string(format)));
     const fs::path path = folder / "unknown.msh";
     write_mesh(two_label_box(), path, format, kBoxNames);
-    std::string text = slurp(path);
+    std::string text = read_bytes(path);
     // The last element's last node.
     const std::size_t end = text.rfind("\n$EndElements"), start = text.rfind(' ', end) + 1;
     text.replace(start, end - start, "999999");
-    spit(path, text);
+    write_bytes(path, text);
     expect_bad_data(path, "references node 999999");
     expect_bad_data(path, "$Elements, line ");
   }
 }
 
 TEST(GmshReader, CountsLargerThanTheDataAreBadData) {
-  GmshFolder folder("counts");
+  TempFolder folder;
   const fs::path path = folder / "counts.msh";
   const std::string head = "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Nodes\n1 ";
-  spit(path, head + "18446744073709551615 1 4\n3 1 0 4\n1\n2\n3\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n");
+  write_bytes(path, head + "18446744073709551615 1 4\n3 1 0 4\n1\n2\n3\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n");
   expect_bad_data(path, "larger than what follows");
-  spit(path, head + "5 1 5\n3 1 0 5\n1\n2\n3\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n");
+  write_bytes(path, head + "5 1 5\n3 1 0 5\n1\n2\n3\n4\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n");
   expect_bad_data(path, "larger than what follows");
-  spit(path, head + "3 1 3\n3 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n");
+  write_bytes(path, head + "3 1 3\n3 1 0 3\n1\n2\n3\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n$EndNodes\n");
   expect_bad_data(path, "expected $EndNodes");
 }
 
 TEST(GmshReader, UnsupportedVersionAndElementsAreBadData) {
-  GmshFolder folder("version");
+  TempFolder folder;
   const fs::path path = folder / "v.msh";
-  spit(path, "$MeshFormat\n4 0 8\n$EndMeshFormat\n");
+  write_bytes(path, "$MeshFormat\n4 0 8\n$EndMeshFormat\n");
   expect_bad_data(path, "unsupported MSH version 4");
-  spit(path,
+  write_bytes(path,
        "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n0\n$EndNodes\n$Elements\n1\n1 5 0 1 2 3 4 5 6 7 "
        "8\n$EndElements\n");
   expect_bad_data(path, "element type 5");
-  spit(path, "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n1\n1 0 0 0\n1 2 3 4\n$EndNodes\n");
+  write_bytes(path, "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n1\n1 0 0 0\n1 2 3 4\n$EndNodes\n");
   expect_bad_data(path, "$Nodes, line 7");
-  spit(path, "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n0\n$EndNodes\n");
+  write_bytes(path, "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n0\n$EndNodes\n");
   expect_bad_data(path, "no $Elements");
 }
 
 // Whatever the damage (cut anywhere, bytes overwritten), reading either succeeds or throws Error(BadData).
 TEST(GmshReader, NeverFailsOtherwiseOnDamagedFiles) {
-  GmshFolder folder("damaged");
+  TempFolder folder;
   const TetMesh mesh = make_box_mesh({0, 0, 0}, {1, 1, 1}, {1, 1, 2}, [](Vec3 c) { return c.z < 0.5 ? 1 : 2; });
   std::mt19937 random(12345);
   for (MeshFormat format : kMshFormats) {
     SCOPED_TRACE(std::string(to_string(format)));
     const fs::path whole = folder / "whole.msh", damaged = folder / "damaged.msh";
     write_mesh(mesh, whole, format);
-    const std::string bytes = slurp(whole);
+    const std::string bytes = read_bytes(whole);
     const auto expect_bad_data_or_mesh = [&](const std::string& content) {
-      spit(damaged, content);
+      write_bytes(damaged, content);
       try {
         read_mesh(damaged);
       } catch (const Error& e) {

@@ -1,15 +1,13 @@
 // The VTU writer and reader (through VTK) and the quality report (SVG and JSON).
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <regex>
 #include <string>
 
+#include "test_support.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/primitives.hpp"
@@ -22,45 +20,15 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A fresh folder per test, removed afterwards.
-class TempFolder {
- public:
-  explicit TempFolder(const std::string& name)
-      : path_(fs::temp_directory_path() / ("volmesh_vtu_tests_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempFolder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
+using test::expect_no_temporaries;
+using test::expect_same_faces;
+using test::read_bytes;
+using test::TempFolder;
+using test::two_label_box;
+using test::write_bytes;
 
- private:
-  fs::path path_;
-};
-
-std::string read_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_bytes(const fs::path& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out << bytes;
-}
-
-bool has_temporaries(const fs::path& folder) {
-  for (const auto& entry : fs::directory_iterator(folder))
-    if (entry.path().filename().string().rfind(".tmp-", 0) == 0) return true;
-  return false;
-}
-
-TetMesh two_label_box() {
-  return make_box_mesh({-1, 0, 0.5}, {1, 1, 1.5}, {4, 2, 2}, [](Vec3 c) { return c.x < 0 ? 3 : 7; });
-}
-
-// The BadData error of reading `path`, whose message must start with the path.
+// The BadData error of reading `path`, whose message must start with the path. Local, not shared with
+// gmsh_tests' expect_bad_data, which also requires "path: " and a given message part.
 void expect_bad_data(const fs::path& path) {
   try {
     read_mesh(path);
@@ -75,7 +43,7 @@ void expect_round_trip(const TetMesh& mesh, const fs::path& folder) {
   const fs::path file = folder / "mesh.vtu";
   write_mesh(mesh, file);
   EXPECT_TRUE(fs::exists(folder / "mesh.faces.vtu"));
-  EXPECT_FALSE(has_temporaries(folder));
+  expect_no_temporaries(folder);
 
   const TetMesh back = read_mesh(file);
   ASSERT_EQ(back.points.size(), mesh.points.size());
@@ -89,27 +57,21 @@ void expect_round_trip(const TetMesh& mesh, const fs::path& folder) {
     EXPECT_EQ(back.tets[t].v, mesh.tets[t].v) << "tet " << t;
     EXPECT_EQ(back.tets[t].label, mesh.tets[t].label) << "tet " << t;
   }
-  const std::vector<Face> expected = derive_faces(mesh);
-  ASSERT_EQ(back.faces.size(), expected.size());
-  for (std::size_t f = 0; f < expected.size(); ++f) {
-    EXPECT_EQ(back.faces[f].v, expected[f].v) << "face " << f;
-    EXPECT_EQ(back.faces[f].inside, expected[f].inside) << "face " << f;
-    EXPECT_EQ(back.faces[f].outside, expected[f].outside) << "face " << f;
-  }
+  expect_same_faces(back.faces, derive_faces(mesh));
 }
 
 TEST(Vtu, BoxWithTwoLabelsRoundTripsExactly) {
-  TempFolder folder("box");
+  TempFolder folder;
   expect_round_trip(two_label_box(), folder.path());
 }
 
 TEST(Vtu, BallRoundTripsExactly) {
-  TempFolder folder("ball");
+  TempFolder folder;
   expect_round_trip(make_ball_mesh({10.25, -3.5, 7}, 2.5, 4), folder.path());
 }
 
 TEST(Vtu, FilesNameTheirArraysAndTheLpsSpace) {
-  TempFolder folder("arrays");
+  TempFolder folder;
   write_mesh(two_label_box(), folder.path() / "box.vtu");
   // The XML header is text before the appended binary block, so the array names can be read directly.
   const std::string mesh = read_bytes(folder.path() / "box.vtu");
@@ -123,7 +85,7 @@ TEST(Vtu, FilesNameTheirArraysAndTheLpsSpace) {
 }
 
 TEST(Vtu, ReaderFallsBackToOtherToolsLabelNames) {
-  TempFolder folder("fallback");
+  TempFolder folder;
   const TetMesh box = two_label_box();
   write_mesh(box, folder.path() / "box.vtu");
   const std::string bytes = read_bytes(folder.path() / "box.vtu");
@@ -144,7 +106,7 @@ TEST(Vtu, ReaderFallsBackToOtherToolsLabelNames) {
 }
 
 TEST(Vtu, TruncatedFileIsBadData) {
-  TempFolder folder("truncated");
+  TempFolder folder;
   write_mesh(two_label_box(), folder.path() / "box.vtu");
   const std::string bytes = read_bytes(folder.path() / "box.vtu");
   for (std::size_t keep : {bytes.size() / 4, bytes.size() / 2, bytes.size() - 40}) {
@@ -156,7 +118,7 @@ TEST(Vtu, TruncatedFileIsBadData) {
 
 // VTK sized a buffer from a corrupt compression header and threw std::length_error through read_mesh.
 TEST(Vtu, CorruptCompressedDataIsBadData) {
-  TempFolder folder("corrupt");
+  TempFolder folder;
   write_mesh(two_label_box(), folder.path() / "box.vtu");
   std::string bytes = read_bytes(folder.path() / "box.vtu");
   const std::size_t data = bytes.find("<AppendedData");
@@ -167,7 +129,7 @@ TEST(Vtu, CorruptCompressedDataIsBadData) {
 }
 
 TEST(Vtu, GarbageFileIsBadData) {
-  TempFolder folder("garbage");
+  TempFolder folder;
   std::string noise;
   unsigned state = 12345;
   for (int i = 0; i < 4096; ++i) {
@@ -184,7 +146,7 @@ TEST(Vtu, GarbageFileIsBadData) {
 }
 
 TEST(Vtu, FileWithoutTetrahedraIsBadData) {
-  TempFolder folder("no_tets");
+  TempFolder folder;
   write_mesh(two_label_box(), folder.path() / "box.vtu");
   // The faces file is a valid grid of triangles only.
   const fs::path faces = folder.path() / "box.faces.vtu";
@@ -197,7 +159,7 @@ TEST(Vtu, FileWithoutTetrahedraIsBadData) {
 }
 
 TEST(Vtu, MissingFolderIsCannotCreateOutput) {
-  TempFolder folder("missing");
+  TempFolder folder;
   try {
     write_mesh(two_label_box(), folder.path() / "absent" / "box.vtu");
     FAIL() << "wrote into a missing folder";
@@ -287,12 +249,12 @@ TEST(Report, SvgOfAnEmptyReportHasNoNaN) {
 }
 
 TEST(Report, TextFileIsWrittenAtomically) {
-  TempFolder folder("text");
+  TempFolder folder;
   const fs::path file = folder.path() / "report.json";
   write_text_file(file, "{\"a\": 1}\n");
   write_text_file(file, "{\"a\": 2}\n");
   EXPECT_EQ(read_bytes(file), "{\"a\": 2}\n");
-  EXPECT_FALSE(has_temporaries(folder.path()));
+  expect_no_temporaries(folder.path());
   try {
     write_text_file(folder.path() / "absent" / "report.json", "x");
     FAIL() << "wrote into a missing folder";
