@@ -1,0 +1,44 @@
+// The Delaunay refiner of Oudot, Rineau and Yvinec, "Meshing Volumes Bounded by Smooth Surfaces",
+// section 3: boundary and interior are sampled at once, driven by the restricted Delaunay triangulations
+// D|O(P) (tets whose circumcentre lies in a subdomain) and D|dO(P) (facets whose dual Voronoi edge crosses
+// the boundary), knowing the domain only through an Oracle.
+//
+// Units: millimetres and degrees, in the oracle's grid frame; the output TetMesh is in world coordinates
+// (Oracle::grid_to_world), tets positively oriented, faces derived from the tet labels.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "volmesh/core/reporter.hpp"
+#include "volmesh/mesh/tet_mesh.hpp"
+#include "volmesh/oracle/oracle.hpp"
+
+namespace volmesh {
+
+struct RefineCriteria {
+  double facet_angle_deg = 30;    // Rule R2: smallest angle of a restricted facet (0 = unchecked)
+  double facet_size_mm = 0;       // Rule R2: largest surface Delaunay ball radius (0 = unchecked)
+  double facet_distance_mm = 0;   // Rule R2: largest distance from a ball's centre to the facet's circumcentre (0 = unchecked)
+  double cell_size_mm = 0;        // Rule R3: largest circumradius of a restricted tet (0 = unchecked)
+  double radius_edge = 2;         // Rule R3: largest circumradius / shortest edge (B; 0 = unchecked)
+  double min_size_mm = 0;         // safety: elements this small are not refined further (reported)
+  std::int64_t max_vertices = 5'000'000;  // safety: refinement stops here (reported)
+
+  // Throws Error(InvalidArgument) naming the parameter for negative or non-finite values, or for no
+  // criterion at all (the refiner would have nothing to stop it).
+  void validate() const;
+};
+
+struct RefineResult {
+  TetMesh mesh;
+  std::int64_t vertices = 0;           // in the triangulation, including the 8 far box corners
+  std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0;
+  std::int64_t skipped_min_size = 0;   // elements left unrefined because of min_size_mm
+  bool hit_max_vertices = false;
+  double seconds = 0;
+};
+
+RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter = null_reporter());
+
+}  // namespace volmesh

@@ -1,0 +1,385 @@
+// Rules R1, R2 and R3 of the paper (section 3) on CGAL's regular triangulation with zero weights: the
+// weights are what sliver pumping (section 6.2) will change, so the refiner builds on the same structure.
+//
+// Per cell, cached once when the cell is born: its circumcentre, circumradius, the subdomain label of the
+// circumcentre (D|O(P)), and for each of its 4 facets the surface Delaunay ball (the crossing of the facet's
+// dual Voronoi edge with the boundary, largest radius first). Only the cells an insertion creates are
+// examined; queue entries of dead cells are recognised by a cell id that is never reused.
+#include "volmesh/mesher/refine.hpp"
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Regular_triangulation_3.h>
+#include <CGAL/Regular_triangulation_cell_base_3.h>
+#include <CGAL/Regular_triangulation_vertex_base_3.h>
+#include <CGAL/Triangulation_cell_base_with_info_3.h>
+#include <CGAL/Triangulation_vertex_base_with_info_3.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <map>
+#include <cmath>
+#include <queue>
+#include <string>
+#include <vector>
+
+#include "volmesh/core/error.hpp"
+
+namespace volmesh {
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = K::Point_3;
+using WeightedPoint = K::Weighted_point_3;
+
+struct VertexInfo {
+  bool on_surface = false;  // inserted on the boundary (seed or surface Delaunay ball centre)
+  bool far = false;         // one of the 8 far box corners
+};
+
+struct FacetBall {
+  bool restricted = false;  // the dual Voronoi edge crosses the boundary
+  Vec3 center;              // the crossing with the largest ball (Rule R2 refines with that one)
+  double radius = 0;
+  Label a = 0, b = 0;       // the labels it separates
+};
+
+struct CellInfo {
+  std::uint64_t id = 0;
+  Vec3 circumcenter;
+  double radius = 0;
+  Label label = 0;  // subdomain of the circumcentre: the cell is in D|O(P) when non-zero
+  std::array<FacetBall, 4> facets;
+};
+
+using Vb = CGAL::Triangulation_vertex_base_with_info_3<VertexInfo, K, CGAL::Regular_triangulation_vertex_base_3<K>>;
+using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, CGAL::Regular_triangulation_cell_base_3<K>>;
+using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
+using Rt = CGAL::Regular_triangulation_3<K, Tds>;
+using Cell = Rt::Cell_handle;
+using Vertex = Rt::Vertex_handle;
+
+Vec3 vec(const Point& p) { return {p.x(), p.y(), p.z()}; }
+Point point(Vec3 v) { return {v.x, v.y, v.z}; }
+
+double smallest_angle_deg(Vec3 a, Vec3 b, Vec3 c) {
+  const auto angle = [](Vec3 p, Vec3 q, Vec3 r) {
+    const Vec3 u = q - p, v = r - p;
+    return std::atan2(norm(cross(u, v)), dot(u, v)) * 180 / 3.14159265358979323846;
+  };
+  return std::min({angle(a, b, c), angle(b, c, a), angle(c, a, b)});
+}
+
+Vec3 triangle_circumcenter(Vec3 a, Vec3 b, Vec3 c) {
+  const Vec3 u = b - a, v = c - a, n = cross(u, v);
+  return a + (1 / (2 * dot(n, n))) * (dot(u, u) * cross(v, n) + dot(v, v) * cross(n, u));
+}
+
+struct Entry {
+  double priority;
+  std::uint64_t id;
+  Cell cell;
+  int facet;  // -1 for a cell entry
+  bool operator<(const Entry& o) const { return priority != o.priority ? priority < o.priority : id > o.id; }
+};
+
+class Refiner {
+ public:
+  Refiner(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter)
+      : oracle_(oracle), criteria_(criteria), reporter_(reporter) {}
+
+  RefineResult run() {
+    const auto start = std::chrono::steady_clock::now();
+    initialize();
+    RefineResult result;
+    std::int64_t step = 0;
+    while (true) {
+      if (++step % 1024 == 0) {
+        reporter_.throw_if_cancelled("refine");
+        reporter_.progress("refine", 0);
+      }
+      if (static_cast<std::int64_t>(rt_.number_of_vertices()) >= criteria_.max_vertices) {
+        result.hit_max_vertices = true;
+        break;
+      }
+      // Rules in the paper's order: facets (R1, R2) before cells (R3).
+      if (refine_next_facet(result)) continue;
+      if (refine_next_cell(result)) continue;
+      break;
+    }
+    result.vertices = static_cast<std::int64_t>(rt_.number_of_vertices());
+    result.mesh = output();
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  }
+
+ private:
+  void initialize() {
+    // The 8 corners of a box well beyond the domain, so every facet near the domain has two finite cells
+    // (their Voronoi edges are segments); their own cells are outside every subdomain.
+    const Box3 box = oracle_.bounding_box();
+    const Vec3 center = 0.5 * (box.lo + box.hi);
+    const double half = 2 * norm(box.hi - box.lo) + 1;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner = center + Vec3{c & 1 ? half : -half, c & 2 ? half : -half, c & 4 ? half : -half};
+      const Vertex v = rt_.insert(WeightedPoint(point(corner), 0));
+      v->info().far = true;
+    }
+    for (const Vec3& p : initial_sample(box)) {
+      const Vertex v = rt_.insert(WeightedPoint(point(p), 0), hint_);
+      v->info().on_surface = true;
+      hint_ = v->cell();
+    }
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) born(c);
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) enqueue(c);
+  }
+
+  // The initial sample P_i (section 3): the oracle's seeds, one or more on every boundary component, and
+  // the crossings of the boundary with the edges of a lattice over the domain, so that the first restricted
+  // Delaunay triangulation is not empty. The lattice step is a few facet sizes: refinement adds the rest.
+  // Points closer than a third of the step to an earlier one are dropped (the paper's P_i is sparse).
+  std::vector<Vec3> initial_sample(const Box3& box) const {
+    const Vec3 extent = box.hi - box.lo;
+    const double longest = std::max({extent.x, extent.y, extent.z});
+    double step = criteria_.facet_size_mm > 0 ? 4 * criteria_.facet_size_mm : 4 * criteria_.facet_distance_mm * 8;
+    step = std::clamp(step, longest / 64, longest / 8);
+    std::vector<Vec3> candidates;
+    for (const SurfaceSeed& seed : oracle_.seeds()) candidates.push_back(seed.point);
+    int n[3];
+    for (int a = 0; a < 3; ++a) n[a] = static_cast<int>(std::ceil(extent[a] / step)) + 1;
+    std::vector<Crossing> cut;
+    for (int k = 0; k < n[2]; ++k)
+      for (int j = 0; j < n[1]; ++j)
+        for (int i = 0; i < n[0]; ++i) {
+          const Vec3 p = box.lo + Vec3{i * step, j * step, k * step};
+          for (int axis = 0; axis < 3; ++axis) {
+            Vec3 q = p;
+            q[axis] += step;
+            cut.clear();
+            oracle_.crossings(p, q, cut);
+            for (const Crossing& x : cut) candidates.push_back(x.point);
+          }
+        }
+    // Greedy thinning on a hash grid of cell size `spacing`: deterministic (candidates in a fixed order).
+    const double spacing = step / 3;
+    std::map<std::array<std::int64_t, 3>, std::vector<Vec3>> grid;
+    std::vector<Vec3> kept;
+    for (const Vec3& c : candidates) {
+      std::array<std::int64_t, 3> key;
+      for (int a = 0; a < 3; ++a) key[a] = static_cast<std::int64_t>(std::floor((c[a] - box.lo[a]) / spacing));
+      bool close = false;
+      for (int dz = -1; dz <= 1 && !close; ++dz)
+        for (int dy = -1; dy <= 1 && !close; ++dy)
+          for (int dx = -1; dx <= 1 && !close; ++dx) {
+            const auto it = grid.find({key[0] + dx, key[1] + dy, key[2] + dz});
+            if (it == grid.end()) continue;
+            for (const Vec3& other : it->second) close |= norm(other - c) < spacing;
+          }
+      if (close) continue;
+      grid[key].push_back(c);
+      kept.push_back(c);
+    }
+    return kept;
+  }
+
+  // A new cell: its circumcentre, label and facet balls. The neighbours' cached balls for shared facets
+  // change too (their dual edges now end at this cell's circumcentre), so they are recomputed.
+  void born(Cell c) {
+    CellInfo& info = c->info();
+    info.id = next_id_++;
+    const Point cc = rt_.geom_traits().construct_weighted_circumcenter_3_object()(c->vertex(0)->point(), c->vertex(1)->point(),
+                                                                                 c->vertex(2)->point(), c->vertex(3)->point());
+    info.circumcenter = vec(cc);
+    info.radius = norm(info.circumcenter - vec(c->vertex(0)->point().point()));
+    info.label = oracle_.subdomain_at(info.circumcenter);
+  }
+
+  void compute_facet(Cell c, int i) {
+    FacetBall ball;
+    const Cell n = c->neighbor(i);
+    if (!rt_.is_infinite(c) && !rt_.is_infinite(n)) {
+      crossings_.clear();
+      oracle_.crossings(c->info().circumcenter, n->info().circumcenter, crossings_);
+      const Vec3 v0 = vec(c->vertex((i + 1) & 3)->point().point());
+      for (const Crossing& x : crossings_) {
+        const double r = norm(x.point - v0);
+        if (!ball.restricted || r > ball.radius) ball = {true, x.point, r, std::min(x.before, x.after), std::max(x.before, x.after)};
+      }
+    }
+    c->info().facets[i] = ball;
+    if (!rt_.is_infinite(n)) n->info().facets[n->index(c)] = ball;
+  }
+
+  void enqueue(Cell c) {
+    if (rt_.is_infinite(c)) return;
+    for (int i = 0; i < 4; ++i) {
+      compute_facet(c, i);
+      const FacetBall& ball = c->info().facets[i];
+      if (!ball.restricted) continue;
+      const double priority = facet_priority(c, i);
+      if (priority > 0) facets_.push({priority, c->info().id, c, i});
+      const Cell n = c->neighbor(i);
+      const double mirror = facet_priority(n, n->index(c));
+      if (mirror > 0) facets_.push({mirror, n->info().id, n, n->index(c)});
+    }
+    const double priority = cell_priority(c);
+    if (priority > 0) cells_.push({priority, c->info().id, c, -1});
+  }
+
+  // > 0 when the restricted facet (c, i) must be refined: R1 facets first (a vertex off the surface), then
+  // R2 by how much the ball exceeds the size, distance or angle bound.
+  double facet_priority(Cell c, int i) const {
+    const FacetBall& ball = c->info().facets[i];
+    if (!ball.restricted) return 0;
+    Vec3 p[3];
+    bool all_on_surface = true;
+    for (int k = 0; k < 3; ++k) {
+      const Vertex v = c->vertex((i + 1 + k) & 3);
+      p[k] = vec(v->point().point());
+      all_on_surface &= v->info().on_surface;
+    }
+    if (criteria_.min_size_mm > 0 && ball.radius < criteria_.min_size_mm) return 0;
+    if (!all_on_surface) return 1e9 + ball.radius;  // Rule R1
+    double worst = 0;
+    if (criteria_.facet_size_mm > 0) worst = std::max(worst, ball.radius / criteria_.facet_size_mm - 1);
+    if (criteria_.facet_distance_mm > 0)
+      worst = std::max(worst, norm(ball.center - triangle_circumcenter(p[0], p[1], p[2])) / criteria_.facet_distance_mm - 1);
+    if (criteria_.facet_angle_deg > 0) worst = std::max(worst, criteria_.facet_angle_deg / std::max(smallest_angle_deg(p[0], p[1], p[2]), 1e-9) - 1);
+    return worst > 1e-12 ? worst : 0;
+  }
+
+  double cell_priority(Cell c) const {
+    const CellInfo& info = c->info();
+    if (info.label == 0) return 0;
+    if (criteria_.min_size_mm > 0 && info.radius < criteria_.min_size_mm) return 0;
+    double worst = 0;
+    if (criteria_.cell_size_mm > 0) worst = std::max(worst, info.radius / criteria_.cell_size_mm - 1);
+    if (criteria_.radius_edge > 0) {
+      double shortest = 1e300;
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) shortest = std::min(shortest, norm(vec(c->vertex(a)->point().point()) - vec(c->vertex(b)->point().point())));
+      worst = std::max(worst, info.radius / shortest / criteria_.radius_edge - 1);
+    }
+    return worst > 1e-12 ? worst : 0;
+  }
+
+  bool alive(const Entry& e) const { return rt_.tds().is_cell(e.cell) && e.cell->info().id == e.id; }
+
+  bool refine_next_facet(RefineResult& result) {
+    while (!facets_.empty()) {
+      const Entry e = facets_.top();
+      facets_.pop();
+      if (!alive(e) || facet_priority(e.cell, e.facet) <= 0) continue;
+      const FacetBall ball = e.cell->info().facets[e.facet];
+      const bool r1 = facet_priority(e.cell, e.facet) >= 1e9;
+      if (!insert(ball.center, true, e.cell)) continue;
+      ++(r1 ? result.insertions_r1 : result.insertions_r2);
+      return true;
+    }
+    return false;
+  }
+
+  bool refine_next_cell(RefineResult& result) {
+    while (!cells_.empty()) {
+      const Entry e = cells_.top();
+      cells_.pop();
+      if (!alive(e) || cell_priority(e.cell) <= 0) continue;
+      const Vec3 c = e.cell->info().circumcenter;
+      // Rule R3.2: if the circumcentre lies in a surface Delaunay ball, refine that facet instead. Such a
+      // ball lies in the Delaunay balls of its facet's two cells, so its facet is a facet of a cell in
+      // conflict with the circumcentre.
+      conflicts_.clear();
+      rt_.find_conflicts(WeightedPoint(point(c), 0), e.cell, CGAL::Emptyset_iterator(), std::back_inserter(conflicts_), CGAL::Emptyset_iterator());
+      const FacetBall* encroached = nullptr;
+      for (const Cell& k : conflicts_)
+        for (const FacetBall& ball : k->info().facets)
+          if (ball.restricted && norm(c - ball.center) < ball.radius && (!encroached || ball.radius > encroached->radius)) encroached = &ball;
+      if (encroached) {
+        const Vec3 center = encroached->center;
+        if (!insert(center, true, e.cell)) continue;
+        ++result.insertions_r32;
+        return true;
+      }
+      if (!insert(c, false, e.cell)) continue;
+      ++result.insertions_r31;
+      return true;
+    }
+    return false;
+  }
+
+  // Inserts p; false if it coincides with a vertex (nothing changes then).
+  bool insert(Vec3 p, bool on_surface, Cell hint) {
+    Rt::Locate_type type;
+    int li, lj;
+    const WeightedPoint wp(point(p), 0);
+    const Cell located = rt_.locate(wp, type, li, lj, hint);
+    if (type == Rt::VERTEX) return false;
+    const Vertex v = rt_.insert(wp, type, located, li, lj);
+    if (v == Vertex()) return false;
+    v->info().on_surface = on_surface;
+    new_cells_.clear();
+    rt_.incident_cells(v, std::back_inserter(new_cells_));
+    for (const Cell& c : new_cells_)
+      if (!rt_.is_infinite(c)) born(c);
+    for (const Cell& c : new_cells_) enqueue(c);
+    return true;
+  }
+
+  TetMesh output() const {
+    TetMesh mesh;
+    std::map<Vertex, VertexId> index;
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
+      if (c->info().label == 0) continue;
+      Tet t;
+      for (int k = 0; k < 4; ++k) {
+        const Vertex v = c->vertex(k);
+        const auto [it, added] = index.emplace(v, static_cast<VertexId>(mesh.points.size()));
+        if (added) mesh.points.push_back(oracle_.grid_to_world(vec(v->point().point())));
+        t.v[k] = it->second;
+      }
+      t.label = c->info().label;
+      mesh.tets.push_back(t);
+    }
+    // A reflecting grid-to-world map turns the positive cells inside out.
+    fix_orientation(mesh);
+    mesh.faces = derive_faces(mesh);
+    return mesh;
+  }
+
+  const Oracle& oracle_;
+  const RefineCriteria& criteria_;
+  Reporter& reporter_;
+  Rt rt_;
+  Cell hint_;
+  std::uint64_t next_id_ = 1;
+  std::priority_queue<Entry> facets_, cells_;
+  std::vector<Crossing> crossings_;
+  std::vector<Cell> conflicts_, new_cells_;
+};
+
+}  // namespace
+
+void RefineCriteria::validate() const {
+  const auto check = [](double value, const char* name) {
+    if (!std::isfinite(value) || value < 0) throw Error(ErrorCode::InvalidArgument, std::string(name) + " " + std::to_string(value) + " must be >= 0");
+  };
+  check(facet_angle_deg, "--facet-angle");
+  check(facet_size_mm, "--facet-size");
+  check(facet_distance_mm, "--facet-distance");
+  check(cell_size_mm, "--cell-size");
+  check(radius_edge, "--radius-edge");
+  check(min_size_mm, "--min-size");
+  if (facet_angle_deg > 30) throw Error(ErrorCode::InvalidArgument, "--facet-angle " + std::to_string(facet_angle_deg) + " deg: above 30 the refinement may not terminate");
+  if (radius_edge > 0 && radius_edge < 1) throw Error(ErrorCode::InvalidArgument, "--radius-edge " + std::to_string(radius_edge) + " is below 1: no tetrahedron meets it");
+  if (max_vertices < 9) throw Error(ErrorCode::InvalidArgument, "--max-vertices " + std::to_string(max_vertices) + " is too small");
+  if (facet_size_mm == 0 && facet_distance_mm == 0)
+    throw Error(ErrorCode::InvalidArgument, "neither --facet-size nor --facet-distance is set: nothing bounds the surface sampling");
+}
+
+RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter) {
+  criteria.validate();
+  return Refiner(oracle, criteria, reporter).run();
+}
+
+}  // namespace volmesh

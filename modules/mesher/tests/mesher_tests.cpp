@@ -1,0 +1,151 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/mesh/check.hpp"
+#include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesher/refine.hpp"
+#include "volmesh/oracle/analytic.hpp"
+#include "volmesh/oracle/grey_oracle.hpp"
+
+namespace volmesh {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+RefineCriteria criteria(double size_mm) {
+  RefineCriteria c;
+  c.facet_angle_deg = 25;
+  c.facet_size_mm = size_mm;
+  c.facet_distance_mm = size_mm / 4;
+  c.cell_size_mm = size_mm;
+  c.radius_edge = 2;
+  return c;
+}
+
+double circumradius(Vec3 a, Vec3 b, Vec3 c) {
+  const double A = norm(b - c), B = norm(c - a), C = norm(a - b);
+  return A * B * C / (2 * norm(cross(b - a, c - a)));
+}
+
+// What every output must satisfy: valid, criteria met on termination.
+void expect_valid_and_within_criteria(const RefineResult& r, const RefineCriteria& c) {
+  const MeshCheck check = check_mesh(r.mesh);
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+  EXPECT_FALSE(r.hit_max_vertices);
+  for (const Tet& t : r.mesh.tets) {
+    const TetQuality q = tet_quality(r.mesh.points[t.v[0]], r.mesh.points[t.v[1]], r.mesh.points[t.v[2]], r.mesh.points[t.v[3]]);
+    EXPECT_LE(q.radius_edge, c.radius_edge * (1 + 1e-9));
+  }
+  // A boundary triangle's circumradius is at most its surface Delaunay ball's radius.
+  for (const Face& f : r.mesh.faces)
+    EXPECT_LE(circumradius(r.mesh.points[f.v[0]], r.mesh.points[f.v[1]], r.mesh.points[f.v[2]]), c.facet_size_mm * (1 + 1e-9));
+}
+
+TEST(Refine, SphereIsAClosedManifoldOfEulerCharacteristicTwo) {
+  const Vec3 center{1, 2, 3};
+  const AnalyticOracle sphere = make_sphere(center, 10);
+  const RefineCriteria c = criteria(2.5);
+  const RefineResult r = refine(sphere, c);
+  expect_valid_and_within_criteria(r, c);
+  const MeshCheck check = check_mesh(r.mesh);
+  ASSERT_EQ(check.labels.size(), 1u);
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, 2);
+  EXPECT_EQ(check.labels.at(1).components, 1);
+  EXPECT_NEAR(check.labels.at(1).volume_mm3, 4.0 / 3 * kPi * 1000, 0.05 * 4.0 / 3 * kPi * 1000);
+  for (const Face& f : r.mesh.faces)
+    for (VertexId v : f.v) EXPECT_NEAR(norm(r.mesh.points[v] - center), 10, 1e-6) << "boundary vertex off the surface";
+}
+
+TEST(Refine, TorusHasEulerCharacteristicZero) {
+  const AnalyticOracle torus = make_torus({0, 0, 0}, 6, 2.5);
+  const RefineCriteria c = criteria(1.2);
+  const RefineResult r = refine(torus, c);
+  expect_valid_and_within_criteria(r, c);
+  EXPECT_EQ(check_mesh(r.mesh).labels.at(1).euler_characteristic, 0);
+}
+
+TEST(Refine, TwoDisjointSpheresAreBothMeshed) {
+  const AnalyticOracle two = make_two_spheres({-6, 0, 0}, 4, {6, 0, 0}, 3);
+  const RefineCriteria c = criteria(1.5);
+  const RefineResult r = refine(two, c);
+  expect_valid_and_within_criteria(r, c);
+  const MeshCheck check = check_mesh(r.mesh);
+  EXPECT_EQ(check.labels.at(1).components, 2);
+  EXPECT_EQ(check.labels.at(1).surface_components, 2);
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, 4);
+}
+
+TEST(Refine, NestedSpheresGiveThreeLabelledShells) {
+  const AnalyticOracle nested = make_nested_spheres({0, 0, 0}, 4, 7, 10);
+  // Fine settings: an inscribed polyhedron loses about area x distance / 2 of volume.
+  RefineCriteria c = criteria(1.0);
+  c.facet_distance_mm = 0.02;
+  const RefineResult r = refine(nested, c);
+  expect_valid_and_within_criteria(r, c);
+  const MeshCheck check = check_mesh(r.mesh);
+  ASSERT_EQ(check.labels.size(), 3u);
+  const double radii[4] = {0, 4, 7, 10};
+  for (int l = 1; l <= 3; ++l) {
+    const double exact = 4.0 / 3 * kPi * (std::pow(radii[l], 3) - std::pow(radii[l - 1], 3));
+    EXPECT_NEAR(check.labels.at(l).volume_mm3, exact, 0.01 * exact) << "label " << l;
+    EXPECT_EQ(check.labels.at(l).components, 1) << "label " << l;
+  }
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, 2);  // a ball
+  EXPECT_EQ(check.labels.at(2).euler_characteristic, 4);  // a shell: two spheres
+  EXPECT_EQ(check.labels.at(3).euler_characteristic, 4);
+}
+
+TEST(Refine, SampledSphereImageThroughTheGreyOracle) {
+  ImageGeometry g;
+  g.size = {28, 28, 28};
+  g.spacing_mm = {1, 1, 1.2};
+  g.direction = rotation({1, 0, 1}, 0.5);
+  g.origin_mm = {-5, 3, 8};
+  const Vec3 center = g.index_to_world({13.5, 13.5, 11.5});
+  const Volume image = sample_field([&](Vec3 p) { return 10 - norm(p - center); }, g);
+  GreyOracleOptions options;
+  options.iso = 0;
+  const GreyLevelOracle oracle(image, options, "sphere");
+  const RefineCriteria c = criteria(2);
+  const RefineResult r = refine(oracle, c);
+  expect_valid_and_within_criteria(r, c);
+  EXPECT_EQ(check_mesh(r.mesh).labels.at(1).euler_characteristic, 2);
+  // The output is in world coordinates: boundary vertices on the sphere, to interpolation error.
+  for (const Face& f : r.mesh.faces)
+    for (VertexId v : f.v) EXPECT_NEAR(norm(r.mesh.points[v] - center), 10, 0.05);
+}
+
+TEST(Refine, IsDeterministic) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  const RefineResult a = refine(sphere, criteria(1.5)), b = refine(sphere, criteria(1.5));
+  ASSERT_EQ(a.mesh.points.size(), b.mesh.points.size());
+  ASSERT_EQ(a.mesh.tets.size(), b.mesh.tets.size());
+  for (std::size_t i = 0; i < a.mesh.points.size(); ++i) ASSERT_EQ(a.mesh.points[i], b.mesh.points[i]);
+  for (std::size_t i = 0; i < a.mesh.tets.size(); ++i) ASSERT_EQ(a.mesh.tets[i].v, b.mesh.tets[i].v);
+}
+
+TEST(Refine, MaxVerticesStopsAndIsReported) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  RefineCriteria c = criteria(0.3);
+  c.max_vertices = 500;
+  const RefineResult r = refine(sphere, c);
+  EXPECT_TRUE(r.hit_max_vertices);
+  EXPECT_LE(r.vertices, 500);
+}
+
+TEST(Refine, BadCriteriaAreRefused) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  RefineCriteria c = criteria(1);
+  c.facet_angle_deg = 40;
+  EXPECT_THROW(refine(sphere, c), Error);
+  c = criteria(1);
+  c.cell_size_mm = -1;
+  EXPECT_THROW(refine(sphere, c), Error);
+  c = RefineCriteria{};
+  EXPECT_THROW(refine(sphere, c), Error);  // nothing bounds the surface sampling
+}
+
+}  // namespace
+}  // namespace volmesh
