@@ -9,6 +9,7 @@
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/pipeline/inspect.hpp"
+#include "volmesh/pipeline/mesh_case.hpp"
 #include "volmesh/pipeline/stats.hpp"
 
 #ifndef VOLMESH_VERSION
@@ -21,6 +22,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Examples:\n"
+      "  volmesh mesh testdata/skull_2.9.inr --iso 2.9 -o skull.vtu -o skull.msh --report skull.json\n"
+      "  volmesh mesh testdata/liver.inr.gz --facet-size 2 --facet-distance 1 --cell-size 3 --radius-edge 3 -o liver.vtu\n"
       "  volmesh info testdata/skull_2.9.inr --iso 2.9\n"
       "  volmesh info testdata/liver.inr.gz\n"
       "  volmesh info /data/ct_folder --series 1.2.840.113619.2.55.3\n"
@@ -38,6 +41,29 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "grey", "labels"}));
   info->add_option("--iso", iso, "Grey-level isovalue to check against the value range");
   info->add_flag("--json", json, "Print the summary as JSON");
+
+  volmesh::MeshOptions mesh_options;
+  std::string mesh_input, inside = "above", report_path;
+  std::vector<std::string> outputs;
+  std::vector<int> label_list;
+  bool mesh_json = false;
+  CLI::App* mesh = app.add_subcommand("mesh", "Mesh an image: a grey-level scan at --iso, or a label map (one tissue per label)");
+  mesh->add_option("INPUT", mesh_input, "Image file or DICOM folder")->required();
+  mesh->add_option("-o,--output", outputs, "Output mesh(es): .vtu .msh .mesh .inp .stl .ply")->required();
+  mesh->add_option("--iso", mesh_options.iso, "Grey level: mesh where the value is above (or below) this isovalue");
+  mesh->add_option("--inside", inside, "Grey level: the object is above or below the isovalue")->check(CLI::IsMember({"above", "below"}));
+  mesh->add_option("--labels", label_list, "Label maps: the labels to mesh (default: all non-zero)")->delimiter(',');
+  mesh->add_option("--series", mesh_options.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
+  mesh->add_option("--smooth", mesh_options.smooth_sigma_mm, "Label maps: Gaussian smoothing of the labels, sigma in mm (0: none)");
+  mesh->add_option("--facet-angle", mesh_options.facet_angle_deg, "Smallest boundary triangle angle, degrees (default 30)");
+  mesh->add_option("--facet-size", mesh_options.facet_size_mm, "Largest surface Delaunay ball radius, mm (default 1.5 x spacing)");
+  mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.5 x spacing)");
+  mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)");
+  mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)");
+  mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further");
+  mesh->add_option("--max-vertices", mesh_options.max_vertices, "Stop refining at this many vertices");
+  mesh->add_option("--report", report_path, "Also write the report as JSON to this file");
+  mesh->add_flag("--json", mesh_json, "Print the report as JSON");
 
   std::string mesh_path, svg_path;
   bool stats_json = false, strict = false;
@@ -68,6 +94,14 @@ int main(int argc, char** argv) {
       inspect.iso = iso;
       const volmesh::ImageReport report = volmesh::inspect_image(image, inspect);
       std::cout << (json ? volmesh::to_json(report) : volmesh::to_text(report));
+    }
+    if (mesh->parsed()) {
+      mesh_options.inside_above = inside == "above";
+      mesh_options.labels.assign(label_list.begin(), label_list.end());
+      mesh_options.outputs.assign(outputs.begin(), outputs.end());
+      const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options);
+      if (!report_path.empty()) volmesh::write_report(report, report_path);
+      std::cout << (mesh_json ? volmesh::to_json(report) : volmesh::to_text(report));
     }
     if (stats->parsed()) {
       const volmesh::MeshStats report = volmesh::mesh_stats(mesh_path);

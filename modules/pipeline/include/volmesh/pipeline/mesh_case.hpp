@@ -1,0 +1,51 @@
+// `volmesh mesh`: one image in, tetrahedral meshes and a report out. Read, build the oracle, refine, write.
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "volmesh/core/reporter.hpp"
+#include "volmesh/mesh/check.hpp"
+#include "volmesh/mesh/quality.hpp"
+#include "volmesh/oracle/oracle.hpp"
+
+namespace volmesh {
+
+struct MeshOptions {
+  std::string dicom_series_uid;       // DICOM folders with several series
+  std::optional<double> iso;          // grey level: mesh {value > iso} (or < with inside_above = false)
+  bool inside_above = true;
+  std::vector<Label> labels;          // label maps: which labels (empty: all non-zero)
+  double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
+  // Refinement criteria (0 = unset); unset sizes are derived from the voxel spacing: facet size 1.5 x the
+  // largest spacing, facet distance 0.5 x the smallest, cell size 2 x the largest (CGAL's skull example
+  // values for 4 mm voxels).
+  double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
+  double min_size_mm = 0;
+  std::int64_t max_vertices = 5'000'000;
+  std::vector<std::filesystem::path> outputs;  // format from each extension
+};
+
+struct MeshRunReport {
+  std::string input;
+  double facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0;  // as used
+  std::int64_t vertices = 0, tets = 0, faces = 0;
+  std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0;
+  bool hit_max_vertices = false;
+  double read_s = 0, oracle_s = 0, refine_s = 0, write_s = 0;
+  MeshCheck check;
+  QualityReport quality;
+};
+
+// Throws Error as the readers, oracles and writers do; writes every output atomically.
+MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter = null_reporter());
+
+std::string to_text(const MeshRunReport& report);
+std::string to_json(const MeshRunReport& report);
+
+// The JSON report, written atomically.
+void write_report(const MeshRunReport& report, const std::filesystem::path& path);
+
+}  // namespace volmesh

@@ -1,0 +1,142 @@
+#include "volmesh/pipeline/mesh_case.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/image/io.hpp"
+#include "volmesh/mesh_io/mesh_io.hpp"
+#include "volmesh/mesh_io/report.hpp"
+#include "volmesh/mesher/refine.hpp"
+#include "volmesh/oracle/grey_oracle.hpp"
+#include "volmesh/oracle/label_oracle.hpp"
+
+namespace volmesh {
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+}  // namespace
+
+MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
+  if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "no output: give -o FILE (.vtu .msh .mesh .inp .stl .ply)");
+  // Refuse unknown extensions and missing folders before any work.
+  for (const auto& out : options.outputs) {
+    mesh_format_for(out);
+    const std::filesystem::path folder = out.parent_path().empty() ? "." : out.parent_path();
+    std::error_code ec;
+    if (!std::filesystem::is_directory(folder, ec))
+      throw Error(ErrorCode::CannotCreateOutput, out.string() + ": cannot write, folder " + folder.string() + " does not exist");
+  }
+  MeshRunReport report;
+  report.input = input.string();
+
+  auto t = std::chrono::steady_clock::now();
+  reporter.progress("read", 0);
+  ReadOptions read;
+  read.dicom_series_uid = options.dicom_series_uid;
+  const Volume volume = read_volume(input, read);
+  report.read_s = seconds_since(t);
+
+  t = std::chrono::steady_clock::now();
+  reporter.progress("oracle", 0);
+  std::unique_ptr<Oracle> oracle;
+  if (options.iso) {
+    GreyOracleOptions grey;
+    grey.iso = *options.iso;
+    grey.inside_above = options.inside_above;
+    oracle = std::make_unique<GreyLevelOracle>(volume, grey, report.input);
+  } else {
+    LabelOracleOptions labels;
+    labels.labels = options.labels;
+    labels.smooth_sigma_mm = options.smooth_sigma_mm;
+    oracle = std::make_unique<LabelOracle>(volume, labels, report.input);
+  }
+  report.oracle_s = seconds_since(t);
+
+  const Vec3 spacing = volume.geometry().spacing_mm;
+  const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
+  RefineCriteria criteria;
+  criteria.facet_angle_deg = options.facet_angle_deg;
+  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : 1.5 * largest;
+  criteria.facet_distance_mm = options.facet_distance_mm > 0 ? options.facet_distance_mm : 0.5 * smallest;
+  criteria.cell_size_mm = options.cell_size_mm > 0 ? options.cell_size_mm : 2 * largest;
+  criteria.radius_edge = options.radius_edge;
+  criteria.min_size_mm = options.min_size_mm;
+  criteria.max_vertices = options.max_vertices;
+  report.facet_size_mm = criteria.facet_size_mm;
+  report.facet_distance_mm = criteria.facet_distance_mm;
+  report.cell_size_mm = criteria.cell_size_mm;
+
+  t = std::chrono::steady_clock::now();
+  const RefineResult refined = refine(*oracle, criteria, reporter);
+  report.refine_s = seconds_since(t);
+  report.vertices = static_cast<std::int64_t>(refined.mesh.points.size());
+  report.tets = static_cast<std::int64_t>(refined.mesh.tets.size());
+  report.faces = static_cast<std::int64_t>(refined.mesh.faces.size());
+  report.insertions_r1 = refined.insertions_r1;
+  report.insertions_r2 = refined.insertions_r2;
+  report.insertions_r31 = refined.insertions_r31;
+  report.insertions_r32 = refined.insertions_r32;
+  report.hit_max_vertices = refined.hit_max_vertices;
+  if (refined.hit_max_vertices) reporter.log(LogLevel::Warning, "refinement stopped at --max-vertices " + std::to_string(criteria.max_vertices));
+  report.check = check_mesh(refined.mesh);
+  report.quality = quality_report(refined.mesh);
+
+  t = std::chrono::steady_clock::now();
+  reporter.progress("write", 0);
+  for (const auto& out : options.outputs) write_mesh(refined.mesh, out);
+  report.write_s = seconds_since(t);
+  return report;
+}
+
+std::string to_text(const MeshRunReport& r) {
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "%s: %lld vertices, %lld tets, %lld boundary/interface triangles\n"
+                "criteria: facet size %.3g mm, facet distance %.3g mm, cell size %.3g mm\n"
+                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld%s\n"
+                "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
+                "time: read %.2f s, oracle %.2f s, refine %.2f s, write %.2f s\n",
+                r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
+                r.facet_size_mm, r.facet_distance_mm, r.cell_size_mm, static_cast<long long>(r.insertions_r1),
+                static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
+                r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
+                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.write_s);
+  std::string text = line;
+  for (const auto& [label, t] : r.check.labels) {
+    std::snprintf(line, sizeof line, "label %d: %lld tets, %d components, boundary Euler characteristic %lld, volume %.1f mm3\n", label,
+                  static_cast<long long>(t.tets), t.components, static_cast<long long>(t.euler_characteristic), t.volume_mm3);
+    text += line;
+  }
+  text += r.check.ok() ? "valid: yes\n" : "valid: no\n";
+  for (const std::string& f : r.check.findings) text += "finding: " + f + "\n";
+  return text;
+}
+
+std::string to_json(const MeshRunReport& r) {
+  nlohmann::ordered_json j;
+  j["input"] = r.input;
+  j["criteria"] = {{"facet_size_mm", r.facet_size_mm}, {"facet_distance_mm", r.facet_distance_mm}, {"cell_size_mm", r.cell_size_mm}};
+  j["vertices"] = r.vertices;
+  j["tets"] = r.tets;
+  j["faces"] = r.faces;
+  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}};
+  j["hit_max_vertices"] = r.hit_max_vertices;
+  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"write", r.write_s}};
+  const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));
+  for (auto it = quality.begin(); it != quality.end(); ++it) j[it.key()] = it.value();
+  return j.dump(2) + "\n";
+}
+
+void write_report(const MeshRunReport& report, const std::filesystem::path& path) { write_text_file(path, to_json(report)); }
+
+}  // namespace volmesh

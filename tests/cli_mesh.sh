@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# volmesh mesh end to end: the bundled images meshed, the outputs and the report; bad options refused
+# before any output appears.
+set -u
+volmesh=$1
+data=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+
+out=$("$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/skull.vtu" -o "$work/skull.msh" --report "$work/skull.json"); rc=$?
+[ $rc -eq 0 ] || fail "skull: exit $rc"
+for f in skull.vtu skull.faces.vtu skull.msh skull.json; do [ -s "$work/$f" ] || fail "skull: $f missing"; done
+python3 - "$work/skull.json" <<'PY' || fail "skull: report content"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["vertices"] > 1000 and r["tets"] > 5000, r
+assert r["insertions"]["R2"] > 0 and r["insertions"]["R3.1"] > 0, r["insertions"]
+assert abs(r["criteria"]["facet_size_mm"] - 1.5 * 3.94305) < 1e-3, r["criteria"]
+assert r["check"]["inverted_tets"] == 0 and r["check"]["missing_faces"] == 0, r["check"]
+PY
+"$volmesh" stats "$work/skull.msh" | grep -q "^tets: *[1-9]" || fail "skull.msh not readable by stats"
+
+out=$("$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --cell-size 8 --radius-edge 3 --labels 127,255 \
+  -o "$work/liver.mesh" --json); rc=$?
+[ $rc -eq 0 ] || fail "liver: exit $rc"
+python3 -c 'import json,sys; r=json.load(sys.stdin); assert sorted(r["check"]["labels"]) == ["127", "255"], r["check"]["labels"]' <<<"$out" \
+  || fail "liver: labels"
+
+# expect_refused NAME STATUS PATTERN -- ARGS...: exit STATUS, one line naming the problem, no output file.
+expect_refused() {
+  local name=$1 status=$2 pattern=$3
+  shift 4
+  local err rc
+  err=$("$volmesh" "$@" 2>&1 >/dev/null); rc=$?
+  [ $rc -eq "$status" ] || fail "$name: exit $rc, expected $status ($err)"
+  grep -Eq -- "$pattern" <<<"$err" || fail "$name: message lacks /$pattern/: $err"
+  [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
+}
+mkdir "$work/refused"
+expect_refused no-output 64 "output" -- mesh "$data/skull_2.9.inr" --iso 2.9
+expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/refused/x.obj"
+expect_refused iso-range 64 "isovalue 99 is outside" -- mesh "$data/skull_2.9.inr" --iso 99 -o "$work/refused/x.vtu"
+expect_refused float-as-labels 64 "not a label map" -- mesh "$data/skull_2.9.inr" -o "$work/refused/x.vtu"
+expect_refused bad-angle 64 "facet-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --facet-angle 45 -o "$work/refused/x.vtu"
+expect_refused missing-folder 73 "does not exist" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/nofolder/x.vtu"
+
+if [ $failures -eq 0 ]; then echo "cli_mesh: all checks passed"; else echo "cli_mesh: $failures failures"; exit 1; fi
