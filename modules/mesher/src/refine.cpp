@@ -108,6 +108,7 @@ class Refiner {
       if (refine_next_cell(result)) continue;
       break;
     }
+    if (criteria_.min_size_mm > 0) result.skipped_min_size = count_left_by_min_size();
     result.vertices = static_cast<std::int64_t>(rt_.number_of_vertices());
     result.mesh = output();
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -239,7 +240,7 @@ class Refiner {
       p[k] = vec(v->point().point());
       all_on_surface &= v->info().on_surface;
     }
-    if (criteria_.min_size_mm > 0 && ball.radius < criteria_.min_size_mm) return 0;
+    if (respect_min_size_ && criteria_.min_size_mm > 0 && ball.radius < criteria_.min_size_mm) return 0;
     if (!all_on_surface) return 1e9 + ball.radius;  // Rule R1
     double worst = 0;
     if (criteria_.facet_size_mm > 0) worst = std::max(worst, ball.radius / criteria_.facet_size_mm - 1);
@@ -252,7 +253,7 @@ class Refiner {
   double cell_priority(Cell c) const {
     const CellInfo& info = c->info();
     if (info.label == 0) return 0;
-    if (criteria_.min_size_mm > 0 && info.radius < criteria_.min_size_mm) return 0;
+    if (respect_min_size_ && criteria_.min_size_mm > 0 && info.radius < criteria_.min_size_mm) return 0;
     double worst = 0;
     if (criteria_.cell_size_mm > 0) worst = std::max(worst, info.radius / criteria_.cell_size_mm - 1);
     if (criteria_.radius_edge > 0) {
@@ -262,6 +263,22 @@ class Refiner {
       worst = std::max(worst, info.radius / shortest / criteria_.radius_edge - 1);
     }
     return worst > 1e-12 ? worst : 0;
+  }
+
+  // Restricted facets and cells that still violate a criterion: only the minimum size can have left them.
+  std::int64_t count_left_by_min_size() {
+    respect_min_size_ = false;
+    std::int64_t left = 0;
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
+      left += cell_priority(c) > 0;
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        // Each facet once: from the cell with the smaller id (or the finite one).
+        if (rt_.is_infinite(n) || c->info().id < n->info().id) left += facet_priority(c, i) > 0;
+      }
+    }
+    respect_min_size_ = true;
+    return left;
   }
 
   bool alive(const Entry& e) const { return rt_.tds().is_cell(e.cell) && e.cell->info().id == e.id; }
@@ -341,8 +358,12 @@ class Refiner {
       t.label = c->info().label;
       mesh.tets.push_back(t);
     }
-    // A reflecting grid-to-world map turns the positive cells inside out.
-    fix_orientation(mesh);
+    // CGAL's cells are positive in the grid frame (exact predicates); a reflecting grid-to-world map turns
+    // all of them inside out. Decided once from the map, not per tet in rounded world coordinates, where a
+    // near-flat sliver's sign is noise.
+    const Vec3 o = oracle_.grid_to_world({0, 0, 0});
+    if (orientation(o, oracle_.grid_to_world({1, 0, 0}), oracle_.grid_to_world({0, 1, 0}), oracle_.grid_to_world({0, 0, 1})) < 0)
+      for (Tet& t : mesh.tets) std::swap(t.v[2], t.v[3]);
     mesh.faces = derive_faces(mesh);
     return mesh;
   }
@@ -353,6 +374,7 @@ class Refiner {
   Rt rt_;
   Cell hint_;
   std::uint64_t next_id_ = 1;
+  bool respect_min_size_ = true;
   std::priority_queue<Entry> facets_, cells_;
   std::vector<Crossing> crossings_;
   std::vector<Cell> conflicts_, new_cells_;

@@ -8,6 +8,8 @@
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/analytic.hpp"
 #include "volmesh/oracle/grey_oracle.hpp"
+#include "volmesh/oracle/label_oracle.hpp"
+#include <random>
 
 namespace volmesh {
 namespace {
@@ -145,6 +147,100 @@ TEST(Refine, BadCriteriaAreRefused) {
   EXPECT_THROW(refine(sphere, c), Error);
   c = RefineCriteria{};
   EXPECT_THROW(refine(sphere, c), Error);  // nothing bounds the surface sampling
+}
+
+TEST(Refine, TanglecubeHasGenusFive) {
+  const AnalyticOracle cube = make_tanglecube(10);  // 10 mm per unit: the shape spans about 44 mm
+  const RefineCriteria c = criteria(2.5);
+  const RefineResult r = refine(cube, c);
+  expect_valid_and_within_criteria(r, c);
+  const MeshCheck check = check_mesh(r.mesh);
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, -8);  // 2 - 2g with g = 5
+  EXPECT_EQ(check.labels.at(1).components, 1);
+}
+
+TEST(Refine, ReflectingImageDirectionStillGivesPositiveTets) {
+  ImageGeometry g;
+  g.size = {24, 24, 24};
+  g.direction = Mat3::identity();
+  g.direction.m[0][0] = -1;  // a mirrored x axis, as in some DICOM and NIfTI files
+  g.origin_mm = {30, 0, 0};
+  const Vec3 center = g.index_to_world({11.5, 11.5, 11.5});
+  GreyOracleOptions options;
+  options.iso = 0;
+  const GreyLevelOracle oracle(sample_field([&](Vec3 p) { return 8 - norm(p - center); }, g), options, "mirrored");
+  const RefineResult r = refine(oracle, criteria(2));
+  const MeshCheck check = check_mesh(r.mesh);
+  // Orientation: no tet inside out. Slivers flat to rounding in world coordinates can remain until
+  // sliver pumping exists (one in this case), so they are bounded, not forbidden.
+  double volume = 0;
+  for (const Tet& t : r.mesh.tets) {
+    const double v = signed_volume(r.mesh, t);
+    EXPECT_GT(v, -1e-9) << "an inverted tet";
+    volume += v;
+  }
+  EXPECT_NEAR(volume, 4.0 / 3 * kPi * 512, 0.05 * 4.0 / 3 * kPi * 512);
+  EXPECT_EQ(check.misoriented_faces + check.missing_faces + check.spurious_faces + check.nonmanifold_edges, 0);
+  EXPECT_LE(check.inverted_tets, 2);
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, 2);
+  for (const Face& f : r.mesh.faces)
+    for (VertexId v : f.v) EXPECT_NEAR(norm(r.mesh.points[v] - center), 8, 0.05);
+}
+
+TEST(Refine, FiftySmallLabelledBallsAreAllMeshed) {
+  ImageGeometry g;
+  g.size = {56, 56, 56};
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> pos(6, 50), rad(2, 3.5);
+  std::vector<std::pair<Vec3, double>> balls;
+  while (balls.size() < 50) {
+    const Vec3 c{pos(rng), pos(rng), pos(rng)};
+    const double r = rad(rng);
+    bool apart = true;
+    for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 3;
+    if (apart) balls.push_back({c, r});
+  }
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < g.size[2]; ++k)
+    for (std::int64_t j = 0; j < g.size[1]; ++j)
+      for (std::int64_t i = 0; i < g.size[0]; ++i, ++n)
+        for (std::size_t b = 0; b < balls.size(); ++b)
+          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - balls[b].first) <= balls[b].second)
+            v[n] = static_cast<std::uint8_t>(b + 1);
+  const LabelOracle oracle(Volume(g, std::move(v)), {}, "balls");
+  RefineCriteria c = criteria(1.0);
+  c.facet_distance_mm = 0.3;
+  const RefineResult r = refine(oracle, c);
+  const MeshCheck check = check_mesh(r.mesh);
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+  ASSERT_EQ(check.labels.size(), 50u);
+  for (const auto& [label, topology] : check.labels) {
+    EXPECT_EQ(topology.components, 1) << "label " << label;
+    EXPECT_EQ(topology.euler_characteristic, 2) << "label " << label;
+  }
+}
+
+TEST(Refine, CancellationStopsTheRefinement) {
+  struct Cancel : Reporter {
+    bool cancel_requested() const override { return true; }
+  } cancel;
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  try {
+    refine(sphere, criteria(0.2), cancel);
+    FAIL() << "not cancelled";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Cancelled);
+  }
+}
+
+TEST(Refine, MinimumSizeLeavesElementsAndSaysHowMany) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  RefineCriteria c = criteria(0.5);
+  c.min_size_mm = 1.0;
+  const RefineResult r = refine(sphere, c);
+  EXPECT_GT(r.skipped_min_size, 0);
+  EXPECT_FALSE(r.hit_max_vertices);
 }
 
 }  // namespace
