@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
   mesh->add_option("--smooth", mesh_options.smooth_sigma_mm, "Label maps: Gaussian smoothing of the labels, sigma in mm (0: none)");
   mesh->add_option("--facet-angle", mesh_options.facet_angle_deg, "Smallest boundary triangle angle, degrees (default 30)");
   mesh->add_option("--facet-size", mesh_options.facet_size_mm, "Largest surface Delaunay ball radius, mm (default 1.5 x spacing)");
-  mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.5 x spacing)");
+  mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.25 x spacing)");
   mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)");
   mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)");
   mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further");

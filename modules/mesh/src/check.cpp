@@ -7,11 +7,12 @@
 #include <tuple>
 
 #include "mesh_detail.hpp"
+#include "volmesh/mesh/surface_topology.hpp"
 
 namespace volmesh {
 
 bool MeshCheck::ok() const {
-  return inverted_tets == 0 && bad_vertex_ids == 0 && overshared_faces == 0 && nonmanifold_edges == 0 && unused_vertices == 0 &&
+  return inverted_tets == 0 && bad_vertex_ids == 0 && overshared_faces == 0 && nonmanifold_edges == 0 && pinched_vertices == 0 && unused_vertices == 0 &&
          missing_faces == 0 && spurious_faces == 0 && misoriented_faces == 0;
 }
 
@@ -133,10 +134,12 @@ MeshCheck check_mesh(const TetMesh& mesh) {
         vertices.insert(a);
       }
     UnionFind parts(faces.size());
-    for (const auto& [edge, users] : edges) {
-      if (users.size() != 2) ++r.nonmanifold_edges;
+    for (const auto& [edge, users] : edges)
       for (std::size_t u = 1; u < users.size(); ++u) parts.unite(users[0], users[u]);
-    }
+    std::vector<SurfaceTriangle> triangles;
+    for (const Face* f : faces) triangles.push_back({f->v[0], f->v[1], f->v[2]});
+    r.nonmanifold_edges += static_cast<std::int64_t>(nonmanifold_edges(triangles).size());
+    r.pinched_vertices += static_cast<std::int64_t>(pinched_vertices(triangles).size());
     std::set<std::uint32_t> components;
     double area = 0;
     for (std::uint32_t i = 0; i < faces.size(); ++i) {
@@ -149,6 +152,7 @@ MeshCheck check_mesh(const TetMesh& mesh) {
     l.boundary_area_mm2 = area;
   }
   note(r.findings, r.nonmanifold_edges, "boundary edges not shared by exactly two triangles of a label's surface");
+  note(r.findings, r.pinched_vertices, "boundary vertices where a label's surface is pinched (two sheets touch)");
   return r;
 }
 

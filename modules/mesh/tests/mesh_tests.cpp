@@ -125,6 +125,16 @@ TEST(Check, FindsEachDefect) {
     m.faces = derive_faces(m);
     EXPECT_GT(check_mesh(m).nonmanifold_edges, 0);
   }
+  {
+    // Two cubes touching at one corner only: edges are fine, the shared vertex is pinched.
+    TetMesh m = make_box_mesh({0, 0, 0}, {2, 2, 2}, {2, 2, 2}, [](Vec3 c) { return (c.x < 1 && c.y < 1 && c.z < 1) || (c.x > 1 && c.y > 1 && c.z > 1) ? 1 : 0; });
+    m.tets.erase(std::remove_if(m.tets.begin(), m.tets.end(), [](const Tet& t) { return t.label == 0; }), m.tets.end());
+    m.faces = derive_faces(m);
+    const MeshCheck c = check_mesh(m);
+    EXPECT_EQ(c.nonmanifold_edges, 0);
+    EXPECT_EQ(c.pinched_vertices, 1);
+    EXPECT_FALSE(c.ok());
+  }
 }
 
 TEST(Orientation, MirroredMeshIsFixed) {

@@ -185,6 +185,7 @@ std::string quality_json(const QualityReport& quality, const MeshCheck& check) {
   c["bad_vertex_ids"] = check.bad_vertex_ids;
   c["overshared_faces"] = check.overshared_faces;
   c["nonmanifold_edges"] = check.nonmanifold_edges;
+  c["pinched_vertices"] = check.pinched_vertices;
   c["unused_vertices"] = check.unused_vertices;
   c["missing_faces"] = check.missing_faces;
   c["spurious_faces"] = check.spurious_faces;

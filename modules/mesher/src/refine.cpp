@@ -18,12 +18,15 @@
 #include <array>
 #include <chrono>
 #include <map>
+#include <set>
+#include <tuple>
 #include <cmath>
 #include <queue>
 #include <string>
 #include <vector>
 
 #include "volmesh/core/error.hpp"
+#include "volmesh/mesh/surface_topology.hpp"
 
 namespace volmesh {
 
@@ -36,6 +39,7 @@ using WeightedPoint = K::Weighted_point_3;
 struct VertexInfo {
   bool on_surface = false;  // inserted on the boundary (seed or surface Delaunay ball centre)
   bool far = false;         // one of the 8 far box corners
+  std::uint64_t index = 0;  // insertion order: a deterministic key for edges
 };
 
 struct FacetBall {
@@ -94,19 +98,23 @@ class Refiner {
     initialize();
     RefineResult result;
     std::int64_t step = 0;
-    while (true) {
-      if (++step % 1024 == 0) {
-        reporter_.throw_if_cancelled("refine");
-        reporter_.progress("refine", 0);
-      }
-      if (static_cast<std::int64_t>(rt_.number_of_vertices()) >= criteria_.max_vertices) {
-        result.hit_max_vertices = true;
+    // Up to 100 rounds of the manifold repair below; each round refines until the queues are empty.
+    for (int round = 0; round < 100 && !result.hit_max_vertices; ++round) {
+      while (true) {
+        if (++step % 1024 == 0) {
+          reporter_.throw_if_cancelled("refine");
+          reporter_.progress("refine", 0);
+        }
+        if (static_cast<std::int64_t>(rt_.number_of_vertices()) >= criteria_.max_vertices) {
+          result.hit_max_vertices = true;
+          break;
+        }
+        // Rules in the paper's order: facets (R1, R2) before cells (R3).
+        if (refine_next_facet(result)) continue;
+        if (refine_next_cell(result)) continue;
         break;
       }
-      // Rules in the paper's order: facets (R1, R2) before cells (R3).
-      if (refine_next_facet(result)) continue;
-      if (refine_next_cell(result)) continue;
-      break;
+      if (result.hit_max_vertices || repair_non_manifold_edges(result) == 0) break;
     }
     if (criteria_.min_size_mm > 0) result.skipped_min_size = count_left_by_min_size();
     result.vertices = static_cast<std::int64_t>(rt_.number_of_vertices());
@@ -126,10 +134,12 @@ class Refiner {
       const Vec3 corner = center + Vec3{c & 1 ? half : -half, c & 2 ? half : -half, c & 4 ? half : -half};
       const Vertex v = rt_.insert(WeightedPoint(point(corner), 0));
       v->info().far = true;
+      v->info().index = next_vertex_index_++;
     }
     for (const Vec3& p : initial_sample(box)) {
       const Vertex v = rt_.insert(WeightedPoint(point(p), 0), hint_);
       v->info().on_surface = true;
+      if (v->info().index == 0) v->info().index = next_vertex_index_++;
       hint_ = v->cell();
     }
     for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) born(c);
@@ -265,6 +275,58 @@ class Refiner {
     return worst > 1e-12 ? worst : 0;
   }
 
+  // The paper's guarantees need a sample fine enough for the local feature size; where the criteria are
+  // coarser than a thin part or a junction of three labels, a label's boundary can come out pinched (an
+  // edge with 4 triangles of one label's surface, or two sheets touching at a vertex). Like CGAL Mesh_3's
+  // manifold criterion, these places are refined: around each pinched vertex (or edge end) the largest
+  // surface Delaunay ball gets its centre inserted, and refinement resumes. Returns how many points were
+  // inserted.
+  std::int64_t repair_non_manifold_edges(RefineResult& result) {
+    struct Side {
+      Cell cell;
+      int facet;
+    };
+    // Each label's boundary: the facets between cells of different labels, each once (from the side of
+    // the smaller label), with the vertices' insertion indices as keys.
+    std::map<Label, std::vector<SurfaceTriangle>> surfaces;
+    std::map<Label, std::vector<Side>> sides;
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c)
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        const Label a = c->info().label, b = rt_.is_infinite(n) ? 0 : n->info().label;
+        if (a >= b) continue;
+        const SurfaceTriangle t{c->vertex((i + 1) & 3)->info().index, c->vertex((i + 2) & 3)->info().index, c->vertex((i + 3) & 3)->info().index};
+        for (const Label l : {a, b})
+          if (l != 0) {
+            surfaces[l].push_back(t);
+            sides[l].push_back({c, i});
+          }
+      }
+    // Around each pinched edge or vertex, the largest surface Delaunay ball gets its centre inserted.
+    std::vector<Vec3> centers;
+    for (const auto& [label, triangles] : surfaces) {
+      std::set<std::uint64_t> bad;
+      for (const auto& e : nonmanifold_edges(triangles)) bad.insert(e.begin(), e.end());
+      for (const std::uint64_t v : pinched_vertices(triangles)) bad.insert(v);
+      if (bad.empty()) continue;
+      std::map<std::uint64_t, const FacetBall*> biggest;
+      for (std::size_t f = 0; f < triangles.size(); ++f) {
+        const FacetBall& ball = sides.at(label)[f].cell->info().facets[sides.at(label)[f].facet];
+        if (!ball.restricted || (criteria_.min_size_mm > 0 && ball.radius < criteria_.min_size_mm)) continue;
+        for (const std::uint64_t v : triangles[f])
+          if (bad.count(v) && (!biggest[v] || ball.radius > biggest[v]->radius)) biggest[v] = &ball;
+      }
+      for (const auto& [v, ball] : biggest)
+        if (ball) centers.push_back(ball->center);
+    }
+    std::sort(centers.begin(), centers.end(), [](Vec3 p, Vec3 q) { return std::make_tuple(p.x, p.y, p.z) < std::make_tuple(q.x, q.y, q.z); });
+    centers.erase(std::unique(centers.begin(), centers.end()), centers.end());
+    std::int64_t inserted = 0;
+    for (const Vec3& p : centers) inserted += insert(p, true, hint_);
+    result.insertions_manifold += inserted;
+    return inserted;
+  }
+
   // Restricted facets and cells that still violate a criterion: only the minimum size can have left them.
   std::int64_t count_left_by_min_size() {
     respect_min_size_ = false;
@@ -335,6 +397,8 @@ class Refiner {
     const Vertex v = rt_.insert(wp, type, located, li, lj);
     if (v == Vertex()) return false;
     v->info().on_surface = on_surface;
+    v->info().index = next_vertex_index_++;
+    hint_ = v->cell();
     new_cells_.clear();
     rt_.incident_cells(v, std::back_inserter(new_cells_));
     for (const Cell& c : new_cells_)
@@ -373,7 +437,7 @@ class Refiner {
   Reporter& reporter_;
   Rt rt_;
   Cell hint_;
-  std::uint64_t next_id_ = 1;
+  std::uint64_t next_id_ = 1, next_vertex_index_ = 1;
   bool respect_min_size_ = true;
   std::priority_queue<Entry> facets_, cells_;
   std::vector<Crossing> crossings_;

@@ -7,6 +7,7 @@
 #include "volmesh/mesh/quality.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/analytic.hpp"
+#include "volmesh/image/io.hpp"
 #include "volmesh/oracle/grey_oracle.hpp"
 #include "volmesh/oracle/label_oracle.hpp"
 #include <random>
@@ -241,6 +242,46 @@ TEST(Refine, MinimumSizeLeavesElementsAndSaysHowMany) {
   const RefineResult r = refine(sphere, c);
   EXPECT_GT(r.skipped_min_size, 0);
   EXPECT_FALSE(r.hit_max_vertices);
+}
+
+// The bundled images: closed manifold boundaries, and the same topology when the criteria move a little.
+TEST(RealImages, SkullIsClosedManifoldAndStableUnderSmallChanges) {
+  const Volume skull = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/skull_2.9.inr");
+  GreyOracleOptions options;
+  options.iso = 2.9;
+  const GreyLevelOracle oracle(skull, options, "skull");
+  for (const double scale : {1.0, 1.1}) {
+    RefineCriteria c;
+    c.facet_size_mm = 4 * scale;
+    c.facet_distance_mm = 0.8 * scale;
+    c.cell_size_mm = 6 * scale;
+    const RefineResult r = refine(oracle, c);
+    const MeshCheck check = check_mesh(r.mesh);
+    EXPECT_TRUE(check.ok()) << "scale " << scale << ": " << (check.findings.empty() ? "" : check.findings.front());
+    EXPECT_EQ(check.labels.at(1).components, 1) << "scale " << scale;
+    EXPECT_EQ(check.labels.at(1).surface_components, 2) << "scale " << scale;  // outer and inner skull surfaces
+    EXPECT_EQ(check.labels.at(1).euler_characteristic, 0) << "scale " << scale;
+  }
+}
+
+TEST(RealImages, LiverLabelsAreClosedManifoldsAndStable) {
+  const Volume liver = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz");
+  const LabelOracle oracle(liver, {}, "liver");
+  for (const double scale : {1.0, 1.1}) {
+    RefineCriteria c;
+    c.facet_size_mm = 6 * scale;
+    c.facet_distance_mm = 2 * scale;
+    c.cell_size_mm = 8 * scale;
+    c.radius_edge = 3;
+    const RefineResult r = refine(oracle, c);
+    const MeshCheck check = check_mesh(r.mesh);
+    EXPECT_TRUE(check.ok()) << "scale " << scale << ": " << (check.findings.empty() ? "" : check.findings.front());
+    for (const Label l : {85, 127, 255}) {
+      ASSERT_TRUE(check.labels.count(l)) << "label " << l << " missing at scale " << scale;
+      EXPECT_EQ(check.labels.at(l).components, 1) << "label " << l;
+      EXPECT_EQ(check.labels.at(l).euler_characteristic, 2) << "label " << l;
+    }
+  }
 }
 
 }  // namespace

@@ -67,7 +67,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   RefineCriteria criteria;
   criteria.facet_angle_deg = options.facet_angle_deg;
   criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : 1.5 * largest;
-  criteria.facet_distance_mm = options.facet_distance_mm > 0 ? options.facet_distance_mm : 0.5 * smallest;
+  criteria.facet_distance_mm = options.facet_distance_mm > 0 ? options.facet_distance_mm : 0.25 * smallest;
   criteria.cell_size_mm = options.cell_size_mm > 0 ? options.cell_size_mm : 2 * largest;
   criteria.radius_edge = options.radius_edge;
   criteria.min_size_mm = options.min_size_mm;

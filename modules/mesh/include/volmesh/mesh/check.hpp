@@ -24,7 +24,8 @@ struct MeshCheck {
   std::int64_t inverted_tets = 0;          // orientation <= 0
   std::int64_t bad_vertex_ids = 0;         // tets or faces naming a vertex that does not exist
   std::int64_t overshared_faces = 0;       // triangles shared by more than two tets (not conforming)
-  std::int64_t nonmanifold_edges = 0;      // boundary edges of a label-pair surface not used by exactly 2 faces
+  std::int64_t nonmanifold_edges = 0;      // boundary edges of a label's surface not used by exactly 2 faces
+  std::int64_t pinched_vertices = 0;       // boundary vertices where a label's surface is not one fan
   std::int64_t unused_vertices = 0;        // vertices in no tet
   std::int64_t missing_faces = 0;          // label changes between tets with no listed face
   std::int64_t spurious_faces = 0;         // listed faces that are not a label change

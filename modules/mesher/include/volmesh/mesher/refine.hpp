@@ -34,6 +34,7 @@ struct RefineResult {
   TetMesh mesh;
   std::int64_t vertices = 0;           // in the triangulation, including the 8 far box corners
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0;
+  std::int64_t insertions_manifold = 0;  // points added to unpinch non-manifold boundary edges
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   bool hit_max_vertices = false;
   double seconds = 0;

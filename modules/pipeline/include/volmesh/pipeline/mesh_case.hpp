@@ -20,8 +20,9 @@ struct MeshOptions {
   std::vector<Label> labels;          // label maps: which labels (empty: all non-zero)
   double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
   // Refinement criteria (0 = unset); unset sizes are derived from the voxel spacing: facet size 1.5 x the
-  // largest spacing, facet distance 0.5 x the smallest, cell size 2 x the largest (CGAL's skull example
-  // values for 4 mm voxels).
+  // largest spacing, facet distance 0.25 x the smallest, cell size 2 x the largest. (CGAL's skull example
+  // uses 1.5 / 0.5 / 2 x for its 4 mm voxels; at 0.5 x volmesh's skull surface had 7 pinched edges where
+  // the bone is thin, at 0.25 x it is a closed manifold, measured.)
   double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
   double min_size_mm = 0;
   std::int64_t max_vertices = 5'000'000;
