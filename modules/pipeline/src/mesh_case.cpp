@@ -86,6 +86,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.insertions_r2 = refined.insertions_r2;
   report.insertions_r31 = refined.insertions_r31;
   report.insertions_r32 = refined.insertions_r32;
+  report.insertions_manifold = refined.insertions_manifold;
   report.hit_max_vertices = refined.hit_max_vertices;
   if (refined.hit_max_vertices) reporter.log(LogLevel::Warning, "refinement stopped at --max-vertices " + std::to_string(criteria.max_vertices));
   report.check = check_mesh(refined.mesh);
@@ -103,13 +104,13 @@ std::string to_text(const MeshRunReport& r) {
   std::snprintf(line, sizeof line,
                 "%s: %lld vertices, %lld tets, %lld boundary/interface triangles\n"
                 "criteria: facet size %.3g mm, facet distance %.3g mm, cell size %.3g mm\n"
-                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld%s\n"
+                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld%s\n"
                 "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
                 "time: read %.2f s, oracle %.2f s, refine %.2f s, write %.2f s\n",
                 r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
                 r.facet_size_mm, r.facet_distance_mm, r.cell_size_mm, static_cast<long long>(r.insertions_r1),
                 static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
-                r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
+                static_cast<long long>(r.insertions_manifold), r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
                 static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.write_s);
   std::string text = line;
   for (const auto& [label, t] : r.check.labels) {
@@ -129,7 +130,7 @@ std::string to_json(const MeshRunReport& r) {
   j["vertices"] = r.vertices;
   j["tets"] = r.tets;
   j["faces"] = r.faces;
-  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}};
+  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold}};
   j["hit_max_vertices"] = r.hit_max_vertices;
   j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"write", r.write_s}};
   const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));

@@ -33,7 +33,7 @@ struct MeshRunReport {
   std::string input;
   double facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0;  // as used
   std::int64_t vertices = 0, tets = 0, faces = 0;
-  std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0;
+  std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0;
   bool hit_max_vertices = false;
   double read_s = 0, oracle_s = 0, refine_s = 0, write_s = 0;
   MeshCheck check;
