@@ -238,6 +238,28 @@ class Refiner {
     if (priority > 0) cells_.push({priority, c->info().id, c, -1});
   }
 
+  // The size bound at a surface Delaunay ball's centre / a cell's circumcentre: the smallest of the
+  // constant, the field and the labels' values that are set (0: none is).
+  static void tighten(double& size, double bound) {
+    if (bound > 0 && (size == 0 || bound < size)) size = bound;
+  }
+  double facet_size_at(const FacetBall& ball) const {
+    double size = criteria_.facet_size_mm;
+    if (criteria_.facet_size_field) tighten(size, criteria_.facet_size_field(ball.center));
+    for (const Label l : {ball.a, ball.b}) {
+      const auto it = criteria_.facet_size_per_label.find(l);
+      if (it != criteria_.facet_size_per_label.end()) tighten(size, it->second);
+    }
+    return size;
+  }
+  double cell_size_at(const CellInfo& info) const {
+    double size = criteria_.cell_size_mm;
+    if (criteria_.cell_size_field) tighten(size, criteria_.cell_size_field(info.circumcenter));
+    const auto it = criteria_.cell_size_per_label.find(info.label);
+    if (it != criteria_.cell_size_per_label.end()) tighten(size, it->second);
+    return size;
+  }
+
   // > 0 when the restricted facet (c, i) must be refined: R1 facets first (a vertex off the surface), then
   // R2 by how much the ball exceeds the size, distance or angle bound.
   double facet_priority(Cell c, int i) const {
@@ -253,7 +275,8 @@ class Refiner {
     if (respect_min_size_ && criteria_.min_size_mm > 0 && ball.radius < criteria_.min_size_mm) return 0;
     if (!all_on_surface) return 1e9 + ball.radius;  // Rule R1
     double worst = 0;
-    if (criteria_.facet_size_mm > 0) worst = std::max(worst, ball.radius / criteria_.facet_size_mm - 1);
+    const double size = facet_size_at(ball);
+    if (size > 0) worst = std::max(worst, ball.radius / size - 1);
     if (criteria_.facet_distance_mm > 0)
       worst = std::max(worst, norm(ball.center - triangle_circumcenter(p[0], p[1], p[2])) / criteria_.facet_distance_mm - 1);
     if (criteria_.facet_angle_deg > 0) worst = std::max(worst, criteria_.facet_angle_deg / std::max(smallest_angle_deg(p[0], p[1], p[2]), 1e-9) - 1);
@@ -265,7 +288,8 @@ class Refiner {
     if (info.label == 0) return 0;
     if (respect_min_size_ && criteria_.min_size_mm > 0 && info.radius < criteria_.min_size_mm) return 0;
     double worst = 0;
-    if (criteria_.cell_size_mm > 0) worst = std::max(worst, info.radius / criteria_.cell_size_mm - 1);
+    const double size = cell_size_at(info);
+    if (size > 0) worst = std::max(worst, info.radius / size - 1);
     if (criteria_.radius_edge > 0) {
       double shortest = 1e300;
       for (int a = 0; a < 4; ++a)
@@ -459,8 +483,44 @@ void RefineCriteria::validate() const {
   if (facet_angle_deg > 30) throw Error(ErrorCode::InvalidArgument, "--facet-angle " + std::to_string(facet_angle_deg) + " deg: above 30 the refinement may not terminate");
   if (radius_edge > 0 && radius_edge < 1) throw Error(ErrorCode::InvalidArgument, "--radius-edge " + std::to_string(radius_edge) + " is below 1: no tetrahedron meets it");
   if (max_vertices < 9) throw Error(ErrorCode::InvalidArgument, "--max-vertices " + std::to_string(max_vertices) + " is too small");
-  if (facet_size_mm == 0 && facet_distance_mm == 0)
+  for (const auto& [label, size] : cell_size_per_label) check(size, "--label-size");
+  for (const auto& [label, size] : facet_size_per_label) check(size, "--label-size");
+  if (facet_size_mm == 0 && facet_distance_mm == 0 && !facet_size_field && facet_size_per_label.empty())
     throw Error(ErrorCode::InvalidArgument, "neither --facet-size nor --facet-distance is set: nothing bounds the surface sampling");
+}
+
+std::vector<float> lipschitz_lift(const std::vector<float>& values, const std::array<std::int64_t, 3>& size, Vec3 spacing_mm) {
+  std::vector<float> lifted = values;
+  const auto index = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return static_cast<std::size_t>(i + size[0] * (j + size[1] * k)); };
+  // The 13 neighbours before a node in x-fastest order (and, mirrored, the 13 after it).
+  std::vector<std::array<int, 3>> before;
+  for (int dk = -1; dk <= 0; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di)
+        if (dk < 0 || dj < 0 || (dj == 0 && di < 0)) before.push_back({di, dj, dk});
+  bool changed = true;
+  for (int sweep = 0; sweep < 10 && changed; ++sweep) {
+    changed = false;
+    for (const int direction : {1, -1})
+      for (std::int64_t kk = 0; kk < size[2]; ++kk)
+        for (std::int64_t jj = 0; jj < size[1]; ++jj)
+          for (std::int64_t ii = 0; ii < size[0]; ++ii) {
+            const std::int64_t i = direction > 0 ? ii : size[0] - 1 - ii, j = direction > 0 ? jj : size[1] - 1 - jj,
+                               k = direction > 0 ? kk : size[2] - 1 - kk;
+            float& here = lifted[index(i, j, k)];
+            for (const auto& d : before) {
+              const std::int64_t ni = i + direction * d[0], nj = j + direction * d[1], nk = k + direction * d[2];
+              if (ni < 0 || nj < 0 || nk < 0 || ni >= size[0] || nj >= size[1] || nk >= size[2]) continue;
+              const double step = norm(Vec3{d[0] * spacing_mm.x, d[1] * spacing_mm.y, d[2] * spacing_mm.z});
+              const float through = static_cast<float>(lifted[index(ni, nj, nk)] + step);
+              if (through < here) {
+                here = through;
+                changed = true;
+              }
+            }
+          }
+  }
+  return lifted;
 }
 
 RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
@@ -282,6 +283,77 @@ TEST(RealImages, LiverLabelsAreClosedManifoldsAndStable) {
       EXPECT_EQ(check.labels.at(l).euler_characteristic, 2) << "label " << l;
     }
   }
+}
+
+Vec3 tet_circumcenter(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+  const Vec3 u = b - a, v = c - a, w = d - a;
+  return a + (1 / (2 * dot(u, cross(v, w)))) * (dot(u, u) * cross(v, w) + dot(v, v) * cross(w, u) + dot(w, w) * cross(u, v));
+}
+
+TEST(SizingField, CellsObeyTheRawFieldAtTheirCircumcentres) {
+  const Vec3 center{0, 0, 0};
+  const AnalyticOracle sphere = make_sphere(center, 8);
+  RefineCriteria c = criteria(2);
+  c.cell_size_mm = 0;
+  c.cell_size_field = [&](Vec3 p) { return 0.6 + 0.3 * norm(p - center); };  // fine at the centre, coarse outside
+  const RefineResult r = refine(sphere, c);
+  ASSERT_FALSE(r.mesh.tets.empty());
+  double inner = 0, outer = 0;
+  int n_inner = 0, n_outer = 0;
+  for (const Tet& t : r.mesh.tets) {
+    const Vec3 p[4] = {r.mesh.points[t.v[0]], r.mesh.points[t.v[1]], r.mesh.points[t.v[2]], r.mesh.points[t.v[3]]};
+    const Vec3 cc = tet_circumcenter(p[0], p[1], p[2], p[3]);
+    const double radius = norm(p[0] - cc);
+    // Rule R3 on termination: every restricted cell within the field at its circumcentre.
+    if (sphere.subdomain_at(cc) != 0) {
+      EXPECT_LE(radius, c.cell_size_field(cc) * (1 + 1e-9));
+    }
+    const double from_center = norm(0.25 * (p[0] + p[1] + p[2] + p[3]) - center);
+    if (from_center < 2) {
+      inner += radius;
+      ++n_inner;
+    }
+    if (from_center > 6) {
+      outer += radius;
+      ++n_outer;
+    }
+  }
+  ASSERT_GT(n_inner, 0);
+  ASSERT_GT(n_outer, 0);
+  EXPECT_LT(inner / n_inner, 0.6 * (outer / n_outer)) << "no grading";
+}
+
+TEST(SizingField, PerLabelSizes) {
+  const AnalyticOracle nested = make_nested_spheres({0, 0, 0}, 4, 7, 10);
+  RefineCriteria c = criteria(2);
+  c.cell_size_mm = 0;
+  c.cell_size_per_label = {{1, 0.8}, {3, 2.5}};
+  const RefineResult r = refine(nested, c);
+  std::map<MeshLabel, std::pair<double, int>> volume;
+  for (const Tet& t : r.mesh.tets) {
+    volume[t.label].first += signed_volume(r.mesh, t);
+    ++volume[t.label].second;
+  }
+  const double mean1 = volume[1].first / volume[1].second, mean3 = volume[3].first / volume[3].second;
+  EXPECT_LT(mean1, 0.25 * mean3) << "label 1 tets are not smaller";
+}
+
+TEST(SizingField, LipschitzLiftIsTheLargestOneLipschitzFieldBelow) {
+  const std::array<std::int64_t, 3> size{9, 9, 9};
+  const Vec3 spacing{1, 1, 2};
+  std::vector<float> field(9 * 9 * 9, 10.0f);
+  field[4 + 9 * (4 + 9 * 4)] = 0.5f;  // a spike of fine size in the middle
+  const std::vector<float> lifted = lipschitz_lift(field, size, spacing);
+  const auto at = [&](int i, int j, int k) { return lifted[static_cast<std::size_t>(i + 9 * (j + 9 * k))]; };
+  EXPECT_FLOAT_EQ(at(4, 4, 4), 0.5f);
+  EXPECT_FLOAT_EQ(at(7, 4, 4), 3.5f);          // 3 mm along x
+  EXPECT_FLOAT_EQ(at(4, 4, 6), 4.5f);          // 4 mm along z (2 mm spacing)
+  EXPECT_NEAR(at(5, 5, 4), 0.5 + std::sqrt(2.0), 1e-6);
+  EXPECT_FLOAT_EQ(at(0, 0, 0), 10.0f);         // farther than 9.5 mm: the field itself
+  for (std::size_t n = 0; n < field.size(); ++n) EXPECT_LE(lifted[n], field[n]);
+  for (int k = 0; k < 9; ++k)
+    for (int j = 0; j < 9; ++j)
+      for (int i = 0; i + 1 < 9; ++i) EXPECT_LE(std::abs(at(i + 1, j, k) - at(i, j, k)), 1.0f + 1e-5f);
 }
 
 }  // namespace

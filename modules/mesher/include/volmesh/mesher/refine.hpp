@@ -7,8 +7,12 @@
 // (Oracle::grid_to_world), tets positively oriented, faces derived from the tet labels.
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/mesh/tet_mesh.hpp"
@@ -22,6 +26,11 @@ struct RefineCriteria {
   double facet_distance_mm = 0;   // Rule R2: largest distance from a ball's centre to the facet's circumcentre (0 = unchecked)
   double cell_size_mm = 0;        // Rule R3: largest circumradius of a restricted tet (0 = unchecked)
   double radius_edge = 2;         // Rule R3: largest circumradius / shortest edge (B; 0 = unchecked)
+  // Sizing fields (section 6.1), in addition to the constants above (the smallest bound applies): a
+  // function of the grid-frame point, and per-label values (a facet takes the smaller of its two labels').
+  // A field need not be 1-Lipschitz: R3 tests the raw field as the paper allows; see lipschitz_lift().
+  std::function<double(Vec3)> cell_size_field, facet_size_field;
+  std::map<Label, double> cell_size_per_label, facet_size_per_label;
   double min_size_mm = 0;         // safety: elements this small are not refined further (reported)
   std::int64_t max_vertices = 5'000'000;  // safety: refinement stops here (reported)
 
@@ -41,5 +50,11 @@ struct RefineResult {
 };
 
 RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter = null_reporter());
+
+// The best 1-Lipschitz approximation from below of a sizing field sampled on a grid (section 6.1, after
+// Miller, Talmor and Teng): sigma'(x) = min over x' of |x - x'| + sigma(x'), here over grid nodes and paths
+// through face, edge and corner neighbours (forward and backward sweeps until nothing changes, at most 10).
+// `values` are x fastest over a grid of `size` nodes with `spacing_mm`; returns the lifted values.
+std::vector<float> lipschitz_lift(const std::vector<float>& values, const std::array<std::int64_t, 3>& size, Vec3 spacing_mm);
 
 }  // namespace volmesh
