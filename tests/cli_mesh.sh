@@ -28,6 +28,30 @@ out=$("$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --c
 python3 -c 'import json,sys; r=json.load(sys.stdin); assert sorted(r["check"]["labels"]) == ["127", "255"], r["check"]["labels"]' <<<"$out" \
   || fail "liver: labels"
 
+# Sizing: a field image of 3 mm over the skull gives more tets than the 7.9 mm default cell size.
+make_field() {  # make_field FILE VALUE: a 2x2x2 NRRD of VALUE covering the skull (0 .. 250 mm)
+  python3 - "$1" "$2" <<'PY'
+import struct, sys
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: float\ndimension: 3\nspace: left-posterior-superior\nsizes: 2 2 2\n"
+            b"space directions: (250,0,0) (0,250,0) (0,0,250)\nspace origin: (0,0,0)\nencoding: raw\nendian: little\n\n")
+    f.write(struct.pack("<8f", *([float(sys.argv[2])] * 8)))
+PY
+}
+make_field "$work/size3.nrrd" 3
+tets() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["tets"])' "$1"; }
+"$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/size3.nrrd" --lipschitz -o "$work/fine.vtu" --report "$work/fine.json" >/dev/null \
+  || fail "size field: exit $?"
+[ "$(tets "$work/fine.json")" -gt "$(tets "$work/skull.json")" ] || fail "size field: not finer ($(tets "$work/fine.json") tets)"
+"$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --cell-size 8 --radius-edge 3 --labels 127,255 \
+  --label-size 127=3 -o "$work/liver2.mesh" --report "$work/liver2.json" >/dev/null || fail "label size: exit $?"
+python3 - "$work/liver2.json" <<'PY' || fail "label size: label 127 not finer"
+import json, sys
+labels = json.load(open(sys.argv[1]))["check"]["labels"]
+mean = {l: v["volume_mm3"] / v["tets"] for l, v in labels.items()}
+assert mean["127"] < 0.5 * mean["255"], mean
+PY
+
 # expect_refused NAME STATUS PATTERN -- ARGS...: exit STATUS, one line naming the problem, no output file.
 expect_refused() {
   local name=$1 status=$2 pattern=$3
@@ -44,6 +68,9 @@ expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.i
 expect_refused iso-range 64 "isovalue 99 is outside" -- mesh "$data/skull_2.9.inr" --iso 99 -o "$work/refused/x.vtu"
 expect_refused float-as-labels 64 "not a label map" -- mesh "$data/skull_2.9.inr" -o "$work/refused/x.vtu"
 expect_refused bad-angle 64 "facet-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --facet-angle 45 -o "$work/refused/x.vtu"
+expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
+make_field "$work/negative.nrrd" -1
+expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"
 expect_refused missing-folder 73 "does not exist" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/nofolder/x.vtu"
 
 if [ $failures -eq 0 ]; then echo "cli_mesh: all checks passed"; else echo "cli_mesh: $failures failures"; exit 1; fi

@@ -61,6 +61,10 @@ int main(int argc, char** argv) {
   mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)");
   mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)");
   mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further");
+  std::vector<std::string> label_sizes;
+  mesh->add_option("--label-size", label_sizes, "Per-label size bound, LABEL=MM (comma-separated list)")->delimiter(',');
+  mesh->add_option("--size-field", mesh_options.size_field, "Image of size bounds in mm (same frame as the input)");
+  mesh->add_flag("--lipschitz", mesh_options.lipschitz_size_field, "Replace --size-field by its 1-Lipschitz lift (smooth grading)");
   mesh->add_option("--max-vertices", mesh_options.max_vertices, "Stop refining at this many vertices");
   mesh->add_option("--report", report_path, "Also write the report as JSON to this file");
   mesh->add_flag("--json", mesh_json, "Print the report as JSON");
@@ -96,6 +100,18 @@ int main(int argc, char** argv) {
       std::cout << (json ? volmesh::to_json(report) : volmesh::to_text(report));
     }
     if (mesh->parsed()) {
+      for (const std::string& item : label_sizes) {
+        const auto eq = item.find('=');
+        std::size_t used = 0;
+        try {
+          if (eq == std::string::npos) throw std::invalid_argument(item);
+          const int label = std::stoi(item.substr(0, eq), &used);
+          if (used != eq) throw std::invalid_argument(item);
+          mesh_options.label_size_mm[label] = std::stod(item.substr(eq + 1));
+        } catch (const std::logic_error&) {
+          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "--label-size " + item + ": expected LABEL=MM, e.g. 3=1.5");
+        }
+      }
       mesh_options.inside_above = inside == "above";
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());

@@ -20,6 +20,45 @@ namespace volmesh {
 
 namespace {
 
+// A sizing field image: sizes in mm at voxel centres, sampled trilinearly at world points.
+struct SizeImage {
+  ImageGeometry geometry;
+  std::vector<float> sizes;
+  double at(Vec3 world) const {
+    const Vec3 u = geometry.world_to_index(world);
+    std::int64_t i0[3];
+    double t[3];
+    for (int a = 0; a < 3; ++a) {
+      const double clamped = std::clamp(u[a], 0.0, static_cast<double>(geometry.size[a] - 1));
+      i0[a] = std::min<std::int64_t>(static_cast<std::int64_t>(clamped), std::max<std::int64_t>(geometry.size[a] - 2, 0));
+      t[a] = geometry.size[a] > 1 ? clamped - static_cast<double>(i0[a]) : 0;
+    }
+    double value = 0;
+    for (int c = 0; c < 8; ++c) {
+      std::int64_t at[3];
+      double w = 1;
+      for (int a = 0; a < 3; ++a) {
+        const int bit = (c >> a) & 1;
+        at[a] = std::min(i0[a] + bit, geometry.size[a] - 1);
+        w *= bit ? t[a] : 1 - t[a];
+      }
+      value += w * sizes[static_cast<std::size_t>(at[0] + geometry.size[0] * (at[1] + geometry.size[1] * at[2]))];
+    }
+    return value;
+  }
+};
+
+SizeImage read_size_field(const std::filesystem::path& path, bool lipschitz) {
+  const Volume v = read_volume(path);
+  SizeImage field{v.geometry(), std::vector<float>(static_cast<std::size_t>(v.voxel_count()))};
+  v.visit([&](const auto& voxels) { std::transform(voxels.begin(), voxels.end(), field.sizes.begin(), [](auto x) { return static_cast<float>(x); }); });
+  const auto smallest = std::min_element(field.sizes.begin(), field.sizes.end());
+  if (smallest != field.sizes.end() && !(*smallest > 0))
+    throw Error(ErrorCode::BadData, path.string() + ": sizing field has a size " + std::to_string(*smallest) + " mm; sizes must be positive");
+  if (lipschitz) field.sizes = lipschitz_lift(field.sizes, field.geometry.size, field.geometry.spacing_mm);
+  return field;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -72,6 +111,18 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   criteria.radius_edge = options.radius_edge;
   criteria.min_size_mm = options.min_size_mm;
   criteria.max_vertices = options.max_vertices;
+  for (const auto& [label, size] : options.label_size_mm) {
+    criteria.cell_size_per_label[label] = size;
+    criteria.facet_size_per_label[label] = size;
+  }
+  std::shared_ptr<const SizeImage> field;
+  if (!options.size_field.empty()) {
+    field = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field));
+    const Oracle* frame = oracle.get();
+    const auto size_at = [field, frame](Vec3 p) { return field->at(frame->grid_to_world(p)); };
+    criteria.cell_size_field = size_at;
+    criteria.facet_size_field = size_at;
+  }
   report.facet_size_mm = criteria.facet_size_mm;
   report.facet_distance_mm = criteria.facet_distance_mm;
   report.cell_size_mm = criteria.cell_size_mm;

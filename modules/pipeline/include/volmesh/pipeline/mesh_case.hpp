@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -26,6 +27,12 @@ struct MeshOptions {
   double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
   double min_size_mm = 0;
   std::int64_t max_vertices = 5'000'000;
+  // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
+  // (mm), and an image of sizes in mm in the patient frame (trilinear, clamped at its border), optionally
+  // replaced by its 1-Lipschitz lift so the mesh grades smoothly.
+  std::map<Label, double> label_size_mm;
+  std::filesystem::path size_field;
+  bool lipschitz_size_field = false;
   std::vector<std::filesystem::path> outputs;  // format from each extension
 };
 
