@@ -3,6 +3,7 @@
 #include <cmath>
 #include <map>
 
+#include "../../oracle/tests/random_balls.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
@@ -192,25 +193,8 @@ TEST(Refine, ReflectingImageDirectionStillGivesPositiveTets) {
 TEST(Refine, FiftySmallLabelledBallsAreAllMeshed) {
   ImageGeometry g;
   g.size = {56, 56, 56};
-  std::mt19937 rng(17);
-  std::uniform_real_distribution<double> pos(6, 50), rad(2, 3.5);
-  std::vector<std::pair<Vec3, double>> balls;
-  while (balls.size() < 50) {
-    const Vec3 c{pos(rng), pos(rng), pos(rng)};
-    const double r = rad(rng);
-    bool apart = true;
-    for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 3;
-    if (apart) balls.push_back({c, r});
-  }
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
-  std::size_t n = 0;
-  for (std::int64_t k = 0; k < g.size[2]; ++k)
-    for (std::int64_t j = 0; j < g.size[1]; ++j)
-      for (std::int64_t i = 0; i < g.size[0]; ++i, ++n)
-        for (std::size_t b = 0; b < balls.size(); ++b)
-          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - balls[b].first) <= balls[b].second)
-            v[n] = static_cast<std::uint8_t>(b + 1);
-  const LabelOracle oracle(Volume(g, std::move(v)), {}, "balls");
+  const auto balls = test::random_balls({17, 6, 50, 2, 3.5, 3});
+  const LabelOracle oracle(test::ball_label_image(g, balls, false), {}, "balls");
   RefineCriteria c = criteria(1.0);
   c.facet_distance_mm = 0.3;
   const RefineResult r = refine(oracle, c);

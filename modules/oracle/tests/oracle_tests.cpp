@@ -7,6 +7,7 @@
 #include <set>
 
 #include "volmesh/oracle/detail/roots.hpp"
+#include "random_balls.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/oracle/analytic.hpp"
 #include "volmesh/image/io.hpp"
@@ -277,26 +278,11 @@ TEST(GreyOracle, ObjectTouchingTheBorderIsClosed) {
   EXPECT_NEAR(c[1].point.x, 3.5, 1e-12);
 }
 
-// 50 balls of radius 1 to 3 voxels (unit spacing), centres in [lo, hi]^3, at least 2 voxels apart.
-std::vector<std::pair<Vec3, double>> random_balls(unsigned seed, double lo, double hi) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> pos(lo, hi), rad(1, 3);
-  std::vector<std::pair<Vec3, double>> balls;
-  while (balls.size() < 50) {
-    const Vec3 c{pos(rng), pos(rng), pos(rng)};
-    const double r = rad(rng);
-    bool apart = true;
-    for (const auto& [c2, r2] : balls) apart &= norm(c - c2) > r + r2 + 2;
-    if (apart) balls.push_back({c, r});
-  }
-  return balls;
-}
-
 TEST(GreyOracle, SeedsOnFiftySmallBalls) {
   ImageGeometry g;
   g.size = {64, 64, 64};
   g.spacing_mm = {1, 1, 1};
-  const auto balls = random_balls(3, 4, 60);
+  const auto balls = test::random_balls({3, 4, 60});
   const Volume image = sample_field(
       [&](Vec3 p) {
         double d = 1e9;
@@ -485,16 +471,8 @@ TEST(LabelOracle, SeedsOnEveryInterface) {
 TEST(LabelOracle, SeedsOnFiftyLabelledBalls) {
   ImageGeometry g;
   g.size = {48, 48, 48};
-  const auto balls = random_balls(9, 3, 45);
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
-  std::size_t n = 0;
-  for (std::int64_t k = 0; k < 48; ++k)
-    for (std::int64_t j = 0; j < 48; ++j)
-      for (std::int64_t i = 0; i < 48; ++i, ++n)
-        for (std::size_t b = 0; b < balls.size(); ++b)
-          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - balls[b].first) <= balls[b].second)
-            v[n] = static_cast<std::uint8_t>(b + 1);
-  const LabelOracle o(Volume(g, std::move(v)), {}, "balls");
+  const auto balls = test::random_balls({9, 3, 45});
+  const LabelOracle o(test::ball_label_image(g, balls, false), {}, "balls");
   const auto seeds = o.seeds();
   for (std::size_t b = 0; b < balls.size(); ++b) {
     bool found = false;

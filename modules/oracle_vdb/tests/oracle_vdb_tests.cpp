@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "../../oracle/tests/random_balls.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/image/filters.hpp"
 #include "volmesh/image/io.hpp"
@@ -123,25 +124,8 @@ TEST(SparseOracle, VdbFileRoundTripAgreesInWorldCoordinates) {
 TEST(SparseOracle, SeedsOnFiftyBallsAndOnBothSidesOfAShell) {
   ImageGeometry g;
   g.size = {48, 48, 48};
-  std::mt19937 rng(9);
-  std::uniform_real_distribution<double> pos(3, 45), rad(1, 3);
-  std::vector<std::pair<Vec3, double>> balls;
-  while (balls.size() < 50) {
-    const Vec3 center{pos(rng), pos(rng), pos(rng)};
-    const double r = rad(rng);
-    bool apart = true;
-    for (const auto& [c2, r2] : balls) apart &= norm(center - c2) > r + r2 + 2;
-    if (apart) balls.push_back({center, r});
-  }
-  const AnalyticOracle none = make_sphere({-100, -100, -100}, 1);
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()));
-  std::size_t n = 0;
-  for (std::int64_t k = 0; k < 48; ++k)
-    for (std::int64_t j = 0; j < 48; ++j)
-      for (std::int64_t i = 0; i < 48; ++i, ++n)
-        for (const auto& [center, r] : balls)
-          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - center) <= r) v[n] = 1;
-  const auto sparse = make_sparse_label_oracle(Volume(g, std::move(v)), {}, "balls");
+  const auto balls = test::random_balls({9, 3, 45});
+  const auto sparse = make_sparse_label_oracle(test::ball_label_image(g, balls, true), {}, "balls");
   const auto seeds = sparse->seeds();
   for (const auto& [center, r] : balls) {
     bool found = false;
