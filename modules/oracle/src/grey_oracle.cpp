@@ -57,13 +57,19 @@ void GreyLevelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) cons
 }
 
 std::vector<SurfaceSeed> GreyLevelOracle::seeds() const {
-  // Node classes on the padded grid: 1 inside, 0 outside (the padding layer is outside).
+  // Node classes around the object (the padding layer is outside): 1 inside, 0 outside. Only the nodes
+  // of the object's box matter, which for a mostly empty image is a small part of the grid.
+  const auto [lo, hi] = grid_.node_range(box_);
   ImageGeometry nodes;
-  nodes.size = grid_.nodes();
+  for (int a = 0; a < 3; ++a) nodes.size[a] = hi[a] - lo[a] + 1;
   Volume classes(nodes, ScalarType::UInt8);
   auto& c = std::get<std::vector<std::uint8_t>>(classes.storage());
-  for (std::size_t n = 0; n < c.size(); ++n) c[n] = sign_ * (static_cast<double>(values_[n]) - iso_) > 0;
-  return detail::grid_seeds(*this, classes, grid_.first_node(), grid_.spacing());
+  std::size_t n = 0;
+  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i, ++n) c[n] = node(i, j, k) > 0;
+  const Vec3 origin = grid_.first_node() + Vec3{lo[0] * grid_.spacing().x, lo[1] * grid_.spacing().y, lo[2] * grid_.spacing().z};
+  return detail::grid_seeds(*this, classes, origin, grid_.spacing());
 }
 
 }  // namespace volmesh

@@ -143,10 +143,17 @@ void LabelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
 }
 
 std::vector<SurfaceSeed> LabelOracle::seeds() const {
+  // Only the nodes of the labels' box (grown by one node) can hold a boundary.
+  const auto [lo, hi] = grid_.node_range(box_);
   ImageGeometry nodes;
-  nodes.size = grid_.nodes();
-  std::vector<std::uint16_t> classes = classes_;
-  return detail::grid_seeds(*this, Volume(nodes, std::move(classes)), grid_.first_node(), grid_.spacing());
+  for (int a = 0; a < 3; ++a) nodes.size[a] = hi[a] - lo[a] + 1;
+  std::vector<std::uint16_t> classes(static_cast<std::size_t>(nodes.voxel_count()));
+  std::size_t n = 0;
+  for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
+    for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i, ++n) classes[n] = node(i, j, k);
+  const Vec3 origin = grid_.first_node() + Vec3{lo[0] * grid_.spacing().x, lo[1] * grid_.spacing().y, lo[2] * grid_.spacing().z};
+  return detail::grid_seeds(*this, Volume(nodes, std::move(classes)), origin, grid_.spacing());
 }
 
 }  // namespace volmesh

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 
 #include "volmesh/image/volume.hpp"
@@ -30,6 +31,17 @@ class PaddedGrid {
   Vec3 first_node() const { return -1.0 * geometry_.spacing_mm; }
   Vec3 spacing() const { return geometry_.spacing_mm; }
   Vec3 to_world(Vec3 p) const { return geometry_.origin_mm + geometry_.direction * p; }
+
+  // The padded nodes [lo, hi] (inclusive) around a grid-frame box, grown by one node and clipped to the
+  // grid: where an object inside `box` has all its boundary cells.
+  std::array<std::array<std::int64_t, 3>, 2> node_range(const Box3& box) const {
+    std::array<std::array<std::int64_t, 3>, 2> r;
+    for (int a = 0; a < 3; ++a) {
+      r[0][a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(box.lo[a] * inverse_spacing_[a])), 0, nodes_[a] - 1);
+      r[1][a] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil(box.hi[a] * inverse_spacing_[a])) + 2, 0, nodes_[a] - 1);
+    }
+    return r;
+  }
 
   // Padded-index coordinates of the segment a + t (b - a): ua + t du.
   void to_index(Vec3 a, Vec3 b, double ua[3], double du[3]) const {
