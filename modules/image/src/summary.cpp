@@ -100,6 +100,10 @@ void check_finite(const Volume& volume, const std::string& source) {
 
 void check_isovalue(const Volume& volume, double iso, const std::string& source) {
   const auto [lo, hi] = value_range(volume);
+  check_isovalue(lo, hi, iso, source);
+}
+
+void check_isovalue(double lo, double hi, double iso, const std::string& source) {
   if (!(iso > lo && iso < hi))
     throw Error(ErrorCode::InvalidArgument, source + ": isovalue " + number(iso) + " is outside the image's value range [" +
                                                 number(lo) + ", " + number(hi) + "], so there is no surface to mesh");

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "volmesh/oracle/detail/cell_oracles.hpp"
 #include "seeds.hpp"
@@ -12,13 +11,7 @@
 namespace volmesh {
 
 double resolve_outside_value(double min, double max, const GreyOracleOptions& options, const std::string& source) {
-  if (!(options.iso > min && options.iso < max)) {
-    std::ostringstream s;
-    s.precision(10);
-    s << source << ": isovalue " << options.iso << " is outside the image's value range [" << min << ", " << max
-      << "], so there is no surface to mesh";
-    throw Error(ErrorCode::InvalidArgument, s.str());
-  }
+  check_isovalue(min, max, options.iso, source);
   if (options.label == 0) throw Error(ErrorCode::InvalidArgument, source + ": the object's label must not be 0 (0 is outside)");
   const double outside = options.outside_value.value_or(options.inside_above ? min : max);
   if ((options.inside_above ? 1.0 : -1.0) * (outside - options.iso) > 0)

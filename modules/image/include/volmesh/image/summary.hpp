@@ -43,6 +43,8 @@ void check_finite(const Volume& volume, const std::string& source);
 // Throws InvalidArgument naming `source` unless min < iso < max: an isovalue outside the range gives an
 // empty or full object and no surface.
 void check_isovalue(const Volume& volume, double iso, const std::string& source);
+// The same check for an image known by its value range (a sparse grid, say).
+void check_isovalue(double min, double max, double iso, const std::string& source);
 
 // Throws BadData naming `source` for a label map whose voxels are all 0 (nothing to mesh), InvalidArgument for
 // a floating-point image.
