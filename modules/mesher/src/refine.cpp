@@ -373,9 +373,11 @@ class Refiner {
     while (!facets_.empty()) {
       const Entry e = facets_.top();
       facets_.pop();
-      if (!alive(e) || facet_priority(e.cell, e.facet) <= 0) continue;
+      if (!alive(e)) continue;
+      const double priority = facet_priority(e.cell, e.facet);
+      if (priority <= 0) continue;
       const FacetBall ball = e.cell->info().facets[e.facet];
-      const bool r1 = facet_priority(e.cell, e.facet) >= 1e9;
+      const bool r1 = priority >= 1e9;
       if (!insert(ball.center, true, e.cell)) continue;
       ++(r1 ? result.insertions_r1 : result.insertions_r2);
       return true;
