@@ -1,7 +1,7 @@
 // Rules R1, R2 and R3 of the paper (section 3) on CGAL's regular triangulation with zero weights: the
 // weights are what sliver pumping (section 6.2) will change, so the refiner builds on the same structure.
 //
-// Per cell, cached once when the cell is born: its circumcentre, circumradius, the subdomain label of the
+// Per cell, cached once when the cell is born: its circumcentre, the subdomain label of the
 // circumcentre (D|O(P)), and for each of its 4 facets the surface Delaunay ball (the crossing of the facet's
 // dual Voronoi edge with the boundary, largest radius first). Only the cells an insertion creates are
 // examined; queue entries of dead cells are recognised by a cell id that is never reused.
@@ -9,7 +9,7 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/Regular_triangulation_3.h>
-#include <CGAL/Regular_triangulation_cell_base_3.h>
+#include <CGAL/Triangulation_cell_base_3.h>
 #include <CGAL/Regular_triangulation_vertex_base_3.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
@@ -18,6 +18,7 @@
 #include <array>
 #include <chrono>
 #include <map>
+#include <memory>
 #include <set>
 #include <tuple>
 #include <cmath>
@@ -42,23 +43,73 @@ struct VertexInfo {
   std::uint64_t index = 0;  // insertion order: a deterministic key for edges
 };
 
+// The surface Delaunay ball of a restricted facet: the crossing of its dual Voronoi edge with the boundary
+// that has the largest ball (Rule R2 refines with that one).
 struct FacetBall {
-  bool restricted = false;  // the dual Voronoi edge crosses the boundary
-  Vec3 center;              // the crossing with the largest ball (Rule R2 refines with that one)
+  Vec3 center;
   double radius = 0;
-  Label a = 0, b = 0;       // the labels it separates
+  Label a = 0, b = 0;  // the labels it separates
+};
+
+// The balls of a cell's restricted facets. Most cells have none (only those along the boundary do), so
+// the four balls live in one heap block that exists only while at least one facet is restricted: this
+// keeps a cell at 112 bytes instead of 300, which on skull-S is most of the refiner's memory.
+class FacetBalls {
+ public:
+  FacetBalls() = default;
+  FacetBalls(const FacetBalls& o) : mask_(o.mask_), balls_(o.balls_ ? std::make_unique<std::array<FacetBall, 4>>(*o.balls_) : nullptr) {}
+  FacetBalls& operator=(const FacetBalls& o) {
+    if (this != &o) *this = FacetBalls(o);
+    return *this;
+  }
+  FacetBalls(FacetBalls&&) = default;
+  FacetBalls& operator=(FacetBalls&&) = default;
+
+  // nullptr when facet i is not restricted.
+  const FacetBall* get(int i) const { return mask_ >> i & 1 ? &(*balls_)[i] : nullptr; }
+  void set(int i, const FacetBall* ball) {
+    if (ball) {
+      if (!balls_) balls_ = std::make_unique<std::array<FacetBall, 4>>();
+      (*balls_)[i] = *ball;
+      mask_ |= 1 << i;
+    } else {
+      mask_ &= ~(1 << i);
+      if (mask_ == 0) balls_.reset();
+    }
+  }
+
+ private:
+  std::uint8_t mask_ = 0;
+  std::unique_ptr<std::array<FacetBall, 4>> balls_;
 };
 
 struct CellInfo {
   std::uint64_t id = 0;
   Vec3 circumcenter;
-  double radius = 0;
   Label label = 0;  // subdomain of the circumcentre: the cell is in D|O(P) when non-zero
-  std::array<FacetBall, 4> facets;
+  FacetBalls facets;
+};
+
+// CGAL's regular cell base keeps a list of hidden points in every cell (24 bytes each). The refiner inserts
+// with zero weights and sliver pumping keeps weights below a quarter of the squared nearest-neighbour
+// distance, so no point is ever hidden: like Mesh_3's compact cell, this base stores none.
+template <typename GT, typename Cb = CGAL::Triangulation_cell_base_3<GT>>
+class NoHiddenPointsCellBase : public Cb {
+ public:
+  using Point = typename GT::Weighted_point_3;
+  using Point_iterator = const Point*;
+  template <typename Tds2>
+  struct Rebind_TDS {
+    using Other = NoHiddenPointsCellBase<GT, typename Cb::template Rebind_TDS<Tds2>::Other>;
+  };
+  using Cb::Cb;
+  Point_iterator hidden_points_begin() const { return nullptr; }
+  Point_iterator hidden_points_end() const { return nullptr; }
+  void hide_point(const Point&) const {}
 };
 
 using Vb = CGAL::Triangulation_vertex_base_with_info_3<VertexInfo, K, CGAL::Regular_triangulation_vertex_base_3<K>>;
-using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, CGAL::Regular_triangulation_cell_base_3<K>>;
+using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, NoHiddenPointsCellBase<K>>;
 using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
 using Rt = CGAL::Regular_triangulation_3<K, Tds>;
 using Cell = Rt::Cell_handle;
@@ -202,12 +253,14 @@ class Refiner {
     const Point cc = rt_.geom_traits().construct_weighted_circumcenter_3_object()(c->vertex(0)->point(), c->vertex(1)->point(),
                                                                                  c->vertex(2)->point(), c->vertex(3)->point());
     info.circumcenter = vec(cc);
-    info.radius = norm(info.circumcenter - vec(c->vertex(0)->point().point()));
     info.label = oracle_.subdomain_at(info.circumcenter);
   }
 
+  static double circumradius(Cell c) { return norm(c->info().circumcenter - vec(c->vertex(0)->point().point())); }
+
   void compute_facet(Cell c, int i) {
     FacetBall ball;
+    bool restricted = false;
     const Cell n = c->neighbor(i);
     if (!rt_.is_infinite(c) && !rt_.is_infinite(n)) {
       crossings_.clear();
@@ -215,19 +268,19 @@ class Refiner {
       const Vec3 v0 = vec(c->vertex((i + 1) & 3)->point().point());
       for (const Crossing& x : crossings_) {
         const double r = norm(x.point - v0);
-        if (!ball.restricted || r > ball.radius) ball = {true, x.point, r, std::min(x.before, x.after), std::max(x.before, x.after)};
+        if (!restricted || r > ball.radius) ball = {x.point, r, std::min(x.before, x.after), std::max(x.before, x.after)};
+        restricted = true;
       }
     }
-    c->info().facets[i] = ball;
-    if (!rt_.is_infinite(n)) n->info().facets[n->index(c)] = ball;
+    c->info().facets.set(i, restricted ? &ball : nullptr);
+    if (!rt_.is_infinite(n)) n->info().facets.set(n->index(c), restricted ? &ball : nullptr);
   }
 
   void enqueue(Cell c) {
     if (rt_.is_infinite(c)) return;
     for (int i = 0; i < 4; ++i) {
       compute_facet(c, i);
-      const FacetBall& ball = c->info().facets[i];
-      if (!ball.restricted) continue;
+      if (!c->info().facets.get(i)) continue;
       const double priority = facet_priority(c, i);
       if (priority > 0) facets_.push({priority, c->info().id, c, i});
       const Cell n = c->neighbor(i);
@@ -263,8 +316,9 @@ class Refiner {
   // > 0 when the restricted facet (c, i) must be refined: R1 facets first (a vertex off the surface), then
   // R2 by how much the ball exceeds the size, distance or angle bound.
   double facet_priority(Cell c, int i) const {
-    const FacetBall& ball = c->info().facets[i];
-    if (!ball.restricted) return 0;
+    const FacetBall* found = c->info().facets.get(i);
+    if (!found) return 0;
+    const FacetBall& ball = *found;
     Vec3 p[3];
     bool all_on_surface = true;
     for (int k = 0; k < 3; ++k) {
@@ -286,15 +340,16 @@ class Refiner {
   double cell_priority(Cell c) const {
     const CellInfo& info = c->info();
     if (info.label == 0) return 0;
-    if (respect_min_size_ && criteria_.min_size_mm > 0 && info.radius < criteria_.min_size_mm) return 0;
+    const double radius = circumradius(c);
+    if (respect_min_size_ && criteria_.min_size_mm > 0 && radius < criteria_.min_size_mm) return 0;
     double worst = 0;
     const double size = cell_size_at(info);
-    if (size > 0) worst = std::max(worst, info.radius / size - 1);
+    if (size > 0) worst = std::max(worst, radius / size - 1);
     if (criteria_.radius_edge > 0) {
       double shortest = 1e300;
       for (int a = 0; a < 4; ++a)
         for (int b = a + 1; b < 4; ++b) shortest = std::min(shortest, norm(vec(c->vertex(a)->point().point()) - vec(c->vertex(b)->point().point())));
-      worst = std::max(worst, info.radius / shortest / criteria_.radius_edge - 1);
+      worst = std::max(worst, radius / shortest / criteria_.radius_edge - 1);
     }
     return worst > 1e-12 ? worst : 0;
   }
@@ -335,10 +390,10 @@ class Refiner {
       if (bad.empty()) continue;
       std::map<std::uint64_t, const FacetBall*> biggest;
       for (std::size_t f = 0; f < triangles.size(); ++f) {
-        const FacetBall& ball = sides.at(label)[f].cell->info().facets[sides.at(label)[f].facet];
-        if (!ball.restricted || (criteria_.min_size_mm > 0 && ball.radius < criteria_.min_size_mm)) continue;
+        const FacetBall* ball = sides.at(label)[f].cell->info().facets.get(sides.at(label)[f].facet);
+        if (!ball || (criteria_.min_size_mm > 0 && ball->radius < criteria_.min_size_mm)) continue;
         for (const std::uint64_t v : triangles[f])
-          if (bad.count(v) && (!biggest[v] || ball.radius > biggest[v]->radius)) biggest[v] = &ball;
+          if (bad.count(v) && (!biggest[v] || ball->radius > biggest[v]->radius)) biggest[v] = ball;
       }
       for (const auto& [v, ball] : biggest)
         if (ball) centers.push_back(ball->center);
@@ -376,7 +431,7 @@ class Refiner {
       if (!alive(e)) continue;
       const double priority = facet_priority(e.cell, e.facet);
       if (priority <= 0) continue;
-      const FacetBall ball = e.cell->info().facets[e.facet];
+      const FacetBall ball = *e.cell->info().facets.get(e.facet);
       const bool r1 = priority >= 1e9;
       if (!insert(ball.center, true, e.cell)) continue;
       ++(r1 ? result.insertions_r1 : result.insertions_r2);
@@ -398,8 +453,10 @@ class Refiner {
       rt_.find_conflicts(WeightedPoint(point(c), 0), e.cell, CGAL::Emptyset_iterator(), std::back_inserter(conflicts_), CGAL::Emptyset_iterator());
       const FacetBall* encroached = nullptr;
       for (const Cell& k : conflicts_)
-        for (const FacetBall& ball : k->info().facets)
-          if (ball.restricted && norm(c - ball.center) < ball.radius && (!encroached || ball.radius > encroached->radius)) encroached = &ball;
+        for (int i = 0; i < 4; ++i) {
+          const FacetBall* ball = k->info().facets.get(i);
+          if (ball && norm(c - ball->center) < ball->radius && (!encroached || ball->radius > encroached->radius)) encroached = ball;
+        }
       if (encroached) {
         const Vec3 center = encroached->center;
         if (!insert(center, true, e.cell)) continue;
