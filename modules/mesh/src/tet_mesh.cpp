@@ -31,16 +31,21 @@ std::vector<TetFace> tet_faces(const TetMesh& mesh) {
   return faces;
 }
 
-Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside) {
-  const Tet& t = mesh.tets[f.tet];
+Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside) { return volmesh::outward_face(mesh.tets[f.tet], f.local, outside); }
+
+}  // namespace detail
+
+Face outward_face(const Tet& tet, int opposite, MeshLabel outside) {
   Face face;
-  for (int k = 0; k < 3; ++k) face.v[k] = t.v[kOutwardFace[f.local][k]];
-  face.inside = t.label;
+  for (int k = 0; k < 3; ++k) face.v[k] = tet.v[detail::kOutwardFace[opposite][k]];
+  face.inside = tet.label;
   face.outside = outside;
   return face;
 }
 
-}  // namespace detail
+void sort_faces(std::vector<Face>& faces) {
+  std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return std::tie(a.inside, a.outside, a.v) < std::tie(b.inside, b.outside, b.v); });
+}
 
 std::vector<Face> derive_faces(const TetMesh& mesh) {
   const std::vector<detail::TetFace> all = detail::tet_faces(mesh);
@@ -57,7 +62,7 @@ std::vector<Face> derive_faces(const TetMesh& mesh) {
     }
     i = j;
   }
-  std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return std::tie(a.inside, a.outside, a.v) < std::tie(b.inside, b.outside, b.v); });
+  sort_faces(faces);
   return faces;
 }
 

@@ -490,28 +490,44 @@ class Refiner {
     return true;
   }
 
+  // The cells of D|O(P) as tets, and the facets between cells of different labels (or a labelled cell and
+  // an unlabelled or infinite one) as boundary/interface triangles, read off the adjacency directly.
   TetMesh output() const {
-    TetMesh mesh;
-    std::map<Vertex, VertexId> index;
-    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
-      if (c->info().label == 0) continue;
-      Tet t;
-      for (int k = 0; k < 4; ++k) {
-        const Vertex v = c->vertex(k);
-        const auto [it, added] = index.emplace(v, static_cast<VertexId>(mesh.points.size()));
-        if (added) mesh.points.push_back(oracle_.grid_to_world(vec(v->point().point())));
-        t.v[k] = it->second;
-      }
-      t.label = c->info().label;
-      mesh.tets.push_back(t);
-    }
     // CGAL's cells are positive in the grid frame (exact predicates); a reflecting grid-to-world map turns
     // all of them inside out. Decided once from the map, not per tet in rounded world coordinates, where a
-    // near-flat sliver's sign is noise.
+    // near-flat sliver's sign is noise. The flip swaps local vertices 2 and 3.
     const Vec3 o = oracle_.grid_to_world({0, 0, 0});
-    if (orientation(o, oracle_.grid_to_world({1, 0, 0}), oracle_.grid_to_world({0, 1, 0}), oracle_.grid_to_world({0, 0, 1})) < 0)
-      for (Tet& t : mesh.tets) std::swap(t.v[2], t.v[3]);
-    mesh.faces = derive_faces(mesh);
+    const bool flip = orientation(o, oracle_.grid_to_world({1, 0, 0}), oracle_.grid_to_world({0, 1, 0}), oracle_.grid_to_world({0, 0, 1})) < 0;
+    constexpr int kFlipped[4] = {0, 1, 3, 2};
+    const auto label_of = [this](Cell c) { return rt_.is_infinite(c) ? 0 : c->info().label; };
+    TetMesh mesh;
+    std::size_t labelled = 0;
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) labelled += c->info().label != 0;
+    mesh.tets.reserve(labelled);
+    constexpr VertexId kUnset = ~VertexId(0);
+    std::vector<VertexId> index(next_vertex_index_, kUnset);  // by insertion index
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
+      const Label label = c->info().label;
+      if (label == 0) continue;
+      Tet t;
+      for (int k = 0; k < 4; ++k) {
+        const Vertex v = c->vertex(flip ? kFlipped[k] : k);
+        VertexId& id = index[v->info().index];
+        if (id == kUnset) {
+          id = static_cast<VertexId>(mesh.points.size());
+          mesh.points.push_back(oracle_.grid_to_world(vec(v->point().point())));
+        }
+        t.v[k] = id;
+      }
+      t.label = label;
+      mesh.tets.push_back(t);
+      // A boundary face once, from its labelled side; an interface once, from the smaller label.
+      for (int i = 0; i < 4; ++i) {
+        const Label other = label_of(c->neighbor(i));
+        if (other != label && (other == 0 || label < other)) mesh.faces.push_back(outward_face(t, flip ? kFlipped[i] : i, other));
+      }
+    }
+    sort_faces(mesh.faces);
     return mesh;
   }
 

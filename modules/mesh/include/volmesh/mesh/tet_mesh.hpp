@@ -46,6 +46,12 @@ double signed_volume(const TetMesh& mesh, const Tet& tet);
 // (inside, outside, vertices) so the result is deterministic.
 std::vector<Face> derive_faces(const TetMesh& mesh);
 
+// For mesh builders that know their tets' adjacency (the refiner) and so need not derive faces: the face of
+// `tet` opposite its local vertex `opposite`, oriented out of the (positively oriented) tet, inside = the
+// tet's label; and the order derive_faces returns faces in.
+Face outward_face(const Tet& tet, int opposite, MeshLabel outside);
+void sort_faces(std::vector<Face>& faces);
+
 // Flips tets of negative orientation (swapping v2 and v3) and faces whose normal points into `inside`, for
 // meshes made in a mirrored frame (a reflecting image direction). Returns how many tets were flipped.
 std::size_t fix_orientation(TetMesh& mesh);
