@@ -6,11 +6,12 @@
 #include <itkLinearInterpolateImageFunction.h>
 #include <itkNearestNeighborInterpolateImageFunction.h>
 #include <itkResampleImageFilter.h>
-#include <itkScalarConnectedComponentImageFilter.h>
 #include <itkSmoothingRecursiveGaussianImageFilter.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <utility>
 #include <string>
 
 #include "itk_message.hpp"
@@ -197,6 +198,94 @@ Volume resample(const Volume& volume, Vec3 spacing_mm, Interpolation interpolati
   });
 }
 
+namespace {
+
+// Union-find over run indices; the root of a set is its smallest run, so roots come in scan order.
+std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t r) {
+  std::uint32_t root = r;
+  while (parent[root] != root) root = parent[root];
+  while (parent[r] != root) r = std::exchange(parent[r], root);
+  return root;
+}
+
+void unite(std::vector<std::uint32_t>& parent, std::uint32_t a, std::uint32_t b) {
+  a = find_root(parent, a);
+  b = find_root(parent, b);
+  if (a != b) parent[std::max(a, b)] = std::min(a, b);
+}
+
+// Run-length labelling. Each row (fixed j, k) is cut into runs of equal value; a run is joined to the runs
+// of equal value that touch it in the rows already seen: (j-1, k) and (j, k-1) for face connectivity, and
+// also (j-1, k-1), (j+1, k-1) for 26-connectivity, where runs touch when their x ranges overlap
+// or (26) meet at a corner. Work and memory go with the number of runs, not voxels: label maps have few.
+template <typename T>
+Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool full) {
+  const auto& size = volume.geometry().size;
+  const std::int64_t nx = size[0], ny = size[1], nz = size[2];
+  struct Run {
+    std::int64_t x0, x1;  // [x0, x1)
+    T value;
+  };
+  std::vector<Run> runs;
+  std::vector<std::size_t> row_begin(static_cast<std::size_t>(ny * nz) + 1, 0);
+  for (std::int64_t row = 0; row < ny * nz; ++row) {
+    row_begin[static_cast<std::size_t>(row)] = runs.size();
+    const T* line = voxels.data() + row * nx;
+    for (std::int64_t x = 0; x < nx;) {
+      std::int64_t end = x + 1;
+      while (end < nx && line[end] == line[x]) ++end;
+      runs.push_back({x, end, line[x]});
+      x = end;
+    }
+  }
+  row_begin.back() = runs.size();
+  if (runs.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw Error(ErrorCode::InvalidArgument, "connected components: too many runs (" + std::to_string(runs.size()) + ")");
+
+  std::vector<std::uint32_t> parent(runs.size());
+  for (std::size_t r = 0; r < runs.size(); ++r) parent[r] = static_cast<std::uint32_t>(r);
+  const std::int64_t reach = full ? 1 : 0;  // how far past its end a run touches a run of a neighbouring row
+  const auto join_rows = [&](std::int64_t row, std::int64_t other) {
+    std::size_t a = row_begin[static_cast<std::size_t>(row)], b = row_begin[static_cast<std::size_t>(other)];
+    const std::size_t a_end = row_begin[static_cast<std::size_t>(row) + 1], b_end = row_begin[static_cast<std::size_t>(other) + 1];
+    for (; a < a_end; ++a) {
+      // Skip the runs wholly left of run a's reach; they are left of every later run of this row too.
+      while (b < b_end && runs[b].x1 + reach <= runs[a].x0) ++b;
+      for (std::size_t c = b; c < b_end && runs[c].x0 < runs[a].x1 + reach; ++c)
+        if (runs[c].value == runs[a].value) unite(parent, static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(c));
+    }
+  };
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j) {
+      const std::int64_t row = j + ny * k;
+      if (j > 0) join_rows(row, row - 1);
+      if (k > 0) join_rows(row, row - ny);
+      if (full && k > 0 && j > 0) join_rows(row, row - ny - 1);
+      if (full && k > 0 && j + 1 < ny) join_rows(row, row - ny + 1);
+    }
+
+  // Components numbered 1..N in scan order of their first voxel.
+  std::vector<std::uint32_t> number(runs.size(), 0);
+  std::uint32_t next = 0;
+  Components result{Volume(volume.geometry(), ScalarType::UInt32), {}};
+  auto& ids = std::get<std::vector<std::uint32_t>>(result.ids.storage());
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
+    if (number[root] == 0) {
+      number[root] = ++next;
+      // Value 0 is the background of a label map: not counted.
+      if (runs[r].value != 0) ++result.count_per_value[static_cast<std::int64_t>(runs[r].value)];
+    }
+    number[r] = number[root];
+  }
+  for (std::int64_t row = 0; row < ny * nz; ++row)
+    for (std::size_t r = row_begin[static_cast<std::size_t>(row)]; r < row_begin[static_cast<std::size_t>(row) + 1]; ++r)
+      std::fill(ids.begin() + row * nx + runs[r].x0, ids.begin() + row * nx + runs[r].x1, number[r]);
+  return result;
+}
+
+}  // namespace
+
 Components connected_components(const Volume& volume, bool full) {
   if (!is_integer(volume.type()))
     throw Error(ErrorCode::InvalidArgument, "connected components need an integer (label) image, not " + std::string(to_string(volume.type())));
@@ -205,28 +294,7 @@ Components connected_components(const Volume& volume, bool full) {
     if constexpr (std::is_floating_point_v<T>) {
       throw Error(ErrorCode::Internal, "unreachable");
     } else {
-      using Image = itk::Image<T, 3>;
-      using Ids = itk::Image<std::uint32_t, 3>;
-      auto filter = itk::ScalarConnectedComponentImageFilter<Image, Ids>::New();
-      filter->SetInput(as_itk(volume, voxels));
-      filter->SetDistanceThreshold(0);  // a component is a connected set of voxels of one value
-      filter->SetFullyConnected(full);
-      try {
-        filter->Update();
-      } catch (const itk::ExceptionObject& e) {
-        throw Error(ErrorCode::Internal, "connected components failed: " + itk_message(e));
-      }
-      Components result{from_itk(*filter->GetOutput()), {}};
-      const auto& ids = std::get<std::vector<std::uint32_t>>(result.ids.storage());
-      // ITK numbers components 1..N consecutively. Value 0 is the background of a label map: not counted.
-      const std::uint32_t max_id = ids.empty() ? 0 : *std::max_element(ids.begin(), ids.end());
-      std::vector<bool> seen(static_cast<std::size_t>(max_id) + 1, false);
-      for (std::size_t n = 0; n < ids.size(); ++n)
-        if (voxels[n] != 0 && !seen[ids[n]]) {
-          seen[ids[n]] = true;
-          ++result.count_per_value[static_cast<std::int64_t>(voxels[n])];
-        }
-      return result;
+      return label_runs(volume, voxels, full);
     }
   });
 }

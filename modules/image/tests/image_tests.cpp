@@ -4,6 +4,9 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <random>
+#include <set>
 #include <string>
 
 #include "volmesh/core/error.hpp"
@@ -424,6 +427,50 @@ TEST(Filters, ConnectedComponentsPerLabel) {
   EXPECT_EQ(six.count_per_value.count(0), 0u);
   const Components full = connected_components(v, true);
   EXPECT_EQ(full.count_per_value.at(9), 1);
+}
+
+// Against a flood fill that visits the 6 or 26 neighbours: the same partition of the voxels, numbered in
+// scan order of the first voxel. Random labels make runs that touch in every way, corners included.
+TEST(Filters, ConnectedComponentsMatchAFloodFill) {
+  ImageGeometry g;
+  g.size = {13, 11, 9};
+  std::mt19937 random(7);
+  std::vector<std::uint8_t> labels(static_cast<std::size_t>(g.voxel_count()));
+  for (auto& l : labels) l = static_cast<std::uint8_t>(random() % 100 < 55 ? 0 : 1 + random() % 2);
+  const Volume v(g, labels);
+  for (const bool full : {false, true}) {
+    std::vector<std::uint32_t> reference(labels.size(), 0);
+    std::uint32_t next = 0;
+    for (std::int64_t start = 0; start < g.voxel_count(); ++start) {
+      if (reference[static_cast<std::size_t>(start)]) continue;
+      reference[static_cast<std::size_t>(start)] = ++next;
+      std::vector<std::int64_t> stack{start};
+      while (!stack.empty()) {
+        const std::int64_t n = stack.back();
+        stack.pop_back();
+        const std::int64_t i = n % g.size[0], j = n / g.size[0] % g.size[1], k = n / (g.size[0] * g.size[1]);
+        for (int dk = -1; dk <= 1; ++dk)
+          for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di) {
+              if (std::abs(di) + std::abs(dj) + std::abs(dk) != 1 && !(full && (di || dj || dk))) continue;
+              const std::int64_t a = i + di, b = j + dj, c = k + dk;
+              if (a < 0 || b < 0 || c < 0 || a >= g.size[0] || b >= g.size[1] || c >= g.size[2]) continue;
+              const std::int64_t m = v.linear_index(a, b, c);
+              if (reference[static_cast<std::size_t>(m)] || labels[static_cast<std::size_t>(m)] != labels[static_cast<std::size_t>(n)]) continue;
+              reference[static_cast<std::size_t>(m)] = next;
+              stack.push_back(m);
+            }
+      }
+    }
+    const Components components = connected_components(v, full);
+    EXPECT_EQ(std::get<std::vector<std::uint32_t>>(components.ids.storage()), reference) << (full ? "26" : "6") << "-connectivity";
+    std::map<std::int64_t, int> counts;
+    std::set<std::uint32_t> seen;
+    for (std::size_t n = 0; n < labels.size(); ++n)
+      if (labels[n] != 0 && seen.insert(reference[n]).second) ++counts[labels[n]];
+    EXPECT_EQ(components.count_per_value, counts);
+    EXPECT_GT(counts.at(1), full ? 1 : 10);  // the configuration is not trivial
+  }
 }
 
 }  // namespace

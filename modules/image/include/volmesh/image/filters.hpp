@@ -48,8 +48,9 @@ struct Components {
   std::map<std::int64_t, int> count_per_value;  // non-zero voxel value -> number of connected components
 };
 
-// Connected components of equal-valued voxels (face-connected, 6-neighbourhood, or 26 when `full`), by ITK's
-// ScalarConnectedComponentImageFilter. Integer volumes only (InvalidArgument otherwise).
+// Connected components of equal-valued voxels (face-connected, 6-neighbourhood, or 26 when `full`),
+// numbered 1..N in scan order (x fastest) of their first voxel. Integer volumes only (InvalidArgument
+// otherwise).
 Components connected_components(const Volume& volume, bool full = false);
 
 }  // namespace volmesh
