@@ -193,8 +193,9 @@ class Refiner {
       if (v->info().index == 0) v->info().index = next_vertex_index_++;
       hint_ = v->cell();
     }
+    const std::uint64_t first_new_id = next_id_;
     for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) born(c);
-    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) enqueue(c);
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) enqueue(c, first_new_id);
   }
 
   // The initial sample P_i (section 3): the oracle's seeds, one or more on every boundary component, and
@@ -263,8 +264,12 @@ class Refiner {
     bool restricted = false;
     const Cell n = c->neighbor(i);
     if (!rt_.is_infinite(c) && !rt_.is_infinite(n)) {
+      // The dual edge in a fixed direction (lexicographic order of its ends), so that the oracle's answer,
+      // exact only up to rounding, does not depend on which of the two cells asks.
+      Vec3 from = c->info().circumcenter, to = n->info().circumcenter;
+      if (std::tie(to.x, to.y, to.z) < std::tie(from.x, from.y, from.z)) std::swap(from, to);
       crossings_.clear();
-      oracle_.crossings(c->info().circumcenter, n->info().circumcenter, crossings_);
+      oracle_.crossings(from, to, crossings_);
       const Vec3 v0 = vec(c->vertex((i + 1) & 3)->point().point());
       for (const Crossing& x : crossings_) {
         const double r = norm(x.point - v0);
@@ -276,16 +281,17 @@ class Refiner {
     if (!rt_.is_infinite(n)) n->info().facets.set(n->index(c), restricted ? &ball : nullptr);
   }
 
-  void enqueue(Cell c) {
+  // Computes the balls of c's facets, except those shared with a new cell born before c (already computed
+  // from that side: a facet between two new cells is done once), and queues the facets and the cell that
+  // violate a criterion. A facet is queued from one side only; facet_priority is the same from both.
+  void enqueue(Cell c, std::uint64_t first_new_id) {
     if (rt_.is_infinite(c)) return;
     for (int i = 0; i < 4; ++i) {
+      const Cell n = c->neighbor(i);
+      if (!rt_.is_infinite(n) && n->info().id >= first_new_id && n->info().id < c->info().id) continue;
       compute_facet(c, i);
-      if (!c->info().facets.get(i)) continue;
       const double priority = facet_priority(c, i);
       if (priority > 0) facets_.push({priority, c->info().id, c, i});
-      const Cell n = c->neighbor(i);
-      const double mirror = facet_priority(n, n->index(c));
-      if (mirror > 0) facets_.push({mirror, n->info().id, n, n->index(c)});
     }
     const double priority = cell_priority(c);
     if (priority > 0) cells_.push({priority, c->info().id, c, -1});
@@ -422,7 +428,10 @@ class Refiner {
     return left;
   }
 
-  bool alive(const Entry& e) const { return rt_.tds().is_cell(e.cell) && e.cell->info().id == e.id; }
+  // Cells are never freed during refinement, only recycled, so a queued handle always points into the
+  // container: used and with the same id means it is the cell that was queued. (is_cell would search the
+  // container's blocks.)
+  bool alive(const Entry& e) const { return rt_.tds().cells().is_used(e.cell) && e.cell->info().id == e.id; }
 
   bool refine_next_facet(RefineResult& result) {
     while (!facets_.empty()) {
@@ -457,10 +466,10 @@ class Refiner {
           const FacetBall* ball = k->info().facets.get(i);
           if (ball && norm(c - ball->center) < ball->radius && (!encroached || ball->radius > encroached->radius)) encroached = ball;
         }
-      if (encroached) {
-        const Vec3 center = encroached->center;
-        if (!insert(center, true, e.cell)) continue;
+      if (encroached && insert(encroached->center, true, e.cell)) {
         ++result.insertions_r32;
+        // The ball's centre need not conflict with this cell; if the cell survived, it is still to refine.
+        if (alive(e)) cells_.push(e);
         return true;
       }
       if (!insert(c, false, e.cell)) continue;
@@ -484,9 +493,10 @@ class Refiner {
     hint_ = v->cell();
     new_cells_.clear();
     rt_.incident_cells(v, std::back_inserter(new_cells_));
+    const std::uint64_t first_new_id = next_id_;
     for (const Cell& c : new_cells_)
       if (!rt_.is_infinite(c)) born(c);
-    for (const Cell& c : new_cells_) enqueue(c);
+    for (const Cell& c : new_cells_) enqueue(c, first_new_id);
     return true;
   }
 
