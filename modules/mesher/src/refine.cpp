@@ -246,11 +246,14 @@ class Refiner {
     return kept;
   }
 
-  // A new cell: its circumcentre, label and facet balls. The neighbours' cached balls for shared facets
-  // change too (their dual edges now end at this cell's circumcentre), so they are recomputed.
+  // A new cell: a fresh id, its circumcentre and label. Its facets' balls, and those of the neighbours
+  // sharing them (their dual edges now end at this cell's circumcentre), are computed by enqueue.
   void born(Cell c) {
     CellInfo& info = c->info();
+    // Infinite cells get an id too: a slot recycled for one must not pass for the cell queued before.
     info.id = next_id_++;
+    info.label = 0;
+    if (rt_.is_infinite(c)) return;
     const Point cc = rt_.geom_traits().construct_weighted_circumcenter_3_object()(c->vertex(0)->point(), c->vertex(1)->point(),
                                                                                  c->vertex(2)->point(), c->vertex(3)->point());
     info.circumcenter = vec(cc);
@@ -494,8 +497,7 @@ class Refiner {
     new_cells_.clear();
     rt_.incident_cells(v, std::back_inserter(new_cells_));
     const std::uint64_t first_new_id = next_id_;
-    for (const Cell& c : new_cells_)
-      if (!rt_.is_infinite(c)) born(c);
+    for (const Cell& c : new_cells_) born(c);
     for (const Cell& c : new_cells_) enqueue(c, first_new_id);
     return true;
   }
