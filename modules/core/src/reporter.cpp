@@ -8,7 +8,7 @@ namespace volmesh {
 
 void Reporter::log(LogLevel, std::string_view) {}
 
-void Reporter::progress(std::string_view, double) {}
+void Reporter::progress(std::string_view, double, std::string_view) {}
 
 bool Reporter::cancel_requested() const { return false; }
 

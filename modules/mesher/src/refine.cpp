@@ -154,7 +154,7 @@ class Refiner {
       while (true) {
         if (++step % 1024 == 0) {
           reporter_.throw_if_cancelled("refine");
-          reporter_.progress("refine", 0);
+          report_progress();
         }
         if (static_cast<std::int64_t>(rt_.number_of_vertices()) >= criteria_.max_vertices) {
           result.hit_max_vertices = true;
@@ -167,6 +167,7 @@ class Refiner {
       }
       if (result.hit_max_vertices || repair_non_manifold_edges(result) == 0) break;
     }
+    reporter_.progress("refine", 1, std::to_string(rt_.number_of_vertices()) + " vertices");
     if (criteria_.min_size_mm > 0) result.skipped_min_size = count_left_by_min_size();
     result.vertices = static_cast<std::int64_t>(rt_.number_of_vertices());
     result.mesh = output();
@@ -196,6 +197,16 @@ class Refiner {
     const std::uint64_t first_new_id = next_id_;
     for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) born(c);
     for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) enqueue(c, first_new_id);
+  }
+
+  // The total work is not known in advance. Each popped queue entry is work done and each queued one work
+  // to do, so done / (done + queued) rises towards 1 as the queues drain; it is kept non-decreasing.
+  void report_progress() {
+    const double done = static_cast<double>(popped_), queued = static_cast<double>(facets_.size() + cells_.size());
+    progress_ = std::max(progress_, done / std::max(1.0, done + queued));
+    reporter_.progress("refine", progress_,
+                       std::to_string(rt_.number_of_vertices()) + " vertices, " + std::to_string(facets_.size()) + " facets and " +
+                           std::to_string(cells_.size()) + " cells queued");
   }
 
   // The initial sample P_i (section 3): the oracle's seeds, one or more on every boundary component, and
@@ -440,6 +451,7 @@ class Refiner {
     while (!facets_.empty()) {
       const Entry e = facets_.top();
       facets_.pop();
+      ++popped_;
       if (!alive(e)) continue;
       const double priority = facet_priority(e.cell, e.facet);
       if (priority <= 0) continue;
@@ -456,6 +468,7 @@ class Refiner {
     while (!cells_.empty()) {
       const Entry e = cells_.top();
       cells_.pop();
+      ++popped_;
       if (!alive(e) || cell_priority(e.cell) <= 0) continue;
       const Vec3 c = e.cell->info().circumcenter;
       // Rule R3.2: if the circumcentre lies in a surface Delaunay ball, refine that facet instead. Such a
@@ -550,6 +563,8 @@ class Refiner {
   Cell hint_;
   std::uint64_t next_id_ = 1, next_vertex_index_ = 1;
   bool respect_min_size_ = true;
+  std::uint64_t popped_ = 0;  // queue entries taken, for the progress estimate
+  double progress_ = 0;
   std::priority_queue<Entry> facets_, cells_;
   std::vector<Crossing> crossings_;
   std::vector<Cell> conflicts_, new_cells_;

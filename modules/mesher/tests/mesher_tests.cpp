@@ -220,6 +220,27 @@ TEST(Refine, CancellationStopsTheRefinement) {
   }
 }
 
+TEST(Refine, ProgressRisesToOneWithCounts) {
+  struct Record : Reporter {
+    std::vector<double> fractions;
+    std::vector<std::string> details;
+    void progress(std::string_view stage, double fraction, std::string_view detail) override {
+      EXPECT_EQ(stage, "refine");
+      fractions.push_back(fraction);
+      details.emplace_back(detail);
+    }
+  } record;
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 10);
+  const RefineResult r = refine(sphere, criteria(0.7), record);
+  ASSERT_GT(record.fractions.size(), 3u);  // several reports along the way, then the final one
+  for (std::size_t k = 1; k < record.fractions.size(); ++k) EXPECT_GE(record.fractions[k], record.fractions[k - 1]);
+  EXPECT_GE(record.fractions.front(), 0);
+  EXPECT_LT(record.fractions[record.fractions.size() - 2], 1);
+  EXPECT_EQ(record.fractions.back(), 1);
+  EXPECT_NE(record.details.front().find("cells queued"), std::string::npos) << record.details.front();
+  EXPECT_EQ(record.details.back(), std::to_string(r.vertices) + " vertices");
+}
+
 TEST(Refine, MinimumSizeLeavesElementsAndSaysHowMany) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
   RefineCriteria c = criteria(0.5);
