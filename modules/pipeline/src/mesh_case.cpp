@@ -82,8 +82,10 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   reporter.progress("read", 0);
   ReadOptions read;
   read.dicom_series_uid = options.dicom_series_uid;
-  const Volume volume = read_volume(input, read);
+  // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
+  auto volume = std::make_unique<const Volume>(read_volume(input, read));
   report.read_s = seconds_since(t);
+  const Vec3 spacing = volume->geometry().spacing_mm;
 
   t = std::chrono::steady_clock::now();
   reporter.progress("oracle", 0);
@@ -92,16 +94,16 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     GreyOracleOptions grey;
     grey.iso = *options.iso;
     grey.inside_above = options.inside_above;
-    oracle = std::make_unique<GreyLevelOracle>(volume, grey, report.input);
+    oracle = std::make_unique<GreyLevelOracle>(*volume, grey, report.input);
   } else {
     LabelOracleOptions labels;
     labels.labels = options.labels;
     labels.smooth_sigma_mm = options.smooth_sigma_mm;
-    oracle = std::make_unique<LabelOracle>(volume, labels, report.input);
+    oracle = std::make_unique<LabelOracle>(*volume, labels, report.input);
   }
+  volume.reset();
   report.oracle_s = seconds_since(t);
 
-  const Vec3 spacing = volume.geometry().spacing_mm;
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
   RefineCriteria criteria;
   criteria.facet_angle_deg = options.facet_angle_deg;
