@@ -21,6 +21,14 @@ assert abs(r["criteria"]["facet_size_mm"] - 1.5 * 3.94305) < 1e-3, r["criteria"]
 assert r["check"]["inverted_tets"] == 0 and r["check"]["missing_faces"] == 0, r["check"]
 PY
 "$volmesh" stats "$work/skull.msh" | grep -q "^tets: *[1-9]" || fail "skull.msh not readable by stats"
+# Distance to the true surface: small to the isosurface it was meshed at (default facet distance 0.91 mm),
+# about 2 mm to the one at 2.5, which lies further out.
+surface_mean() { "$volmesh" stats "$work/skull.msh" --image "$data/skull_2.9.inr" --iso "$1" --json |
+  python3 -c 'import json,sys; d=json.load(sys.stdin)["surface_distance"]; assert d["samples"] > 10000, d; print(d["mean_mm"])'; }
+mean=$(surface_mean 2.9) && python3 -c "assert $mean < 0.3, $mean" || fail "skull: mean distance to its own surface: $mean"
+mean=$(surface_mean 2.5) && python3 -c "assert 1.0 < $mean < 4.0, $mean" || fail "skull: mean distance to the 2.5 surface: $mean"
+"$volmesh" stats "$work/skull.msh" --iso 2.9 >/dev/null 2>&1; rc=$?
+[ $rc -eq 64 ] || fail "stats --iso without --image: exit $rc"
 
 out=$("$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --cell-size 8 --radius-edge 3 --labels 127,255 \
   -o "$work/liver.mesh" --json); rc=$?

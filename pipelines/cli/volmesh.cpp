@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
       "  volmesh info testdata/liver.inr.gz\n"
       "  volmesh info /data/ct_folder --series 1.2.840.113619.2.55.3\n"
       "  volmesh stats mesh.msh --json\n"
+      "  volmesh stats skull.vtu --image testdata/skull_2.9.inr --iso 2.9\n"
       "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry.");
 
   volmesh::InspectOptions inspect;
@@ -76,6 +77,12 @@ int main(int argc, char** argv) {
   stats->add_flag("--json", stats_json, "Print the report as JSON");
   stats->add_flag("--strict", strict, "Exit 65 if the mesh has defects (inverted tets, holes, non-conforming faces)");
   stats->add_option("--svg", svg_path, "Also write the quality histograms as an SVG image");
+  std::string surface_image, stats_inside = "above";
+  std::optional<double> stats_iso;
+  stats->add_option("--image", surface_image, "Also measure the distance of the boundary to this image's surface (the mesh's source)");
+  stats->add_option("--iso", stats_iso, "With --image: the image is grey level, its surface at this isovalue (else a label map)");
+  stats->add_option("--inside", stats_inside, "With --image and --iso: the object is above or below the isovalue")
+      ->check(CLI::IsMember({"above", "below"}));
 
   try {
     app.parse(argc, argv);
@@ -120,7 +127,10 @@ int main(int argc, char** argv) {
       std::cout << (mesh_json ? volmesh::to_json(report) : volmesh::to_text(report));
     }
     if (stats->parsed()) {
-      const volmesh::MeshStats report = volmesh::mesh_stats(mesh_path);
+      std::optional<volmesh::SurfaceReference> reference;
+      if (!surface_image.empty()) reference = volmesh::SurfaceReference{surface_image, stats_iso, stats_inside == "above"};
+      else if (stats_iso) throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "stats: --iso needs --image");
+      const volmesh::MeshStats report = volmesh::mesh_stats(mesh_path, reference);
       std::cout << (stats_json ? volmesh::to_json(report) : volmesh::to_text(report));
       if (!svg_path.empty()) volmesh::write_stats_svg(report, svg_path);
       if (strict && !report.check.ok()) {

@@ -8,13 +8,12 @@
 #include <memory>
 #include <sstream>
 
+#include "image_oracle.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
 #include "volmesh/mesher/refine.hpp"
-#include "volmesh/oracle/grey_oracle.hpp"
-#include "volmesh/oracle/label_oracle.hpp"
 
 namespace volmesh {
 
@@ -89,18 +88,12 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
 
   t = std::chrono::steady_clock::now();
   reporter.progress("oracle", 0);
-  std::unique_ptr<Oracle> oracle;
-  if (options.iso) {
-    GreyOracleOptions grey;
-    grey.iso = *options.iso;
-    grey.inside_above = options.inside_above;
-    oracle = std::make_unique<GreyLevelOracle>(*volume, grey, report.input);
-  } else {
-    LabelOracleOptions labels;
-    labels.labels = options.labels;
-    labels.smooth_sigma_mm = options.smooth_sigma_mm;
-    oracle = std::make_unique<LabelOracle>(*volume, labels, report.input);
-  }
+  detail::ImageOracleOptions oracle_options;
+  oracle_options.iso = options.iso;
+  oracle_options.inside_above = options.inside_above;
+  oracle_options.labels = options.labels;
+  oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
+  const std::unique_ptr<Oracle> oracle = detail::make_image_oracle(*volume, oracle_options, report.input);
   volume.reset();
   report.oracle_s = seconds_since(t);
 

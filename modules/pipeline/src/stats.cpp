@@ -2,15 +2,18 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
+#include "image_oracle.hpp"
+#include "volmesh/image/io.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
 
 namespace volmesh {
 
-MeshStats mesh_stats(const std::filesystem::path& path) {
+MeshStats mesh_stats(const std::filesystem::path& path, const std::optional<SurfaceReference>& reference) {
   const TetMesh mesh = read_mesh(path);
   MeshStats s;
   s.path = path.string();
@@ -19,6 +22,19 @@ MeshStats mesh_stats(const std::filesystem::path& path) {
   s.faces = static_cast<std::int64_t>(mesh.faces.size());
   s.check = check_mesh(mesh);
   s.quality = quality_report(mesh);
+  if (reference) {
+    const Volume image = read_volume(reference->image);
+    detail::ImageOracleOptions options;
+    options.iso = reference->iso;
+    options.inside_above = reference->inside_above;
+    const auto oracle = detail::make_image_oracle(image, options, reference->image.string());
+    // Far enough for any reasonable approximation error, near enough not to reach other parts of thin
+    // shapes: 4 voxels.
+    const Vec3 spacing = image.geometry().spacing_mm;
+    s.search_radius_mm = 4 * std::max({spacing.x, spacing.y, spacing.z});
+    s.reference = reference->image.string();
+    s.surface_distance = boundary_distance(mesh, [&](Vec3 p) { return detail::surface_distance(*oracle, image.geometry(), p, s.search_radius_mm); });
+  }
   return s;
 }
 
@@ -34,6 +50,12 @@ std::string to_text(const MeshStats& s) {
   std::snprintf(line, sizeof line, "radius ratio: min %.4f, mean %.4f (regular tet 1/3); max radius-edge %.3f\n", s.quality.min_radius_ratio,
                 s.quality.mean_radius_ratio, s.quality.max_radius_edge);
   out << line;
+  if (s.surface_distance) {
+    std::snprintf(line, sizeof line, "surface distance: max %.4f mm, mean %.4f mm over %lld points (to %s, searched to %.2f mm)\n",
+                  s.surface_distance->max_mm, s.surface_distance->mean_mm, static_cast<long long>(s.surface_distance->samples), s.reference.c_str(),
+                  s.search_radius_mm);
+    out << line;
+  }
   out << "     label      tets  components  surface  euler   volume_mm3    area_mm2\n";
   for (const auto& [label, t] : s.check.labels) {
     std::snprintf(line, sizeof line, "%10d %9lld %11d %8d %6lld %12.4f %11.4f\n", label, static_cast<long long>(t.tets), t.components,
@@ -57,6 +79,12 @@ std::string to_json(const MeshStats& s) {
   out["tets"] = s.tets;
   out["faces"] = s.faces;
   for (auto it = j.begin(); it != j.end(); ++it) out[it.key()] = it.value();
+  if (s.surface_distance)
+    out["surface_distance"] = {{"reference", s.reference},
+                               {"max_mm", s.surface_distance->max_mm},
+                               {"mean_mm", s.surface_distance->mean_mm},
+                               {"samples", s.surface_distance->samples},
+                               {"search_radius_mm", s.search_radius_mm}};
   return out.dump(2) + "\n";
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "volmesh/mesh/check.hpp"
@@ -9,16 +10,29 @@
 
 namespace volmesh {
 
+// The true surface a mesh approximates: an image, a grey level at `iso` or (iso unset) a label map.
+struct SurfaceReference {
+  std::filesystem::path image;
+  std::optional<double> iso;
+  bool inside_above = true;
+};
+
 struct MeshStats {
   std::string path;
   std::int64_t points = 0, tets = 0, faces = 0;
   MeshCheck check;
   QualityReport quality;
+  // With a reference: distances from the boundary/interface triangles (vertices and 3 interior points
+  // each) to the reference's surface, searched out to `search_radius_mm`.
+  std::optional<DistanceStats> surface_distance;
+  std::string reference;
+  double search_radius_mm = 0;
 };
 
 // Reads the mesh (errors as read_mesh), validates it and measures its quality. Defects are findings in
-// `check`, not errors.
-MeshStats mesh_stats(const std::filesystem::path& path);
+// `check`, not errors. The reference image, if any, is read like volmesh mesh's input (errors as
+// read_volume and the oracles'); the mesh must be in its world coordinates.
+MeshStats mesh_stats(const std::filesystem::path& path, const std::optional<SurfaceReference>& reference = std::nullopt);
 
 std::string to_text(const MeshStats& stats);
 std::string to_json(const MeshStats& stats);

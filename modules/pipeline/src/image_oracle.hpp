@@ -1,0 +1,30 @@
+// The oracle of an image, built the same way for `volmesh mesh` and `volmesh stats --image` (private to
+// the pipeline module).
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "volmesh/image/volume.hpp"
+#include "volmesh/oracle/oracle.hpp"
+
+namespace volmesh::detail {
+
+struct ImageOracleOptions {
+  std::optional<double> iso;  // grey level at this isovalue; unset: a label map
+  bool inside_above = true;
+  std::vector<Label> labels;  // label maps: which labels (empty: all non-zero)
+  double smooth_sigma_mm = 0;
+};
+
+std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source);
+
+// The distance from world point `p` to the oracle's boundary (any label change), searched along 13 lines
+// through p: the 3 axes, 6 face diagonals and 4 body diagonals of the image grid, out to `radius_mm` each
+// way. The nearest change on any line: never below the true distance, above it by a few percent where the
+// surface normal falls between the lines; `radius_mm` where no line meets the boundary.
+double surface_distance(const Oracle& oracle, const ImageGeometry& geometry, Vec3 p, double radius_mm);
+
+}  // namespace volmesh::detail
