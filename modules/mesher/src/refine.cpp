@@ -220,13 +220,17 @@ class Refiner {
     step = std::clamp(step, longest / 64, longest / 8);
     std::vector<Vec3> candidates;
     for (const SurfaceSeed& seed : oracle_.seeds()) candidates.push_back(seed.point);
+    // The lattice is shifted by fixed, unequal fractions of its step: on a shape symmetric about the image
+    // axes (phantoms, analytic test shapes) an aligned lattice cuts the surface in symmetric sets of
+    // points, 4 of them coplanar and cocircular, which Delaunay joins into flat tets.
+    const Vec3 start = box.lo - step * Vec3{0.2718, 0.4142, 0.5772};
     int n[3];
-    for (int a = 0; a < 3; ++a) n[a] = static_cast<int>(std::ceil(extent[a] / step)) + 1;
+    for (int a = 0; a < 3; ++a) n[a] = static_cast<int>(std::ceil(extent[a] / step)) + 2;
     std::vector<Crossing> cut;
     for (int k = 0; k < n[2]; ++k)
       for (int j = 0; j < n[1]; ++j)
         for (int i = 0; i < n[0]; ++i) {
-          const Vec3 p = box.lo + Vec3{i * step, j * step, k * step};
+          const Vec3 p = start + Vec3{i * step, j * step, k * step};
           for (int axis = 0; axis < 3; ++axis) {
             Vec3 q = p;
             q[axis] += step;
