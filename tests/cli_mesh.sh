@@ -51,6 +51,19 @@ tets() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["tets"]
 "$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/size3.nrrd" --lipschitz -o "$work/fine.vtu" --report "$work/fine.json" >/dev/null \
   || fail "size field: exit $?"
 [ "$(tets "$work/fine.json")" -gt "$(tets "$work/skull.json")" ] || fail "size field: not finer ($(tets "$work/fine.json") tets)"
+# The paper's figure-2 setting: facet sizes from an image, no facet distance, no cell size (tets refined by
+# radius-edge only). The report says so; the surface is finer than with the 5.9 mm default.
+"$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --facet-size-field "$work/size3.nrrd" --no-facet-distance --no-cell-size \
+  -o "$work/paper.vtu" --report "$work/paper.json" >/dev/null || fail "facet size field: exit $?"
+python3 - "$work/paper.json" "$work/skull.json" <<'PY' || fail "facet size field: report"
+import json, sys
+r, default = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
+c = r["criteria"]
+assert c["facet_size_field"].endswith("size3.nrrd") and c["facet_size_mm"] is None, c
+assert c["facet_distance_mm"] is None and c["cell_size_mm"] is None and c["radius_edge"] == 2, c
+assert abs(c["min_size_mm"] - 0.365079) < 1e-4, c
+assert r["check"]["ok"] and r["faces"] > 1.5 * default["faces"], (r["faces"], default["faces"])
+PY
 "$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --cell-size 8 --radius-edge 3 --labels 127,255 \
   --label-size 127=3 -o "$work/liver2.mesh" --report "$work/liver2.json" >/dev/null || fail "label size: exit $?"
 python3 - "$work/liver2.json" <<'PY' || fail "label size: label 127 not finer"

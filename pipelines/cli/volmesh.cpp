@@ -61,11 +61,14 @@ int main(int argc, char** argv) {
   mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.25 x spacing)");
   mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)");
   mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)");
-  mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further");
+  mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further (default 0.1 x spacing)");
   std::vector<std::string> label_sizes;
   mesh->add_option("--label-size", label_sizes, "Per-label size bound, LABEL=MM (comma-separated list)")->delimiter(',');
   mesh->add_option("--size-field", mesh_options.size_field, "Image of size bounds in mm (same frame as the input)");
   mesh->add_flag("--lipschitz", mesh_options.lipschitz_size_field, "Replace --size-field by its 1-Lipschitz lift (smooth grading)");
+  mesh->add_option("--facet-size-field", mesh_options.facet_size_field, "Image of facet sizes in mm only (no bound inside)");
+  mesh->add_flag("--no-facet-distance", mesh_options.no_facet_distance, "No facet distance bound (instead of the default)");
+  mesh->add_flag("--no-cell-size", mesh_options.no_cell_size, "No cell size bound: tets refined by --radius-edge only");
   mesh->add_option("--max-vertices", mesh_options.max_vertices, "Stop refining at this many vertices");
   mesh->add_option("--report", report_path, "Also write the report as JSON to this file");
   mesh->add_flag("--json", mesh_json, "Print the report as JSON");

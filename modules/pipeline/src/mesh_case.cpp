@@ -100,11 +100,14 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
   RefineCriteria criteria;
   criteria.facet_angle_deg = options.facet_angle_deg;
-  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : 1.5 * largest;
-  criteria.facet_distance_mm = options.facet_distance_mm > 0 ? options.facet_distance_mm : 0.25 * smallest;
-  criteria.cell_size_mm = options.cell_size_mm > 0 ? options.cell_size_mm : 2 * largest;
+  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : options.facet_size_field.empty() ? 1.5 * largest : 0;
+  criteria.facet_distance_mm = options.no_facet_distance ? 0 : options.facet_distance_mm > 0 ? options.facet_distance_mm : 0.25 * smallest;
+  criteria.cell_size_mm = options.no_cell_size ? 0 : options.cell_size_mm > 0 ? options.cell_size_mm : 2 * largest;
   criteria.radius_edge = options.radius_edge;
-  criteria.min_size_mm = options.min_size_mm;
+  // Below a tenth of a voxel the image says nothing about the surface, and its trilinear interpolant can
+  // have singular points there (a saddle of the interpolant at the isovalue makes a double cone; three
+  // labels meet along a crease) where no triangle meets the angle criterion: refinement would never stop.
+  criteria.min_size_mm = options.min_size_mm > 0 ? options.min_size_mm : 0.1 * smallest;
   criteria.max_vertices = options.max_vertices;
   for (const auto& [label, size] : options.label_size_mm) {
     criteria.cell_size_per_label[label] = size;
@@ -118,9 +121,21 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     criteria.cell_size_field = size_at;
     criteria.facet_size_field = size_at;
   }
+  std::shared_ptr<const SizeImage> facet_field;
+  if (!options.facet_size_field.empty()) {
+    if (field) throw Error(ErrorCode::InvalidArgument, "--facet-size-field and --size-field: give one of them");
+    facet_field = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false));
+    const Oracle* frame = oracle.get();
+    criteria.facet_size_field = [facet_field, frame](Vec3 p) { return facet_field->at(frame->grid_to_world(p)); };
+  }
+  report.facet_angle_deg = criteria.facet_angle_deg;
   report.facet_size_mm = criteria.facet_size_mm;
   report.facet_distance_mm = criteria.facet_distance_mm;
   report.cell_size_mm = criteria.cell_size_mm;
+  report.radius_edge = criteria.radius_edge;
+  report.min_size_mm = criteria.min_size_mm;
+  report.size_field = options.size_field.string();
+  report.facet_size_field = options.facet_size_field.string();
 
   t = std::chrono::steady_clock::now();
   const RefineResult refined = refine(*oracle, criteria, reporter);
@@ -134,6 +149,9 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.insertions_r32 = refined.insertions_r32;
   report.insertions_manifold = refined.insertions_manifold;
   report.hit_max_vertices = refined.hit_max_vertices;
+  report.skipped_min_size = refined.skipped_min_size;
+  if (refined.skipped_min_size > 0)
+    reporter.log(LogLevel::Info, std::to_string(refined.skipped_min_size) + " elements left unrefined below --min-size " + std::to_string(criteria.min_size_mm) + " mm");
   if (refined.hit_max_vertices) reporter.log(LogLevel::Warning, "refinement stopped at --max-vertices " + std::to_string(criteria.max_vertices));
   report.check = check_mesh(refined.mesh);
   report.quality = quality_report(refined.mesh);
@@ -145,20 +163,40 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   return report;
 }
 
+namespace {
+
+// "2 mm", "none", or the field image (and the constant bound, if any, that also applies).
+std::string bound_text(double mm, const std::string& field) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.3g mm", mm);
+  if (field.empty()) return mm > 0 ? text : "none";
+  return mm > 0 ? field + " and " + text : field;
+}
+
+nlohmann::ordered_json bound_json(double mm) { return mm > 0 ? nlohmann::ordered_json(mm) : nlohmann::ordered_json(nullptr); }
+
+}  // namespace
+
 std::string to_text(const MeshRunReport& r) {
-  char line[512];
+  char line[1024];
+  const std::string facet_field = r.facet_size_field.empty() ? r.size_field : r.facet_size_field;
+  std::snprintf(line, sizeof line, "criteria: facet angle %.3g deg, facet size %s, facet distance %s, cell size %s, radius-edge %.3g, min size %.3g mm\n",
+                r.facet_angle_deg, bound_text(r.facet_size_mm, facet_field).c_str(), bound_text(r.facet_distance_mm, "").c_str(),
+                bound_text(r.cell_size_mm, r.size_field).c_str(), r.radius_edge, r.min_size_mm);
+  const std::string criteria = line;
   std::snprintf(line, sizeof line,
                 "%s: %lld vertices, %lld tets, %lld boundary/interface triangles\n"
-                "criteria: facet size %.3g mm, facet distance %.3g mm, cell size %.3g mm\n"
+                "%s"
                 "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld%s\n"
                 "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
                 "time: read %.2f s, oracle %.2f s, refine %.2f s, write %.2f s\n",
                 r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
-                r.facet_size_mm, r.facet_distance_mm, r.cell_size_mm, static_cast<long long>(r.insertions_r1),
+                criteria.c_str(), static_cast<long long>(r.insertions_r1),
                 static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
                 static_cast<long long>(r.insertions_manifold), r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
                 static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.write_s);
   std::string text = line;
+  if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
   for (const auto& [label, t] : r.check.labels) {
     std::snprintf(line, sizeof line, "label %d: %lld tets, %d components, boundary Euler characteristic %lld, volume %.1f mm3\n", label,
                   static_cast<long long>(t.tets), t.components, static_cast<long long>(t.euler_characteristic), t.volume_mm3);
@@ -172,7 +210,15 @@ std::string to_text(const MeshRunReport& r) {
 std::string to_json(const MeshRunReport& r) {
   nlohmann::ordered_json j;
   j["input"] = r.input;
-  j["criteria"] = {{"facet_size_mm", r.facet_size_mm}, {"facet_distance_mm", r.facet_distance_mm}, {"cell_size_mm", r.cell_size_mm}};
+  j["criteria"] = {{"facet_angle_deg", r.facet_angle_deg},
+                   {"facet_size_mm", bound_json(r.facet_size_mm)},
+                   {"facet_distance_mm", bound_json(r.facet_distance_mm)},
+                   {"cell_size_mm", bound_json(r.cell_size_mm)},
+                   {"radius_edge", r.radius_edge},
+                   {"min_size_mm", r.min_size_mm},
+                   {"size_field", r.size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.size_field)},
+                   {"facet_size_field", r.facet_size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.facet_size_field)}};
+  j["skipped_min_size"] = r.skipped_min_size;
   j["vertices"] = r.vertices;
   j["tets"] = r.tets;
   j["faces"] = r.faces;

@@ -25,7 +25,7 @@ struct MeshOptions {
   // uses 1.5 / 0.5 / 2 x for its 4 mm voxels; at 0.5 x volmesh's skull surface had 7 pinched edges where
   // the bone is thin, at 0.25 x it is a closed manifold, measured.)
   double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
-  double min_size_mm = 0;
+  double min_size_mm = 0;  // 0: a tenth of the smallest spacing
   std::int64_t max_vertices = 5'000'000;
   // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
   // (mm), and an image of sizes in mm in the patient frame (trilinear, clamped at its border), optionally
@@ -33,12 +33,22 @@ struct MeshOptions {
   std::map<Label, double> label_size_mm;
   std::filesystem::path size_field;
   bool lipschitz_size_field = false;
+  // An image of facet sizes only (the paper's figure 2: sigma on the boundary, none inside); with it the
+  // facet size is not derived from the spacing.
+  std::filesystem::path facet_size_field;
+  // Drop a bound altogether instead of deriving it: no facet distance (the paper has none), no cell size
+  // (section 6.1's variant: tets refined by radius-edge ratio only, grading as fast as B allows).
+  bool no_facet_distance = false, no_cell_size = false;
   std::vector<std::filesystem::path> outputs;  // format from each extension
 };
 
 struct MeshRunReport {
   std::string input;
-  double facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0;  // as used
+  // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
+  // left unrefined.
+  double facet_angle_deg = 0, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 0, min_size_mm = 0;
+  std::string size_field, facet_size_field;
+  std::int64_t skipped_min_size = 0;
   std::int64_t vertices = 0, tets = 0, faces = 0;
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0;
   bool hit_max_vertices = false;
