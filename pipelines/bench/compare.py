@@ -1,0 +1,196 @@
+#!/usr/bin/env python3
+"""volmesh against CGAL Mesh_3, side by side in one run.
+
+Each case is meshed by volmesh, by CGAL Mesh_3 sequentially and by CGAL Mesh_3 with Parallel_tag, in
+alternating order, --repeat times; times are medians and volmesh/CGAL ratios the median of the per-round
+ratios (this machine is noisy). Peak RSS is the whole process's (os.wait4). The meshes of the last round
+are measured by the same `volmesh stats --image` (quality, validity, distance to the image's surface).
+Prints a Markdown report and writes it, with every raw figure as JSON, to --out.
+
+    python3 pipelines/bench/compare.py --build build-bench --out bench-results
+"""
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# The paper's published counts (Oudot, Rineau, Yvinec, figures 1 and 2).
+PAPER = {"paper-skull": (89245, 442542), "tanglecube": (57293, 226010)}
+
+
+def cases(images):
+    skull, liver = ROOT / "testdata/skull_2.9.inr", ROOT / "testdata/liver.inr.gz"
+    tangle, tangle_sizes, sphere = images / "tanglecube_128.inr", images / "tanglecube_facet_size_128.inr", images / "sphere_128.inr"
+    main = [
+        dict(name="skull-S", image=skull, iso=2.9, volmesh=["--facet-size", "2", "--facet-distance", "0.5", "--cell-size", "2", "--radius-edge", "2"],
+             cgal=["2", "0.5", "2", "2"], exude=True),
+        dict(name="liver", image=liver, iso=None, volmesh=["--facet-size", "2", "--facet-distance", "1", "--cell-size", "3", "--radius-edge", "3"],
+             cgal=["2", "1", "3", "3"], exude=True),
+        # Figure 2: sizing 0.09 dM on the boundary, nothing inside, B = 2; no facet distance in the paper.
+        dict(name="tanglecube", image=tangle, iso=0.0,
+             volmesh=["--facet-size-field", str(tangle_sizes), "--no-facet-distance", "--no-cell-size", "--radius-edge", "2"],
+             cgal=["0", "0", "0", "2", "--facet-size-field", str(tangle_sizes)], exude=False),
+        # Figure 1: the skull with a uniform 2 mm size and B = 2, no facet distance.
+        dict(name="paper-skull", image=skull, iso=2.9,
+             volmesh=["--facet-size", "2", "--no-facet-distance", "--cell-size", "2", "--radius-edge", "2"], cgal=["2", "0", "2", "2"], exude=False),
+    ]
+    scaling = []
+    for size in (5, 2.5, 1.3, 0.85):
+        s, d = str(size), str(size / 4)
+        scaling.append(dict(name=f"sphere {size} mm", image=sphere, iso=0.0, size=size,
+                            volmesh=["--facet-size", s, "--facet-distance", d, "--cell-size", s, "--radius-edge", "2"], cgal=[s, d, s, "2"],
+                            exude=False, parallel=False))
+    return main, scaling
+
+
+def run_measured(command):
+    """Runs command; returns its stdout, wall seconds and its own peak RSS in MiB (wait4). Raises on failure."""
+    start = time.monotonic()
+    with open(os.devnull, "w") as null:
+        process = subprocess.Popen([str(c) for c in command], stdout=subprocess.PIPE, stderr=null, text=True)
+        out = process.stdout.read()
+        _, status, usage = os.wait4(process.pid, 0)
+    wall = time.monotonic() - start
+    code = os.waitstatus_to_exitcode(status)
+    if code != 0:
+        raise RuntimeError(f"{' '.join(map(str, command))}: exit {code}")
+    return out, wall, usage.ru_maxrss / 1024
+
+
+def mesh_volmesh(bin_dir, case, output):
+    command = [bin_dir / "volmesh", "mesh", case["image"]] + (["--iso", case["iso"]] if case["iso"] is not None else [])
+    out, wall, rss = run_measured(command + case["volmesh"] + ["-o", output, "--json"])
+    report = json.loads(out)
+    s = report["seconds"]
+    return dict(refine=s["refine"], pump=s.get("pump"), total=wall, rss=rss, vertices=report["vertices"], tets=report["tets"])
+
+
+def mesh_cgal(bin_dir, case, output, parallel):
+    mode = ["grey", case["image"], case["iso"]] if case["iso"] is not None else ["labels", case["image"]]
+    extra = (["--exude"] if case.get("exude") else []) + (["--parallel"] if parallel else [])
+    out, wall, rss = run_measured([bin_dir / "cgal_mesh3"] + mode + case["cgal"] + extra + ["-o", output])
+    report = json.loads(out)
+    return dict(refine=report["refine"]["seconds"], pump=report["exude"]["seconds"] if "exude" in report else None, total=wall, rss=rss,
+                vertices=report["refine"]["vertices"], tets=report["refine"]["tets"])
+
+
+def stats(bin_dir, case, mesh):
+    command = [bin_dir / "volmesh", "stats", mesh, "--json", "--image", case["image"]]
+    if case["iso"] is not None:
+        command += ["--iso", case["iso"]]
+    out, _, _ = run_measured(command)
+    return json.loads(out)
+
+
+def median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def ratio(rounds, a, b, key):
+    values = [x[key] / y[key] for x, y in zip(rounds[a], rounds[b]) if x[key] is not None and y[key]]
+    return statistics.median(values) if values else None
+
+
+def measure(bin_dir, case, repeat, work, with_parallel):
+    tools = ["volmesh", "cgal"] + (["cgal-parallel"] if with_parallel and case.get("parallel", True) else [])
+    rounds = {t: [] for t in tools}
+    outputs = {t: work / f"{case['name'].replace(' ', '_')}-{t}.vtu" for t in tools}
+    for r in range(repeat):
+        order = tools if r % 2 == 0 else list(reversed(tools))
+        for tool in order:
+            print(f"  {case['name']}: round {r + 1}, {tool}", file=sys.stderr, flush=True)
+            if tool == "volmesh":
+                rounds[tool].append(mesh_volmesh(bin_dir, case, outputs[tool]))
+            else:
+                rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool == "cgal-parallel"))
+    result = {"case": case["name"], "rounds": rounds, "tools": {}}
+    for tool in tools:
+        s = stats(bin_dir, case, outputs[tool])
+        q, check = s["quality"], s["check"]
+        result["tools"][tool] = dict(
+            refine=median([x["refine"] for x in rounds[tool]]), pump=median([x["pump"] for x in rounds[tool]]),
+            total=median([x["total"] for x in rounds[tool]]), rss=median([x["rss"] for x in rounds[tool]]),
+            vertices=s["points"], tets=s["tets"], min_dihedral=q["min_dihedral_deg"], max_dihedral=q["max_dihedral_deg"],
+            below_10=q["tets_below_10_deg"], valid=check["ok"], findings=check.get("findings", []),
+            distance_max=s["surface_distance"]["max_mm"], distance_mean=s["surface_distance"]["mean_mm"],
+            radius_ratio=q["histograms"]["radius_ratio"]["counts"])
+    for tool in tools[1:]:
+        result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "total")}
+    return result
+
+
+def fmt(value, digits=2):
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def markdown(results, scaling, repeat, commit):
+    lines = [f"volmesh {commit} against CGAL Mesh_3 5.5.1, {time.strftime('%Y-%m-%d')}, {platform.node()}: {os.cpu_count()} cores, "
+             f"{platform.processor() or platform.machine()}; medians of {repeat} alternating rounds. Ratios are volmesh / CGAL "
+             "(median of the per-round ratios; below 1: volmesh faster). Total = the whole process: read, mesh, write.", ""]
+    lines.append("| case | tool | refine s | pump/exude s | total s | refine ratio | total ratio | peak RSS MiB | vertices | tets | "
+                 "min / max dihedral | tets < 10° | surface distance max / mean mm | valid |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in results:
+        for tool, t in r["tools"].items():
+            ratios = t.get("ratio", {})
+            name = {"volmesh": "volmesh", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
+            lines.append(f"| {r['case']} | {name} | {fmt(t['refine'])} | {fmt(t['pump'])} | {fmt(t['total'])} | {fmt(ratios.get('refine'))} | "
+                         f"{fmt(ratios.get('total'))} | {t['rss']:.0f} | {t['vertices']:,} | {t['tets']:,} | "
+                         f"{t['min_dihedral']:.2f} / {t['max_dihedral']:.2f} | {t['below_10']:,} | "
+                         f"{t['distance_max']:.3f} / {t['distance_mean']:.3f} | {'yes' if t['valid'] else 'no: ' + '; '.join(t['findings'])} |")
+    lines += ["", "Scaling (sphere of radius 40 mm, facet size = cell size, facet distance a quarter of it, B = 2; sequential):", "",
+              "| size mm | volmesh tets | volmesh refine s | volmesh tets/s | CGAL tets | CGAL refine s | CGAL tets/s | refine ratio |",
+              "|---|---|---|---|---|---|---|---|"]
+    for r in scaling:
+        v, c = r["tools"]["volmesh"], r["tools"]["cgal"]
+        lines.append(f"| {r['size']} | {v['tets']:,} | {fmt(v['refine'])} | {v['tets'] / v['refine']:,.0f} | {c['tets']:,} | {fmt(c['refine'])} | "
+                     f"{c['tets'] / c['refine']:,.0f} | {fmt(c['ratio']['refine'])} |")
+    lines += ["", "The paper's figures (Oudot, Rineau, Yvinec) next to ours; radius-radius ratio histograms, normalized to [0, 1] "
+              "(3 r/R), percent of tets in tenths:", "",
+              "| case | source | vertices | tets | radius-radius histogram (0-0.1 … 0.9-1) |", "|---|---|---|---|---|"]
+    for r in results:
+        if r["case"] not in PAPER:
+            continue
+        lines.append(f"| {r['case']} | paper | {PAPER[r['case']][0]:,} | {PAPER[r['case']][1]:,} | (figure) |")
+        for tool in ("volmesh", "cgal"):
+            t = r["tools"][tool]
+            counts, total = t["radius_ratio"], sum(t["radius_ratio"]) or 1
+            tenths = [sum(counts[i * len(counts) // 10:(i + 1) * len(counts) // 10]) * 100 / total for i in range(10)]
+            lines.append(f"| {r['case']} | {'volmesh' if tool == 'volmesh' else 'CGAL seq'} | {t['vertices']:,} | {t['tets']:,} | "
+                         + " ".join(f"{p:.1f}" for p in tenths) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--build", default=str(ROOT / "build-bench"), help="build folder configured with -DVOLMESH_BENCH=ON")
+    parser.add_argument("--out", default=str(ROOT / "bench-results"), help="folder for the meshes, report.md and report.json")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--cases", default="all", help="comma-separated case names, 'scaling', or 'all'")
+    parser.add_argument("--no-parallel", action="store_true", help="skip CGAL's Parallel_tag runs")
+    args = parser.parse_args()
+    bin_dir, work = Path(args.build) / "bin", Path(args.out)
+    work.mkdir(parents=True, exist_ok=True)
+    images = work / "images"
+    run_measured([bin_dir / "bench_images", images])
+    main_cases, scaling_cases = cases(images)
+    wanted = None if args.cases == "all" else set(args.cases.split(","))
+    results = [measure(bin_dir, c, args.repeat, work, not args.no_parallel) for c in main_cases if wanted is None or c["name"] in wanted]
+    scaling = [measure(bin_dir, c, args.repeat, work, False) for c in scaling_cases] if wanted is None or "scaling" in wanted else []
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    report = markdown(results, scaling, args.repeat, commit)
+    (work / "report.md").write_text(report)
+    (work / "report.json").write_text(json.dumps({"commit": commit, "repeat": args.repeat, "cases": results, "scaling": scaling}, indent=1))
+    print(report)
+
+
+if __name__ == "__main__":
+    main()
