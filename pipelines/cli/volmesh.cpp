@@ -69,6 +69,10 @@ int main(int argc, char** argv) {
   mesh->add_option("--facet-size-field", mesh_options.facet_size_field, "Image of facet sizes in mm only (no bound inside)");
   mesh->add_flag("--no-facet-distance", mesh_options.no_facet_distance, "No facet distance bound (instead of the default)");
   mesh->add_flag("--no-cell-size", mesh_options.no_cell_size, "No cell size bound: tets refined by --radius-edge only");
+  bool no_pump = false;
+  mesh->add_flag("--no-pump", no_pump, "Skip sliver pumping (weights that remove slivers; the boundary is kept)");
+  mesh->add_option("--pump-target-angle", mesh_options.pump_target_angle_deg, "Pump tets whose smallest dihedral angle is below this, deg (default 15)");
+  mesh->add_option("--pump-time-limit", mesh_options.pump_time_limit_s, "Stop pumping after this many seconds (default: no limit)");
   mesh->add_option("--max-vertices", mesh_options.max_vertices, "Stop refining at this many vertices");
   mesh->add_option("--report", report_path, "Also write the report as JSON to this file");
   mesh->add_flag("--json", mesh_json, "Print the report as JSON");
@@ -123,6 +127,7 @@ int main(int argc, char** argv) {
         }
       }
       mesh_options.inside_above = inside == "above";
+      mesh_options.pump = !no_pump;
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());
       const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options);

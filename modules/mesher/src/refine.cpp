@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "volmesh/core/error.hpp"
+#include "volmesh/mesh/quality.hpp"
 #include "volmesh/mesh/surface_topology.hpp"
 
 namespace volmesh {
@@ -85,8 +86,9 @@ class FacetBalls {
 
 struct CellInfo {
   std::uint64_t id = 0;
-  Vec3 circumcenter;
-  Label label = 0;  // subdomain of the circumcentre: the cell is in D|O(P) when non-zero
+  Vec3 circumcenter;  // weighted (orthocentre) once pumping has given weights
+  Label label = 0;    // subdomain of the circumcentre: the cell is in D|O(P) when non-zero
+  std::uint32_t mark = 0;  // pumping: in the star being evaluated when equal to the current epoch
   FacetBalls facets;
 };
 
@@ -170,8 +172,11 @@ class Refiner {
     reporter_.progress("refine", 1, std::to_string(rt_.number_of_vertices()) + " vertices");
     if (criteria_.min_size_mm > 0) result.skipped_min_size = count_left_by_min_size();
     result.vertices = static_cast<std::int64_t>(rt_.number_of_vertices());
-    result.mesh = output();
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    facets_ = {};
+    cells_ = {};
+    if (criteria_.pump.enabled) result.pump = pump(criteria_.pump);
+    result.mesh = output();
     return result;
   }
 
@@ -519,6 +524,237 @@ class Refiner {
     return true;
   }
 
+  // ---- Sliver pumping (section 6.2) ----
+
+  double quality_of(const Point& a, const Point& b, const Point& c, const Point& d) const {
+    const TetQuality q = tet_quality(vec(a), vec(b), vec(c), vec(d));
+    return criteria_.pump.quality == PumpQuality::MinDihedral ? q.min_dihedral_deg : q.radius_ratio;
+  }
+  double quality_of(Cell c) const {
+    return quality_of(c->vertex(0)->point().point(), c->vertex(1)->point().point(), c->vertex(2)->point().point(), c->vertex(3)->point().point());
+  }
+
+  // A candidate star of vertex v: the cells it replaces (marked with the current epoch) and, for each
+  // boundary facet of that region, the outside neighbour and its facet index (the new cell is built on it).
+  struct PumpMove {
+    Vertex v;
+    double weight = 0, new_min = -1;
+    std::vector<Cell> region;
+  };
+
+  // Evaluates the region: the new cells are the cones from v over its boundary facets, each taking the
+  // label of the region cell it is built on. Returns the worst quality of the new labelled cells, or -1 if
+  // the move is not allowed: a new cell not positively oriented, the region reaching an infinite cell, or
+  // the boundary/interface triangles not exactly the same as before.
+  double evaluate_star(Vertex v, const std::vector<Cell>& region, double& old_min) const {
+    const Point& p = v->point().point();
+    old_min = 1e300;
+    // Label changes inside the region (they disappear) and between new cells (they appear).
+    using Key = std::tuple<std::uint64_t, std::uint64_t, std::uint64_t, Label, Label>;
+    const auto key = [](std::uint64_t a, std::uint64_t b, std::uint64_t c, Label x, Label y) {
+      std::uint64_t k[3] = {a, b, c};
+      std::sort(k, k + 3);
+      return Key{k[0], k[1], k[2], std::min(x, y), std::max(x, y)};
+    };
+    std::vector<Key> before, after;
+    struct EdgeLabel {
+      std::uint64_t a, b;
+      Label label;
+    };
+    std::vector<EdgeLabel> edges;
+    double new_min = 1e300;
+    const auto orientation = rt_.geom_traits().orientation_3_object();
+    for (const Cell& c : region) {
+      if (c->info().label != 0) old_min = std::min(old_min, quality_of(c));
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        if (rt_.is_infinite(n)) return -1;
+        const Vertex f[3] = {c->vertex((i + 1) & 3), c->vertex((i + 2) & 3), c->vertex((i + 3) & 3)};
+        if (n->info().mark == epoch_) {
+          if (c->info().id < n->info().id && c->info().label != n->info().label)
+            before.push_back(key(f[0]->info().index, f[1]->info().index, f[2]->info().index, c->info().label, n->info().label));
+          continue;
+        }
+        // Boundary facet: the new cell is c with vertex i replaced by v.
+        Point q[4];
+        for (int k = 0; k < 4; ++k) q[k] = k == i ? p : c->vertex(k)->point().point();
+        if (orientation(q[0], q[1], q[2], q[3]) != CGAL::POSITIVE) return -1;
+        if (c->info().label != 0) new_min = std::min(new_min, quality_of(q[0], q[1], q[2], q[3]));
+        for (int e = 0; e < 3; ++e) {
+          const std::uint64_t a = f[e]->info().index, b = f[(e + 1) % 3]->info().index;
+          edges.push_back({std::min(a, b), std::max(a, b), c->info().label});
+        }
+      }
+    }
+    // Each edge of the region's boundary is shared by two new cells, across the new facet (v, a, b).
+    std::sort(edges.begin(), edges.end(), [](const EdgeLabel& x, const EdgeLabel& y) { return std::tie(x.a, x.b, x.label) < std::tie(y.a, y.b, y.label); });
+    for (std::size_t k = 0; k + 1 < edges.size(); k += 2) {
+      if (edges[k].a != edges[k + 1].a || edges[k].b != edges[k + 1].b) return -1;  // not a closed boundary
+      if (edges[k].label != edges[k + 1].label)
+        after.push_back(key(v->info().index, edges[k].a, edges[k].b, edges[k].label, edges[k + 1].label));
+    }
+    std::sort(before.begin(), before.end());
+    std::sort(after.begin(), after.end());
+    if (before != after) return -1;
+    return new_min == 1e300 ? 1e300 : new_min;
+  }
+
+  // The power of point p against cell c's orthosphere: p (with weight w) conflicts with c when w exceeds it.
+  double critical_weight(const Point& p, Cell c) const {
+    const Point z = rt_.geom_traits().construct_weighted_circumcenter_3_object()(c->vertex(0)->point(), c->vertex(1)->point(),
+                                                                                c->vertex(2)->point(), c->vertex(3)->point());
+    const WeightedPoint& q = c->vertex(0)->point();
+    const double r2 = CGAL::squared_distance(z, q.point()) - q.weight();
+    return CGAL::squared_distance(p, z) - r2;
+  }
+
+  // Raising v's weight from its current value grows its star: a cell outside joins when the weight passes
+  // its critical weight and it touches the star. Between two such events the star is fixed, so each
+  // interval is tried once (at its middle), up to the bound (weight_bound * N(v))^2.
+  void best_move_for(Vertex v, PumpMove& best) {
+    const Point& p = v->point().point();
+    double nearest = 1e300;
+    adjacent_.clear();
+    rt_.finite_adjacent_vertices(v, std::back_inserter(adjacent_));
+    for (const Vertex& u : adjacent_) nearest = std::min(nearest, CGAL::squared_distance(p, u->point().point()));
+    const double bound = criteria_.pump.weight_bound * criteria_.pump.weight_bound * nearest;
+    const double current = v->point().weight();
+    if (!(bound > current)) return;
+    ++epoch_;
+    region_.clear();
+    rt_.incident_cells(v, std::back_inserter(region_));
+    using Candidate = std::pair<double, Cell>;
+    std::priority_queue<Candidate, std::vector<Candidate>, std::greater<>> frontier;
+    const auto add = [&](Cell c) {
+      c->info().mark = epoch_;
+      region_.push_back(c);
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        if (n->info().mark != epoch_ && !rt_.is_infinite(n)) frontier.push({critical_weight(p, n), n});
+      }
+    };
+    const std::vector<Cell> star = region_;
+    region_.clear();
+    for (const Cell& c : star) {
+      if (rt_.is_infinite(c)) return;
+      c->info().mark = epoch_;
+    }
+    for (const Cell& c : star) add(c);
+    for (int event = 0; event < criteria_.pump.max_events && !frontier.empty(); ++event) {
+      const double w = std::max(frontier.top().first, current);
+      if (w >= bound) break;
+      while (!frontier.empty() && frontier.top().first <= w) {
+        const Cell c = frontier.top().second;
+        frontier.pop();
+        if (c->info().mark != epoch_) add(c);
+      }
+      const double next = frontier.empty() ? bound : std::min(std::max(frontier.top().first, w), bound);
+      double old_min = 0;
+      const double new_min = evaluate_star(v, region_, old_min);
+      if (new_min > old_min + 1e-9 && new_min > best.new_min) {
+        best.v = v;
+        best.weight = 0.5 * (w + next);
+        best.new_min = new_min;
+        best.region = region_;
+      }
+    }
+  }
+
+  // Replaces the region by the cones from v over its boundary and gives v its new weight; the new cells
+  // take the labels of the region cells they are built on. Returns the new cells.
+  void apply(const PumpMove& move) {
+    struct Outside {
+      Cell cell;
+      int facet;
+      Label label;
+    };
+    std::vector<Outside> outside;
+    ++epoch_;
+    for (const Cell& c : move.region) c->info().mark = epoch_;
+    Cell start;
+    int start_facet = -1;
+    for (const Cell& c : move.region)
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        if (n->info().mark == epoch_) continue;
+        outside.push_back({n, n->index(c), c->info().label});
+        start = c;
+        start_facet = i;
+      }
+    rt_.tds().insert_in_hole(move.region.begin(), move.region.end(), start, start_facet, move.v);
+    move.v->set_point(WeightedPoint(move.v->point().point(), move.weight));
+    for (const Outside& o : outside) {
+      const Cell c = o.cell->neighbor(o.facet);
+      c->info().id = next_id_++;
+      c->info().label = o.label;
+      c->info().circumcenter = vec(rt_.geom_traits().construct_weighted_circumcenter_3_object()(
+          c->vertex(0)->point(), c->vertex(1)->point(), c->vertex(2)->point(), c->vertex(3)->point()));
+    }
+  }
+
+  PumpResult pump(const PumpCriteria& pc) {
+    const auto start = std::chrono::steady_clock::now();
+    PumpResult r;
+    r.ran = true;
+    std::priority_queue<Entry> slivers;  // worst first: priority = target - quality
+    r.min_quality_before = 1e300;
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
+      if (c->info().label == 0) continue;
+      const double q = quality_of(c);
+      r.min_quality_before = std::min(r.min_quality_before, q);
+      if (q < pc.target) {
+        ++r.slivers_before;
+        slivers.push({pc.target - q, c->info().id, c, -1});
+      }
+    }
+    r.stopped_by = "target";
+    std::int64_t step = 0;
+    bool unimproved = false;
+    while (!slivers.empty()) {
+      if (++step % 256 == 0) {
+        reporter_.throw_if_cancelled("pump");
+        reporter_.progress("pump", 1 - static_cast<double>(slivers.size()) / static_cast<double>(std::max<std::int64_t>(1, r.slivers_before)),
+                           std::to_string(r.pumped) + " weights changed, " + std::to_string(slivers.size()) + " slivers queued");
+      }
+      if (pc.time_limit_s > 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() > pc.time_limit_s) {
+        r.stopped_by = "time limit";
+        break;
+      }
+      const Entry e = slivers.top();
+      slivers.pop();
+      if (!alive(e) || quality_of(e.cell) >= pc.target) continue;
+      PumpMove best;
+      for (int k = 0; k < 4; ++k) {
+        const Vertex v = e.cell->vertex(k);
+        if (!v->info().far) best_move_for(v, best);
+      }
+      if (best.v == Vertex()) {
+        unimproved = true;
+        continue;
+      }
+      apply(best);
+      ++r.pumped;
+      new_cells_.clear();
+      rt_.incident_cells(best.v, std::back_inserter(new_cells_));
+      for (const Cell& c : new_cells_) {
+        if (rt_.is_infinite(c) || c->info().label == 0) continue;
+        const double q = quality_of(c);
+        if (q < pc.target) slivers.push({pc.target - q, c->info().id, c, -1});
+      }
+    }
+    r.min_quality_after = 1e300;
+    for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
+      if (c->info().label == 0) continue;
+      const double q = quality_of(c);
+      r.min_quality_after = std::min(r.min_quality_after, q);
+      r.slivers_after += q < pc.target;
+    }
+    if (r.stopped_by == "target" && (unimproved || r.slivers_after > 0)) r.stopped_by = "no improvement";
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    reporter_.progress("pump", 1, std::to_string(r.pumped) + " weights changed");
+    return r;
+  }
+
   // The cells of D|O(P) as tets, and the facets between cells of different labels (or a labelled cell and
   // an unlabelled or infinite one) as boundary/interface triangles, read off the adjacency directly.
   TetMesh output() const {
@@ -571,12 +807,26 @@ class Refiner {
   double progress_ = 0;
   std::priority_queue<Entry> facets_, cells_;
   std::vector<Crossing> crossings_;
-  std::vector<Cell> conflicts_, new_cells_;
+  std::vector<Cell> conflicts_, new_cells_, region_;
+  std::vector<Vertex> adjacent_;
+  std::uint32_t epoch_ = 0;  // pumping: marks the cells of the star under evaluation
 };
 
 }  // namespace
 
+void PumpCriteria::validate() const {
+  if (!enabled) return;
+  if (!std::isfinite(target) || target <= 0 || (quality == PumpQuality::MinDihedral ? target > 70.5 : target > 1.0 / 3))
+    throw Error(ErrorCode::InvalidArgument, "--pump-target-angle " + std::to_string(target) + ": must be above 0 and at most the regular tetrahedron's");
+  if (!(weight_bound > 0 && weight_bound < 0.5))
+    throw Error(ErrorCode::InvalidArgument, "pump weight bound " + std::to_string(weight_bound) + " must be in (0, 0.5)");
+  if (!std::isfinite(time_limit_s) || time_limit_s < 0)
+    throw Error(ErrorCode::InvalidArgument, "--pump-time-limit " + std::to_string(time_limit_s) + " must be >= 0");
+  if (max_events < 1) throw Error(ErrorCode::InvalidArgument, "pump max events must be >= 1");
+}
+
 void RefineCriteria::validate() const {
+  pump.validate();
   const auto check = [](double value, const char* name) {
     if (!std::isfinite(value) || value < 0) throw Error(ErrorCode::InvalidArgument, std::string(name) + " " + std::to_string(value) + " must be >= 0");
   };

@@ -363,3 +363,106 @@ TEST(SizingField, LipschitzLiftIsTheLargestOneLipschitzFieldBelow) {
 
 }  // namespace
 }  // namespace volmesh
+
+namespace volmesh {
+namespace {
+
+// A boundary/interface triangle as its corner positions (sorted) and label pair: comparable across meshes
+// whose vertex numbering differs.
+using TriangleKey = std::tuple<std::array<std::array<double, 3>, 3>, MeshLabel, MeshLabel>;
+std::vector<TriangleKey> boundary_of(const TetMesh& mesh) {
+  std::vector<TriangleKey> keys;
+  for (const Face& f : mesh.faces) {
+    std::array<std::array<double, 3>, 3> corners;
+    for (int k = 0; k < 3; ++k) corners[k] = {mesh.points[f.v[k]].x, mesh.points[f.v[k]].y, mesh.points[f.v[k]].z};
+    std::sort(corners.begin(), corners.end());
+    keys.emplace_back(corners, f.inside, f.outside);
+  }
+  std::sort(keys.begin(), keys.end());
+  return keys;
+}
+
+// Pumping keeps the boundary and the labels and only improves the tets: run with and without it on the
+// same criteria (refinement is deterministic, so the points are the same).
+void expect_pumping_keeps_boundary_and_improves(const Oracle& oracle, RefineCriteria c) {
+  c.pump.enabled = false;
+  const RefineResult plain = refine(oracle, c);
+  c.pump.enabled = true;
+  const RefineResult pumped = refine(oracle, c);
+  ASSERT_TRUE(pumped.pump.ran);
+  EXPECT_EQ(plain.mesh.points.size(), pumped.mesh.points.size()) << "no vertex added or removed";
+  EXPECT_TRUE(boundary_of(plain.mesh) == boundary_of(pumped.mesh)) << "boundary/interface triangles changed";
+  const MeshCheck before = check_mesh(plain.mesh), after = check_mesh(pumped.mesh);
+  EXPECT_TRUE(after.ok()) << (after.findings.empty() ? "" : after.findings.front());
+  EXPECT_EQ(after.inverted_tets, 0);
+  ASSERT_EQ(before.labels.size(), after.labels.size());
+  for (const auto& [label, t] : before.labels) {
+    // Same boundary, so each label fills the same region: same volume to rounding.
+    EXPECT_NEAR(after.labels.at(label).volume_mm3, t.volume_mm3, 1e-9 * t.volume_mm3) << "label " << label;
+    EXPECT_EQ(after.labels.at(label).euler_characteristic, t.euler_characteristic) << "label " << label;
+  }
+  const QualityReport q0 = quality_report(plain.mesh), q1 = quality_report(pumped.mesh);
+  EXPECT_GE(q1.min_dihedral_deg, q0.min_dihedral_deg);
+  EXPECT_LT(q1.tets_below_10_deg, q0.tets_below_10_deg);
+  EXPECT_GT(pumped.pump.pumped, 0);
+  EXPECT_NEAR(pumped.pump.min_quality_after, q1.min_dihedral_deg, 1e-6);
+  EXPECT_LT(pumped.pump.slivers_after, pumped.pump.slivers_before);
+}
+
+TEST(Pump, SphereKeepsBoundaryAndLosesSlivers) {
+  RefineCriteria c = criteria(1.5);
+  expect_pumping_keeps_boundary_and_improves(make_sphere({1, 2, 3}, 10), c);
+}
+
+TEST(Pump, TorusKeepsBoundaryAndLosesSlivers) {
+  expect_pumping_keeps_boundary_and_improves(make_torus({0, 0, 0}, 6, 2.5), criteria(1.2));
+}
+
+TEST(Pump, NestedLabelsKeepTheirInterfaces) {
+  expect_pumping_keeps_boundary_and_improves(make_nested_spheres({0, 0, 0}, 4, 7, 10), criteria(1.5));
+}
+
+TEST(Pump, LiverKeepsItsInterfaces) {
+  const Volume liver = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz");
+  const LabelOracle oracle(liver, {}, "liver");
+  RefineCriteria c;
+  c.facet_size_mm = 6;
+  c.facet_distance_mm = 2;
+  c.cell_size_mm = 8;
+  c.radius_edge = 3;
+  expect_pumping_keeps_boundary_and_improves(oracle, c);
+}
+
+TEST(Pump, IsDeterministic) {
+  RefineCriteria c = criteria(1.5);
+  c.pump.enabled = true;
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 8);
+  const RefineResult a = refine(sphere, c), b = refine(sphere, c);
+  ASSERT_EQ(a.mesh.tets.size(), b.mesh.tets.size());
+  EXPECT_TRUE(a.mesh.points == b.mesh.points);
+  for (std::size_t t = 0; t < a.mesh.tets.size(); ++t) EXPECT_EQ(a.mesh.tets[t].v, b.mesh.tets[t].v);
+  EXPECT_EQ(a.pump.pumped, b.pump.pumped);
+}
+
+TEST(Pump, TimeLimitStopsAndSaysSo) {
+  RefineCriteria c = criteria(1.0);
+  c.pump.enabled = true;
+  c.pump.target = 40;           // out of reach: pumping would go on
+  c.pump.time_limit_s = 1e-9;   // stops at the first check
+  const RefineResult r = refine(make_sphere({0, 0, 0}, 8), c);
+  EXPECT_EQ(r.pump.stopped_by, "time limit");
+  EXPECT_TRUE(check_mesh(r.mesh).ok());
+}
+
+TEST(Pump, BadParametersAreRefused) {
+  RefineCriteria c = criteria(2);
+  c.pump.enabled = true;
+  c.pump.weight_bound = 0.5;
+  EXPECT_THROW(refine(make_sphere({0, 0, 0}, 5), c), Error);
+  c.pump.weight_bound = 0.45;
+  c.pump.target = 80;
+  EXPECT_THROW(refine(make_sphere({0, 0, 0}, 5), c), Error);
+}
+
+}  // namespace
+}  // namespace volmesh

@@ -128,6 +128,9 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     const Oracle* frame = oracle.get();
     criteria.facet_size_field = [facet_field, frame](Vec3 p) { return facet_field->at(frame->grid_to_world(p)); };
   }
+  criteria.pump.enabled = options.pump;
+  criteria.pump.target = options.pump_target_angle_deg;
+  criteria.pump.time_limit_s = options.pump_time_limit_s;
   report.facet_angle_deg = criteria.facet_angle_deg;
   report.facet_size_mm = criteria.facet_size_mm;
   report.facet_distance_mm = criteria.facet_distance_mm;
@@ -139,7 +142,10 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
 
   t = std::chrono::steady_clock::now();
   const RefineResult refined = refine(*oracle, criteria, reporter);
-  report.refine_s = seconds_since(t);
+  report.pump = refined.pump;
+  report.pump_target_angle_deg = criteria.pump.target;
+  report.pump_s = refined.pump.seconds;
+  report.refine_s = seconds_since(t) - report.pump_s;
   report.vertices = static_cast<std::int64_t>(refined.mesh.points.size());
   report.tets = static_cast<std::int64_t>(refined.mesh.tets.size());
   report.faces = static_cast<std::int64_t>(refined.mesh.faces.size());
@@ -189,14 +195,20 @@ std::string to_text(const MeshRunReport& r) {
                 "%s"
                 "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld%s\n"
                 "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
-                "time: read %.2f s, oracle %.2f s, refine %.2f s, write %.2f s\n",
+                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, write %.2f s\n",
                 r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
                 criteria.c_str(), static_cast<long long>(r.insertions_r1),
                 static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
                 static_cast<long long>(r.insertions_manifold), r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
-                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.write_s);
+                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.write_s);
   std::string text = line;
   if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
+  if (r.pump.ran) {
+    std::snprintf(line, sizeof line, "pump: %lld weights changed; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
+                  static_cast<long long>(r.pump.pumped), r.pump_target_angle_deg, static_cast<long long>(r.pump.slivers_before),
+                  static_cast<long long>(r.pump.slivers_after), r.pump.min_quality_before, r.pump.min_quality_after, r.pump.stopped_by.c_str());
+    text += line;
+  }
   for (const auto& [label, t] : r.check.labels) {
     std::snprintf(line, sizeof line, "label %d: %lld tets, %d components, boundary Euler characteristic %lld, volume %.1f mm3\n", label,
                   static_cast<long long>(t.tets), t.components, static_cast<long long>(t.euler_characteristic), t.volume_mm3);
@@ -224,7 +236,11 @@ std::string to_json(const MeshRunReport& r) {
   j["faces"] = r.faces;
   j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold}};
   j["hit_max_vertices"] = r.hit_max_vertices;
-  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"write", r.write_s}};
+  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump.ran ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
+  if (r.pump.ran)
+    j["pump"] = {{"target_angle_deg", r.pump_target_angle_deg}, {"weights_changed", r.pump.pumped}, {"slivers_before", r.pump.slivers_before},
+                 {"slivers_after", r.pump.slivers_after}, {"min_dihedral_before_deg", r.pump.min_quality_before},
+                 {"min_dihedral_after_deg", r.pump.min_quality_after}, {"stopped_by", r.pump.stopped_by}};
   const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));
   for (auto it = quality.begin(); it != quality.end(); ++it) j[it.key()] = it.value();
   return j.dump(2) + "\n";

@@ -20,6 +20,34 @@
 
 namespace volmesh {
 
+// Sliver pumping (section 6.2), the post-process of Cheng, Dey, Edelsbrunner, Facello and Teng (2000):
+// vertices of slivers, worst sliver first, get a weight w in [0, (weight_bound N(p))^2] (N(p): distance to
+// the nearest other vertex) chosen among the weights where p's star in the weighted (regular) Delaunay
+// triangulation changes, the one that maximises the worst quality in the star. The boundary is kept: a
+// weight is taken only if the boundary and interface triangles, with their label pairs, stay exactly the
+// same and every surviving tet keeps its label (new tets take the label of the tets they replace). No
+// vertex moves, none is added or removed.
+enum class PumpQuality { MinDihedral, RadiusRatio };
+
+struct PumpCriteria {
+  bool enabled = false;
+  PumpQuality quality = PumpQuality::MinDihedral;
+  double target = 15;         // tets below (degrees, or radius ratio r/R in (0, 1/3]) are slivers to pump
+  double weight_bound = 0.45; // w < 1/2: no vertex can become hidden (weights stay below N(p)^2 / 4)
+  double time_limit_s = 0;    // 0: none
+  int max_events = 48;        // star changes tried per vertex
+  void validate() const;
+};
+
+struct PumpResult {
+  bool ran = false;
+  std::string stopped_by;  // "target" (no sliver left), "no improvement", "time limit"
+  double seconds = 0;
+  std::int64_t slivers_before = 0, slivers_after = 0;  // labelled tets below the target
+  std::int64_t pumped = 0;                             // weight changes made
+  double min_quality_before = 0, min_quality_after = 0;
+};
+
 struct RefineCriteria {
   double facet_angle_deg = 30;    // Rule R2: smallest angle of a restricted facet (0 = unchecked)
   double facet_size_mm = 0;       // Rule R2: largest surface Delaunay ball radius (0 = unchecked)
@@ -33,6 +61,7 @@ struct RefineCriteria {
   std::map<Label, double> cell_size_per_label, facet_size_per_label;
   double min_size_mm = 0;         // safety: elements this small are not refined further (reported)
   std::int64_t max_vertices = 5'000'000;  // safety: refinement stops here (reported)
+  PumpCriteria pump;  // after refinement, on the same triangulation
 
   // Throws Error(InvalidArgument) naming the parameter for negative or non-finite values, or for no
   // criterion at all (the refiner would have nothing to stop it).
@@ -46,7 +75,8 @@ struct RefineResult {
   std::int64_t insertions_manifold = 0;  // points added to unpinch non-manifold boundary edges
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   bool hit_max_vertices = false;
-  double seconds = 0;
+  double seconds = 0;  // refinement, without pumping
+  PumpResult pump;
 };
 
 RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter = null_reporter());

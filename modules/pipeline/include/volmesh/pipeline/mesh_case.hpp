@@ -10,6 +10,7 @@
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/oracle.hpp"
 
 namespace volmesh {
@@ -39,6 +40,9 @@ struct MeshOptions {
   // Drop a bound altogether instead of deriving it: no facet distance (the paper has none), no cell size
   // (section 6.1's variant: tets refined by radius-edge ratio only, grading as fast as B allows).
   bool no_facet_distance = false, no_cell_size = false;
+  // Sliver pumping after refinement (section 6.2): on unless `pump` is false.
+  bool pump = true;
+  double pump_target_angle_deg = 15, pump_time_limit_s = 0;
   std::vector<std::filesystem::path> outputs;  // format from each extension
 };
 
@@ -52,7 +56,9 @@ struct MeshRunReport {
   std::int64_t vertices = 0, tets = 0, faces = 0;
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0;
   bool hit_max_vertices = false;
-  double read_s = 0, oracle_s = 0, refine_s = 0, write_s = 0;
+  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, write_s = 0;
+  double pump_target_angle_deg = 0;
+  PumpResult pump;
   MeshCheck check;
   QualityReport quality;
 };
