@@ -146,6 +146,23 @@ class Refiner {
   Refiner(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter)
       : oracle_(oracle), criteria_(criteria), reporter_(reporter) {}
 
+  // The weighted Delaunay triangulation of given points (weights 0, plus the far corners), cells labelled
+  // by the oracle at their circumcentres, then pumped: no refinement.
+  RefineResult pump_only(const std::vector<Vec3>& points) {
+    insert_far_corners();
+    for (const Vec3& p : points) {
+      const Vertex v = rt_.insert(WeightedPoint(point(p), 0), hint_);
+      if (v->info().index == 0) v->info().index = next_vertex_index_++;
+      hint_ = v->cell();
+    }
+    for (auto c = rt_.all_cells_begin(); c != rt_.all_cells_end(); ++c) born(c);
+    RefineResult result;
+    result.vertices = static_cast<std::int64_t>(rt_.number_of_vertices());
+    result.pump = pump(criteria_.pump);
+    result.mesh = output();
+    return result;
+  }
+
   RefineResult run() {
     const auto start = std::chrono::steady_clock::now();
     initialize();
@@ -181,9 +198,9 @@ class Refiner {
   }
 
  private:
-  void initialize() {
-    // The 8 corners of a box well beyond the domain, so every facet near the domain has two finite cells
-    // (their Voronoi edges are segments); their own cells are outside every subdomain.
+  // The 8 corners of a box well beyond the domain, so every facet near the domain has two finite cells
+  // (their Voronoi edges are segments); their own cells are outside every subdomain.
+  void insert_far_corners() {
     const Box3 box = oracle_.bounding_box();
     const Vec3 center = 0.5 * (box.lo + box.hi);
     const double half = 2 * norm(box.hi - box.lo) + 1;
@@ -193,6 +210,11 @@ class Refiner {
       v->info().far = true;
       v->info().index = next_vertex_index_++;
     }
+  }
+
+  void initialize() {
+    insert_far_corners();
+    const Box3 box = oracle_.bounding_box();
     for (const Vec3& p : initial_sample(box)) {
       const Vertex v = rt_.insert(WeightedPoint(point(p), 0), hint_);
       v->info().on_surface = true;
@@ -225,12 +247,9 @@ class Refiner {
     step = std::clamp(step, longest / 64, longest / 8);
     std::vector<Vec3> candidates;
     for (const SurfaceSeed& seed : oracle_.seeds()) candidates.push_back(seed.point);
-    // The lattice is shifted by fixed, unequal fractions of its step: on a shape symmetric about the image
-    // axes (phantoms, analytic test shapes) an aligned lattice cuts the surface in symmetric sets of
-    // points, 4 of them coplanar and cocircular, which Delaunay joins into flat tets.
-    const Vec3 start = box.lo - step * Vec3{0.2718, 0.4142, 0.5772};
+    const Vec3 start = box.lo;
     int n[3];
-    for (int a = 0; a < 3; ++a) n[a] = static_cast<int>(std::ceil(extent[a] / step)) + 2;
+    for (int a = 0; a < 3; ++a) n[a] = static_cast<int>(std::ceil(extent[a] / step)) + 1;
     std::vector<Crossing> cut;
     for (int k = 0; k < n[2]; ++k)
       for (int j = 0; j < n[1]; ++j)
@@ -882,6 +901,15 @@ std::vector<float> lipschitz_lift(const std::vector<float>& values, const std::a
 RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter) {
   criteria.validate();
   return Refiner(oracle, criteria, reporter).run();
+}
+
+RefineResult pump_points(const Oracle& oracle, const std::vector<Vec3>& points, const PumpCriteria& pump, Reporter& reporter) {
+  RefineCriteria criteria;
+  criteria.facet_size_mm = 1;  // unused: validate() wants some surface bound
+  criteria.pump = pump;
+  criteria.pump.enabled = true;
+  criteria.validate();
+  return Refiner(oracle, criteria, reporter).pump_only(points);
 }
 
 }  // namespace volmesh
