@@ -111,7 +111,7 @@ def measure(bin_dir, case, repeat, work, with_parallel):
                 rounds[tool].append(mesh_volmesh(bin_dir, case, outputs[tool]))
             else:
                 rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool == "cgal-parallel"))
-    result = {"case": case["name"], "rounds": rounds, "tools": {}}
+    result = {"case": case["name"], "size": case.get("size"), "rounds": rounds, "tools": {}}
     for tool in tools:
         s = stats(bin_dir, case, outputs[tool])
         q, check = s["quality"], s["check"]
@@ -123,7 +123,7 @@ def measure(bin_dir, case, repeat, work, with_parallel):
             distance_max=s["surface_distance"]["max_mm"], distance_mean=s["surface_distance"]["mean_mm"],
             radius_ratio=q["histograms"]["radius_ratio"]["counts"])
     for tool in tools[1:]:
-        result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "total")}
+        result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "pump", "total")}
     return result
 
 
@@ -135,15 +135,15 @@ def markdown(results, scaling, repeat, commit):
     lines = [f"volmesh {commit} against CGAL Mesh_3 5.5.1, {time.strftime('%Y-%m-%d')}, {platform.node()}: {os.cpu_count()} cores, "
              f"{platform.processor() or platform.machine()}; medians of {repeat} alternating rounds. Ratios are volmesh / CGAL "
              "(median of the per-round ratios; below 1: volmesh faster). Total = the whole process: read, mesh, write.", ""]
-    lines.append("| case | tool | refine s | pump/exude s | total s | refine ratio | total ratio | peak RSS MiB | vertices | tets | "
+    lines.append("| case | tool | refine s | pump/exude s | total s | refine ratio | pump/exude ratio | total ratio | peak RSS MiB | vertices | tets | "
                  "min / max dihedral | tets < 10° | surface distance max / mean mm | valid |")
-    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         for tool, t in r["tools"].items():
             ratios = t.get("ratio", {})
             name = {"volmesh": "volmesh", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
             lines.append(f"| {r['case']} | {name} | {fmt(t['refine'])} | {fmt(t['pump'])} | {fmt(t['total'])} | {fmt(ratios.get('refine'))} | "
-                         f"{fmt(ratios.get('total'))} | {t['rss']:.0f} | {t['vertices']:,} | {t['tets']:,} | "
+                         f"{fmt(ratios.get('pump'))} | {fmt(ratios.get('total'))} | {t['rss']:.0f} | {t['vertices']:,} | {t['tets']:,} | "
                          f"{t['min_dihedral']:.2f} / {t['max_dihedral']:.2f} | {t['below_10']:,} | "
                          f"{t['distance_max']:.3f} / {t['distance_mean']:.3f} | {'yes' if t['valid'] else 'no: ' + '; '.join(t['findings'])} |")
     lines += ["", "Scaling (sphere of radius 40 mm, facet size = cell size, facet distance a quarter of it, B = 2; sequential):", "",
@@ -186,9 +186,9 @@ def main():
     results = [measure(bin_dir, c, args.repeat, work, not args.no_parallel) for c in main_cases if wanted is None or c["name"] in wanted]
     scaling = [measure(bin_dir, c, args.repeat, work, False) for c in scaling_cases] if wanted is None or "scaling" in wanted else []
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    (work / "report.json").write_text(json.dumps({"commit": commit, "repeat": args.repeat, "cases": results, "scaling": scaling}, indent=1))
     report = markdown(results, scaling, args.repeat, commit)
     (work / "report.md").write_text(report)
-    (work / "report.json").write_text(json.dumps({"commit": commit, "repeat": args.repeat, "cases": results, "scaling": scaling}, indent=1))
     print(report)
 
 

@@ -433,6 +433,28 @@ TEST(Pump, LiverKeepsItsInterfaces) {
   expect_pumping_keeps_boundary_and_improves(oracle, c);
 }
 
+// Random points: their Delaunay triangulation has slivers, and also needles and caps that no weight
+// fixes. Pumping must raise the worst angle and lower the count below the target, moving no point.
+TEST(Pump, SliversOfRandomPointsAreRemoved) {
+  std::mt19937 random(11);
+  std::uniform_real_distribution<double> coordinate(0, 10);
+  std::vector<Vec3> points(600);
+  for (Vec3& p : points) p = {coordinate(random), coordinate(random), coordinate(random)};
+  const AnalyticOracle ball = make_sphere({5, 5, 5}, 3.5);
+  PumpCriteria pc;
+  pc.target = 15;
+  const RefineResult r = pump_points(ball, points, pc);
+  EXPECT_LT(r.pump.min_quality_before, 5) << "no sliver to start with";
+  EXPECT_GT(r.pump.slivers_before, 20);
+  EXPECT_GT(r.pump.pumped, 0);
+  EXPECT_GT(r.pump.min_quality_after, r.pump.min_quality_before);
+  EXPECT_LT(r.pump.slivers_after, r.pump.slivers_before);
+  EXPECT_LE(r.mesh.points.size(), points.size());
+  const MeshCheck check = check_mesh(r.mesh);
+  EXPECT_EQ(check.inverted_tets, 0);
+  EXPECT_EQ(check.missing_faces + check.spurious_faces + check.misoriented_faces, 0);
+}
+
 TEST(Pump, IsDeterministic) {
   RefineCriteria c = criteria(1.5);
   c.pump.enabled = true;

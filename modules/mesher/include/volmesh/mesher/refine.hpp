@@ -81,6 +81,11 @@ struct RefineResult {
 
 RefineResult refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter = null_reporter());
 
+// Pumping alone, on the Delaunay triangulation of `points` (grid frame) whose cells are labelled by
+// oracle.subdomain_at at their circumcentres: no refinement, no point added. For hand-built
+// configurations (tests) and for improving point sets made elsewhere.
+RefineResult pump_points(const Oracle& oracle, const std::vector<Vec3>& points, const PumpCriteria& pump, Reporter& reporter = null_reporter());
+
 // The best 1-Lipschitz approximation from below of a sizing field sampled on a grid (section 6.1, after
 // Miller, Talmor and Teng): sigma'(x) = min over x' of |x - x'| + sigma(x'), here over grid nodes and paths
 // through face, edge and corner neighbours (forward and backward sweeps until nothing changes, at most 10).
