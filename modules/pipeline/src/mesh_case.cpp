@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <functional>
 #include <memory>
 #include <sstream>
 
@@ -56,6 +57,12 @@ SizeImage read_size_field(const std::filesystem::path& path, bool lipschitz) {
     throw Error(ErrorCode::BadData, path.string() + ": sizing field has a size " + std::to_string(*smallest) + " mm; sizes must be positive");
   if (lipschitz) field.sizes = lipschitz_lift(field.sizes, field.geometry.size, field.geometry.spacing_mm);
   return field;
+}
+
+// A size field image as the refiner asks for it: at grid-frame points of `frame` (which must outlive it).
+std::function<double(Vec3)> size_field_at(const std::filesystem::path& path, bool lipschitz, const Oracle& frame) {
+  const auto field = std::make_shared<const SizeImage>(read_size_field(path, lipschitz));
+  return [field, &frame](Vec3 p) { return field->at(frame.grid_to_world(p)); };
 }
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
@@ -113,21 +120,11 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     criteria.cell_size_per_label[label] = size;
     criteria.facet_size_per_label[label] = size;
   }
-  std::shared_ptr<const SizeImage> field;
-  if (!options.size_field.empty()) {
-    field = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field));
-    const Oracle* frame = oracle.get();
-    const auto size_at = [field, frame](Vec3 p) { return field->at(frame->grid_to_world(p)); };
-    criteria.cell_size_field = size_at;
-    criteria.facet_size_field = size_at;
-  }
-  std::shared_ptr<const SizeImage> facet_field;
-  if (!options.facet_size_field.empty()) {
-    if (field) throw Error(ErrorCode::InvalidArgument, "--facet-size-field and --size-field: give one of them");
-    facet_field = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false));
-    const Oracle* frame = oracle.get();
-    criteria.facet_size_field = [facet_field, frame](Vec3 p) { return facet_field->at(frame->grid_to_world(p)); };
-  }
+  if (!options.size_field.empty() && !options.facet_size_field.empty())
+    throw Error(ErrorCode::InvalidArgument, "--facet-size-field and --size-field: give one of them");
+  if (!options.size_field.empty())
+    criteria.cell_size_field = criteria.facet_size_field = size_field_at(options.size_field, options.lipschitz_size_field, *oracle);
+  if (!options.facet_size_field.empty()) criteria.facet_size_field = size_field_at(options.facet_size_field, false, *oracle);
   criteria.pump.enabled = options.pump;
   criteria.pump.target = options.pump_target_angle_deg;
   criteria.pump.time_limit_s = options.pump_time_limit_s;
