@@ -730,7 +730,7 @@ class Refiner {
     std::int64_t step = 0;
     bool unimproved = false;
     while (!slivers.empty()) {
-      if (++step % 256 == 0) {
+      if (step++ % 256 == 0) {  // from the first step: a cancel request is honoured at once
         reporter_.throw_if_cancelled("pump");
         reporter_.progress("pump", 1 - static_cast<double>(slivers.size()) / static_cast<double>(std::max<std::int64_t>(1, r.slivers_before)),
                            std::to_string(r.pumped) + " weights changed, " + std::to_string(slivers.size()) + " slivers queued");

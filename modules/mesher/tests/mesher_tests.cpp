@@ -455,6 +455,80 @@ TEST(Pump, SliversOfRandomPointsAreRemoved) {
   EXPECT_EQ(check.missing_faces + check.spurious_faces + check.misoriented_faces, 0);
 }
 
+// The textbook sliver: four points near the equator of their circumsphere, alternately a little above
+// and below it (a, c up; b, d down), inside a shell of points so that no star reaches the hull. The tet
+// abcd is Delaunay (every other point is outside its sphere) and nearly flat. A weight on one of its
+// vertices grows that vertex's star across the opposite face, a 2-3 flip that removes abcd: one weight
+// change, and the sliver is gone without any point moving.
+std::vector<Vec3> sliver_in_a_shell(double h) {
+  std::vector<Vec3> points = {{1, 0, h}, {0, 1, -h}, {-1, 0, h}, {0, -1, -h}, {0, 0, 1.6}, {0, 0, -1.6}};
+  for (int i = 0; i < 8; ++i) points.push_back({i & 1 ? 3.0 : -3.0, i & 2 ? 3.0 : -3.0, i & 4 ? 3.0 : -3.0});
+  for (int axis = 0; axis < 3; ++axis)
+    for (double side : {-3.2, 3.2}) {
+      Vec3 p{0, 0, 0};
+      (axis == 0 ? p.x : axis == 1 ? p.y : p.z) = side;
+      points.push_back(p);
+    }
+  return points;
+}
+
+bool has_tet_on(const TetMesh& mesh, std::array<Vec3, 4> corners) {
+  const auto same = [](Vec3 p, Vec3 q) { return norm(p - q) < 1e-12; };
+  for (const Tet& t : mesh.tets) {
+    int found = 0;
+    for (const Vec3& c : corners)
+      for (int k = 0; k < 4; ++k) found += same(mesh.points[t.v[k]], c);
+    if (found == 4) return true;
+  }
+  return false;
+}
+
+std::vector<std::array<double, 3>> sorted_points(const TetMesh& mesh) {
+  std::vector<std::array<double, 3>> points;
+  for (const Vec3& p : mesh.points) points.push_back({p.x, p.y, p.z});
+  std::sort(points.begin(), points.end());
+  return points;
+}
+
+TEST(Pump, OneWeightRemovesAHandBuiltSliver) {
+  const std::vector<Vec3> points = sliver_in_a_shell(0.03);
+  const std::array<Vec3, 4> sliver = {points[0], points[1], points[2], points[3]};
+  const AnalyticOracle everything = make_sphere({0, 0, 0}, 2.5);  // the cells near the sliver labelled 1
+  for (PumpQuality quality : {PumpQuality::MinDihedral, PumpQuality::RadiusRatio}) {
+    PumpCriteria pc;
+    pc.quality = quality;
+    pc.target = quality == PumpQuality::MinDihedral ? 10 : 0.1;
+    const RefineResult plain = pump_points(everything, points, [&] { PumpCriteria off = pc; off.target = 1e-9; return off; }());
+    ASSERT_TRUE(has_tet_on(plain.mesh, sliver)) << "the configuration has no sliver abcd";
+    const TetQuality q = tet_quality(sliver[0], sliver[1], sliver[2], sliver[3]);
+    EXPECT_LT(q.min_dihedral_deg, 10);
+    const RefineResult r = pump_points(everything, points, pc);
+    EXPECT_FALSE(has_tet_on(r.mesh, sliver)) << "the sliver survived pumping";
+    EXPECT_EQ(r.pump.pumped, 1) << "one weight suffices here";
+    EXPECT_EQ(r.pump.slivers_before, 1);
+    EXPECT_EQ(r.pump.slivers_after, 0);
+    EXPECT_EQ(r.pump.stopped_by, "target");
+    EXPECT_GT(r.pump.min_quality_after, pc.target);
+    EXPECT_EQ(sorted_points(r.mesh), sorted_points(plain.mesh)) << "a point moved, or was added or removed";
+    const MeshCheck check = check_mesh(r.mesh);
+    EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+    EXPECT_NEAR(check.labels.at(1).volume_mm3, check_mesh(plain.mesh).labels.at(1).volume_mm3, 1e-9) << "the hull changed";
+  }
+}
+
+TEST(Pump, CancellationStopsIt) {
+  struct Cancel : Reporter {
+    bool cancel_requested() const override { return true; }
+  } cancel;
+  try {
+    pump_points(make_sphere({0, 0, 0}, 20), sliver_in_a_shell(0.03), PumpCriteria{}, cancel);
+    FAIL() << "not cancelled";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::Cancelled);
+    EXPECT_NE(std::string(e.what()).find("pump"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Pump, IsDeterministic) {
   RefineCriteria c = criteria(1.5);
   c.pump.enabled = true;
