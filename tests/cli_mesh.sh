@@ -18,6 +18,7 @@ r = json.load(open(sys.argv[1]))
 assert r["vertices"] > 1000 and r["tets"] > 5000, r
 assert r["insertions"]["R2"] > 0 and r["insertions"]["R3.1"] > 0, r["insertions"]
 assert abs(r["criteria"]["facet_size_mm"] - 1.5 * 3.94305) < 1e-3, r["criteria"]
+assert r["criteria"]["boundary_sliver_angle_deg"] == 10 and r["insertions"]["boundary_sliver"] >= 0, r
 assert r["check"]["inverted_tets"] == 0 and r["check"]["missing_faces"] == 0, r["check"]
 PY
 "$volmesh" stats "$work/skull.msh" | grep -q "^tets: *[1-9]" || fail "skull.msh not readable by stats"
@@ -54,7 +55,7 @@ tets() { python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["tets"]
 # The paper's figure-2 setting: facet sizes from an image, no facet distance, no cell size (tets refined by
 # radius-edge only). The report says so; the surface is finer than with the 5.9 mm default.
 "$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --facet-size-field "$work/size3.nrrd" --no-facet-distance --no-cell-size \
-  -o "$work/paper.vtu" --report "$work/paper.json" >/dev/null || fail "facet size field: exit $?"
+  --boundary-sliver-angle 0 -o "$work/paper.vtu" --report "$work/paper.json" >/dev/null || fail "facet size field: exit $?"
 python3 - "$work/paper.json" "$work/skull.json" <<'PY' || fail "facet size field: report"
 import json, sys
 r, default = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
@@ -62,6 +63,7 @@ c = r["criteria"]
 assert c["facet_size_field"].endswith("size3.nrrd") and c["facet_size_mm"] is None, c
 assert c["facet_distance_mm"] is None and c["cell_size_mm"] is None and c["radius_edge"] == 2, c
 assert abs(c["min_size_mm"] - 0.365079) < 1e-4, c
+assert c["boundary_sliver_angle_deg"] is None and r["insertions"]["boundary_sliver"] == 0, (c, r["insertions"])
 assert r["check"]["ok"] and r["faces"] > 1.5 * default["faces"], (r["faces"], default["faces"])
 PY
 "$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --cell-size 8 --radius-edge 3 --labels 127,255 \
@@ -89,6 +91,7 @@ expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.i
 expect_refused iso-range 64 "isovalue 99 is outside" -- mesh "$data/skull_2.9.inr" --iso 99 -o "$work/refused/x.vtu"
 expect_refused float-as-labels 64 "not a label map" -- mesh "$data/skull_2.9.inr" -o "$work/refused/x.vtu"
 expect_refused bad-angle 64 "facet-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --facet-angle 45 -o "$work/refused/x.vtu"
+expect_refused bad-sliver-angle 64 "boundary-sliver-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --boundary-sliver-angle 80 -o "$work/refused/x.vtu"
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
 make_field "$work/negative.nrrd" -1
 expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"

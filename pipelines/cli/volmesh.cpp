@@ -70,6 +70,9 @@ int main(int argc, char** argv) {
   mesh->add_flag("--no-facet-distance", mesh_options.no_facet_distance, "No facet distance bound (instead of the default)");
   mesh->add_flag("--no-cell-size", mesh_options.no_cell_size, "No cell size bound: tets refined by --radius-edge only");
   bool no_pump = false;
+  mesh->add_option("--boundary-sliver-angle", mesh_options.boundary_sliver_angle_deg,
+                   "Refine tets whose four vertices lie on the surface and whose smallest dihedral angle is below this, deg; "
+                   "pumping cannot remove them without changing the boundary (default 10, 0 = off)");
   mesh->add_flag("--no-pump", no_pump, "Skip sliver pumping (weights that remove slivers; the boundary is kept)");
   mesh->add_option("--pump-target-angle", mesh_options.pump_target_angle_deg, "Pump tets whose smallest dihedral angle is below this, deg (default 15)");
   mesh->add_option("--pump-time-limit", mesh_options.pump_time_limit_s, "Stop pumping after this many seconds (default: no limit)");

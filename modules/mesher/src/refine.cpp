@@ -385,7 +385,31 @@ class Refiner {
     return worst > 1e-12 ? worst : 0;
   }
 
+  static bool all_vertices_on_surface(Cell c) {
+    for (int k = 0; k < 4; ++k)
+      if (!c->vertex(k)->info().on_surface) return false;
+    return true;
+  }
+  static double quality_dihedral_deg(Cell c) {
+    return tet_quality(vec(c->vertex(0)->point().point()), vec(c->vertex(1)->point().point()), vec(c->vertex(2)->point().point()),
+                       vec(c->vertex(3)->point().point()))
+        .min_dihedral_deg;
+  }
+
+  // > 0 when the cell of D|O(P) must be refined: Rule R3 (size, radius-edge), then the boundary slivers
+  // (RefineCriteria::boundary_sliver_angle_deg) that pumping cannot remove.
   double cell_priority(Cell c) const {
+    const double r3 = r3_priority(c);
+    return r3 > 0 ? r3 : boundary_sliver_priority(c);
+  }
+  double boundary_sliver_priority(Cell c) const {
+    const double bound = criteria_.boundary_sliver_angle_deg;
+    if (bound <= 0 || c->info().label == 0 || !all_vertices_on_surface(c)) return 0;
+    if (respect_min_size_ && criteria_.min_size_mm > 0 && circumradius(c) < criteria_.min_size_mm) return 0;
+    const double angle = quality_dihedral_deg(c);
+    return angle < bound ? bound / std::max(angle, 1e-3) - 1 : 0;
+  }
+  double r3_priority(Cell c) const {
     const CellInfo& info = c->info();
     if (info.label == 0) return 0;
     const double radius = circumradius(c);
@@ -498,6 +522,7 @@ class Refiner {
       cells_.pop();
       ++popped_;
       if (!alive(e) || cell_priority(e.cell) <= 0) continue;
+      const bool sliver = r3_priority(e.cell) <= 0;
       const Vec3 c = e.cell->info().circumcenter;
       // Rule R3.2: if the circumcentre lies in a surface Delaunay ball, refine that facet instead. Such a
       // ball lies in the Delaunay balls of its facet's two cells, so its facet is a facet of a cell in
@@ -511,13 +536,13 @@ class Refiner {
           if (ball && norm(c - ball->center) < ball->radius && (!encroached || ball->radius > encroached->radius)) encroached = ball;
         }
       if (encroached && insert(encroached->center, true, e.cell)) {
-        ++result.insertions_r32;
+        ++(sliver ? result.insertions_boundary_sliver : result.insertions_r32);
         // The ball's centre need not conflict with this cell; if the cell survived, it is still to refine.
         if (alive(e)) cells_.push(e);
         return true;
       }
       if (!insert(c, false, e.cell)) continue;
-      ++result.insertions_r31;
+      ++(sliver ? result.insertions_boundary_sliver : result.insertions_r31);
       return true;
     }
     return false;
@@ -855,6 +880,9 @@ void RefineCriteria::validate() const {
   check(cell_size_mm, "--cell-size");
   check(radius_edge, "--radius-edge");
   check(min_size_mm, "--min-size");
+  check(boundary_sliver_angle_deg, "--boundary-sliver-angle");
+  if (boundary_sliver_angle_deg > 70.5)
+    throw Error(ErrorCode::InvalidArgument, "--boundary-sliver-angle " + std::to_string(boundary_sliver_angle_deg) + " deg: no tetrahedron has all its dihedral angles above 70.5");
   if (facet_angle_deg > 30) throw Error(ErrorCode::InvalidArgument, "--facet-angle " + std::to_string(facet_angle_deg) + " deg: above 30 the refinement may not terminate");
   if (radius_edge > 0 && radius_edge < 1) throw Error(ErrorCode::InvalidArgument, "--radius-edge " + std::to_string(radius_edge) + " is below 1: no tetrahedron meets it");
   if (max_vertices < 9) throw Error(ErrorCode::InvalidArgument, "--max-vertices " + std::to_string(max_vertices) + " is too small");

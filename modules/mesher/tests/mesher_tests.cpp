@@ -529,6 +529,49 @@ TEST(Pump, CancellationStopsIt) {
   }
 }
 
+// Tets whose four vertices are on the boundary (vertices of boundary triangles) and whose smallest
+// dihedral angle is below `angle_deg`.
+std::int64_t boundary_slivers(const TetMesh& mesh, double angle_deg) {
+  std::vector<bool> on_boundary(mesh.points.size(), false);
+  for (const Face& f : mesh.faces)
+    for (const VertexId v : f.v) on_boundary[v] = true;
+  std::int64_t count = 0;
+  for (const Tet& t : mesh.tets) {
+    if (!(on_boundary[t.v[0]] && on_boundary[t.v[1]] && on_boundary[t.v[2]] && on_boundary[t.v[3]])) continue;
+    count += tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]).min_dihedral_deg < angle_deg;
+  }
+  return count;
+}
+
+// Boundary slivers are what pumping leaves (it may not change the boundary); the refiner's extra rule
+// removes them: none below the bound at termination, where without the rule there are some, and every
+// label's surface stays a closed manifold. (Smooth analytic shapes give none; the liver's labels do.)
+TEST(Refine, BoundarySliversAreRefinedAway) {
+  const Volume liver = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz");
+  const LabelOracle oracle(liver, {}, "liver");
+  RefineCriteria c;
+  c.facet_size_mm = 6;
+  c.facet_distance_mm = 2;
+  c.cell_size_mm = 8;
+  c.radius_edge = 3;
+  c.pump.enabled = true;
+  const RefineResult plain = refine(oracle, c);
+  ASSERT_GT(boundary_slivers(plain.mesh, 10), 0) << "no boundary sliver to remove: the test proves nothing";
+  c.boundary_sliver_angle_deg = 10;
+  const RefineResult r = refine(oracle, c);
+  EXPECT_EQ(boundary_slivers(r.mesh, 10), 0);
+  EXPECT_GT(r.insertions_boundary_sliver, 0);
+  expect_valid_and_within_criteria(r, c);
+  const MeshCheck before = check_mesh(plain.mesh), after = check_mesh(r.mesh);
+  ASSERT_EQ(after.labels.size(), before.labels.size());
+  for (const auto& [label, t] : after.labels) {
+    EXPECT_EQ(t.euler_characteristic, before.labels.at(label).euler_characteristic) << "label " << label;
+    EXPECT_NEAR(t.volume_mm3, before.labels.at(label).volume_mm3, 0.02 * before.labels.at(label).volume_mm3) << "label " << label;
+  }
+  EXPECT_LT(r.mesh.points.size(), plain.mesh.points.size() * 11 / 10) << "more than 10% more vertices";
+  EXPECT_GE(quality_report(r.mesh).min_dihedral_deg, quality_report(plain.mesh).min_dihedral_deg);
+}
+
 TEST(Pump, IsDeterministic) {
   RefineCriteria c = criteria(1.5);
   c.pump.enabled = true;

@@ -116,6 +116,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   // labels meet along a crease) where no triangle meets the angle criterion: refinement would never stop.
   criteria.min_size_mm = options.min_size_mm > 0 ? options.min_size_mm : 0.1 * smallest;
   criteria.max_vertices = options.max_vertices;
+  criteria.boundary_sliver_angle_deg = options.boundary_sliver_angle_deg;
   for (const auto& [label, size] : options.label_size_mm) {
     criteria.cell_size_per_label[label] = size;
     criteria.facet_size_per_label[label] = size;
@@ -134,6 +135,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.cell_size_mm = criteria.cell_size_mm;
   report.radius_edge = criteria.radius_edge;
   report.min_size_mm = criteria.min_size_mm;
+  report.boundary_sliver_angle_deg = criteria.boundary_sliver_angle_deg;
   report.size_field = options.size_field.string();
   report.facet_size_field = options.facet_size_field.string();
 
@@ -150,6 +152,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.insertions_r2 = refined.insertions_r2;
   report.insertions_r31 = refined.insertions_r31;
   report.insertions_r32 = refined.insertions_r32;
+  report.insertions_boundary_sliver = refined.insertions_boundary_sliver;
   report.insertions_manifold = refined.insertions_manifold;
   report.hit_max_vertices = refined.hit_max_vertices;
   report.skipped_min_size = refined.skipped_min_size;
@@ -183,20 +186,22 @@ nlohmann::ordered_json bound_json(double mm) { return mm > 0 ? nlohmann::ordered
 std::string to_text(const MeshRunReport& r) {
   char line[1024];
   const std::string facet_field = r.facet_size_field.empty() ? r.size_field : r.facet_size_field;
-  std::snprintf(line, sizeof line, "criteria: facet angle %.3g deg, facet size %s, facet distance %s, cell size %s, radius-edge %.3g, min size %.3g mm\n",
+  std::snprintf(line, sizeof line,
+                "criteria: facet angle %.3g deg, facet size %s, facet distance %s, cell size %s, radius-edge %.3g, min size %.3g mm, "
+                "boundary slivers below %.3g deg\n",
                 r.facet_angle_deg, bound_text(r.facet_size_mm, facet_field).c_str(), bound_text(r.facet_distance_mm, "").c_str(),
-                bound_text(r.cell_size_mm, r.size_field).c_str(), r.radius_edge, r.min_size_mm);
+                bound_text(r.cell_size_mm, r.size_field).c_str(), r.radius_edge, r.min_size_mm, r.boundary_sliver_angle_deg);
   const std::string criteria = line;
   std::snprintf(line, sizeof line,
                 "%s: %lld vertices, %lld tets, %lld boundary/interface triangles\n"
                 "%s"
-                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld%s\n"
+                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld, boundary slivers %lld%s\n"
                 "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
                 "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, write %.2f s\n",
                 r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
                 criteria.c_str(), static_cast<long long>(r.insertions_r1),
                 static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
-                static_cast<long long>(r.insertions_manifold), r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
+                static_cast<long long>(r.insertions_manifold), static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
                 static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.write_s);
   std::string text = line;
   if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
@@ -225,13 +230,15 @@ std::string to_json(const MeshRunReport& r) {
                    {"cell_size_mm", bound_json(r.cell_size_mm)},
                    {"radius_edge", r.radius_edge},
                    {"min_size_mm", r.min_size_mm},
+                   {"boundary_sliver_angle_deg", bound_json(r.boundary_sliver_angle_deg)},
                    {"size_field", r.size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.size_field)},
                    {"facet_size_field", r.facet_size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.facet_size_field)}};
   j["skipped_min_size"] = r.skipped_min_size;
   j["vertices"] = r.vertices;
   j["tets"] = r.tets;
   j["faces"] = r.faces;
-  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold}};
+  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold},
+                       {"boundary_sliver", r.insertions_boundary_sliver}};
   j["hit_max_vertices"] = r.hit_max_vertices;
   j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump.ran ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
   if (r.pump.ran)

@@ -59,6 +59,13 @@ struct RefineCriteria {
   // A field need not be 1-Lipschitz: R3 tests the raw field as the paper allows; see lipschitz_lift().
   std::function<double(Vec3)> cell_size_field, facet_size_field;
   std::map<Label, double> cell_size_per_label, facet_size_per_label;
+  // Boundary slivers: a tet of D|O(P) with its four vertices on the surface, typically lying flat along
+  // it with two faces on the boundary. Pumping cannot remove it without changing the boundary (each
+  // weight that would flip it first takes in cells across the surface), and these are most of the slivers
+  // pumping leaves (skull, liver). Such tets with a smallest dihedral angle below this bound are refined
+  // like R3's bad cells: their circumcentre, or by R3.2 the surface ball it encroaches. 0 = off (the
+  // paper's rules only); the volmesh command uses 10.
+  double boundary_sliver_angle_deg = 0;
   double min_size_mm = 0;         // safety: elements this small are not refined further (reported)
   std::int64_t max_vertices = 5'000'000;  // safety: refinement stops here (reported)
   PumpCriteria pump;  // after refinement, on the same triangulation
@@ -73,6 +80,7 @@ struct RefineResult {
   std::int64_t vertices = 0;           // in the triangulation, including the 8 far box corners
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0;
   std::int64_t insertions_manifold = 0;  // points added to unpinch non-manifold boundary edges
+  std::int64_t insertions_boundary_sliver = 0;  // circumcentres or R3.2 ball centres of boundary slivers
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   bool hit_max_vertices = false;
   double seconds = 0;  // refinement, without pumping

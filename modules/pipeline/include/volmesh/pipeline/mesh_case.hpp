@@ -27,6 +27,10 @@ struct MeshOptions {
   // the bone is thin, at 0.25 x it is a closed manifold, measured.)
   double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
   double min_size_mm = 0;  // 0: a tenth of the smallest spacing
+  // Refine tets with four surface vertices below this smallest dihedral angle (0: off); see
+  // RefineCriteria::boundary_sliver_angle_deg. 10 deg: skull-S min dihedral after pumping 5.4 -> 8.8 deg,
+  // liver 3.5 -> 7.2 deg, for 0.6% and 1.3% more vertices (measured).
+  double boundary_sliver_angle_deg = 10;
   std::int64_t max_vertices = 5'000'000;
   // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
   // (mm), and an image of sizes in mm in the patient frame (trilinear, clamped at its border), optionally
@@ -51,10 +55,11 @@ struct MeshRunReport {
   // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
   // left unrefined.
   double facet_angle_deg = 0, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 0, min_size_mm = 0;
+  double boundary_sliver_angle_deg = 0;
   std::string size_field, facet_size_field;
   std::int64_t skipped_min_size = 0;
   std::int64_t vertices = 0, tets = 0, faces = 0;
-  std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0;
+  std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0, insertions_boundary_sliver = 0;
   bool hit_max_vertices = false;
   double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, write_s = 0;
   double pump_target_angle_deg = 0;
