@@ -33,13 +33,16 @@ def cases(images):
              cgal=["2", "0.5", "2", "2"], exude=True),
         dict(name="liver", image=liver, iso=None, volmesh=["--facet-size", "2", "--facet-distance", "1", "--cell-size", "3", "--radius-edge", "3"],
              cgal=["2", "1", "3", "3"], exude=True),
-        # Figure 2: sizing 0.09 dM on the boundary, nothing inside, B = 2; no facet distance in the paper.
+        # Figure 2: sizing 0.09 dM on the boundary, nothing inside, B = 2; no facet distance in the paper. The
+        # paper cases use the paper's rules only (no boundary-sliver rule).
         dict(name="tanglecube", image=tangle, iso=0.0,
-             volmesh=["--facet-size-field", str(tangle_sizes), "--no-facet-distance", "--no-cell-size", "--radius-edge", "2"],
+             volmesh=["--facet-size-field", str(tangle_sizes), "--no-facet-distance", "--no-cell-size", "--radius-edge", "2",
+                      "--boundary-sliver-angle", "0"],
              cgal=["0", "0", "0", "2", "--facet-size-field", str(tangle_sizes)], exude=False),
         # Figure 1: the skull with a uniform 2 mm size and B = 2, no facet distance.
         dict(name="paper-skull", image=skull, iso=2.9,
-             volmesh=["--facet-size", "2", "--no-facet-distance", "--cell-size", "2", "--radius-edge", "2"], cgal=["2", "0", "2", "2"], exude=False),
+             volmesh=["--facet-size", "2", "--no-facet-distance", "--cell-size", "2", "--radius-edge", "2", "--boundary-sliver-angle", "0"],
+             cgal=["2", "0", "2", "2"], exude=False),
     ]
     scaling = []
     for size in (5, 2.5, 1.3, 0.85):
@@ -124,7 +127,25 @@ def measure(bin_dir, case, repeat, work, with_parallel):
             radius_ratio=q["histograms"]["radius_ratio"]["counts"])
     for tool in tools[1:]:
         result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "pump", "total")}
+    if case.get("exude"):
+        # The meshes before sliver removal: volmesh without pumping, CGAL without exude (both refiners are
+        # deterministic, so these are the meshes that pumping and exude started from).
+        for tool in ("volmesh", "cgal"):
+            before = work / f"{case['name'].replace(' ', '_')}-{tool}-before.vtu"
+            if tool == "volmesh":
+                mesh_volmesh(bin_dir, dict(case, volmesh=case["volmesh"] + ["--no-pump"]), before)
+            else:
+                mesh_cgal(bin_dir, dict(case, exude=False), before, False)
+            q = stats(bin_dir, case, before)["quality"]
+            result["tools"][tool]["before"] = dict(min_dihedral=q["min_dihedral_deg"], max_dihedral=q["max_dihedral_deg"],
+                                                   below_10=q["tets_below_10_deg"], radius_ratio=q["histograms"]["radius_ratio"]["counts"])
     return result
+
+
+def tenths(counts):
+    """A radius-ratio histogram over [0, 1/3] as percent of tets in tenths of the normalized range [0, 1]."""
+    total = sum(counts) or 1
+    return [sum(counts[i * len(counts) // 10:(i + 1) * len(counts) // 10]) * 100 / total for i in range(10)]
 
 
 def fmt(value, digits=2):
@@ -162,10 +183,21 @@ def markdown(results, scaling, repeat, commit):
         lines.append(f"| {r['case']} | paper | {PAPER[r['case']][0]:,} | {PAPER[r['case']][1]:,} | (figure) |")
         for tool in ("volmesh", "cgal"):
             t = r["tools"][tool]
-            counts, total = t["radius_ratio"], sum(t["radius_ratio"]) or 1
-            tenths = [sum(counts[i * len(counts) // 10:(i + 1) * len(counts) // 10]) * 100 / total for i in range(10)]
             lines.append(f"| {r['case']} | {'volmesh' if tool == 'volmesh' else 'CGAL seq'} | {t['vertices']:,} | {t['tets']:,} | "
-                         + " ".join(f"{p:.1f}" for p in tenths) + " |")
+                         + " ".join(f"{p:.1f}" for p in tenths(t["radius_ratio"])) + " |")
+    removal = [r for r in results if "before" in r["tools"]["volmesh"]]
+    if removal:
+        lines += ["", "Sliver removal: the refined mesh before and after volmesh's pumping / CGAL's exude_mesh_3 (sliver_bound 0, "
+                  "time_limit 0); radius-radius ratio histograms normalized to [0, 1] (3 r/R), percent of tets in tenths:", "",
+                  "| case | tool | stage | min / max dihedral | tets < 10° | radius-radius histogram (0-0.1 … 0.9-1) |",
+                  "|---|---|---|---|---|---|"]
+        for r in removal:
+            for tool in ("volmesh", "cgal"):
+                t = r["tools"][tool]
+                name = "volmesh" if tool == "volmesh" else "CGAL seq"
+                for stage, figures in (("refined", t["before"]), ("pumped" if tool == "volmesh" else "exuded", t)):
+                    lines.append(f"| {r['case']} | {name} | {stage} | {figures['min_dihedral']:.2f} / {figures['max_dihedral']:.2f} | "
+                                 f"{figures['below_10']:,} | " + " ".join(f"{p:.2f}" for p in tenths(figures["radius_ratio"])) + " |")
     return "\n".join(lines) + "\n"
 
 
