@@ -3,11 +3,15 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <string>
+
+#include <unistd.h>
 
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/geometry.hpp"
 #include "volmesh/core/reporter.hpp"
+#include "volmesh/core/sha256.hpp"
 
 namespace volmesh {
 namespace {
@@ -165,6 +169,43 @@ TEST(AtomicOutput, MissingFolderIsCannotCreateOutput) {
     EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput);
     EXPECT_NE(std::string(e.what()).find("/nonexistent/folder/mesh.vtu"), std::string::npos);
   }
+}
+
+// FIPS 180-4 / NIST example vectors, including a message that needs a second padding block and one
+// that spans many update calls.
+TEST(Sha256, KnownVectors) {
+  EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  Sha256 million;
+  const std::string chunk(1000, 'a');
+  for (int i = 0; i < 1000; ++i) million.update(chunk);
+  EXPECT_EQ(million.hex(), "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
+}
+
+TEST(Sha256, FolderDigestFollowsContentNotListingOrder) {
+  namespace fs = std::filesystem;
+  const fs::path a = fs::temp_directory_path() / ("volmesh-sha-a-" + std::to_string(::getpid()));
+  const fs::path b = fs::temp_directory_path() / ("volmesh-sha-b-" + std::to_string(::getpid()));
+  for (const fs::path& f : {a, b}) fs::create_directories(f / "sub");
+  const auto write = [](const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; };
+  write(a / "x.dcm", "one");
+  write(a / "sub" / "y.dcm", "two");
+  write(b / "sub" / "y.dcm", "two");  // same files, created in the other order
+  write(b / "x.dcm", "one");
+  EXPECT_EQ(sha256_of_path(a), sha256_of_path(b));
+  EXPECT_EQ(sha256_of_path(a / "x.dcm"), sha256_hex("one"));
+  write(b / "sub" / "y.dcm", "twO");
+  EXPECT_NE(sha256_of_path(a), sha256_of_path(b));
+  try {
+    sha256_of_path(a / "missing.dcm");
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::NoInput);
+  }
+  fs::remove_all(a);
+  fs::remove_all(b);
 }
 
 }  // namespace
