@@ -1,6 +1,6 @@
 # VTK stays inside this module: linked PRIVATE, included only by src/vtu.cpp. The other formats are
 # written by hand, so only one translation unit pays VTK's compile time.
-find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
 find_package(nlohmann_json 3 REQUIRED)
 
 volmesh_module(mesh_io

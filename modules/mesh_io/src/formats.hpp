@@ -34,5 +34,7 @@ void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::opti
 void write_vtu(const TetMesh& mesh, const std::filesystem::path& file, const std::filesystem::path& faces_file,
                const std::string& target);
 TetMesh read_vtu(const std::filesystem::path& path);
+// vtu.cpp (VTK): the legacy binary .vtk of the tets (the same cell and field data as the .vtu)
+void write_vtk_legacy(const TetMesh& mesh, const std::filesystem::path& file, const std::string& target);
 
 }  // namespace volmesh::detail

@@ -25,24 +25,26 @@ std::string lower_extension(const fs::path& path) {
 MeshFormat mesh_format_for(const fs::path& path) {
   const std::string ext = lower_extension(path);
   if (ext == ".vtu") return MeshFormat::Vtu;
+  if (ext == ".vtk") return MeshFormat::VtkLegacy;
   if (ext == ".msh") return MeshFormat::Msh41Ascii;
   if (ext == ".mesh") return MeshFormat::Medit;
   if (ext == ".inp") return MeshFormat::Abaqus;
   if (ext == ".stl") return MeshFormat::Stl;
   if (ext == ".ply") return MeshFormat::Ply;
-  throw Error(ErrorCode::InvalidArgument, path.string() + ": unknown mesh format (expected .vtu .msh .mesh .inp .stl .ply)");
+  throw Error(ErrorCode::InvalidArgument, path.string() + ": unknown mesh format (expected .vtu .vtk .msh .mesh .inp .stl .ply)");
 }
 
 MeshFormat parse_mesh_format(std::string_view name) {
-  for (MeshFormat f : {MeshFormat::Vtu, MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii, MeshFormat::Medit,
+  for (MeshFormat f : {MeshFormat::Vtu, MeshFormat::VtkLegacy, MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii, MeshFormat::Medit,
                        MeshFormat::Abaqus, MeshFormat::Stl, MeshFormat::Ply})
     if (to_string(f) == name) return f;
-  throw Error(ErrorCode::InvalidArgument, "--format " + std::string(name) + ": expected vtu, msh41, msh41-binary, msh22, mesh, inp, stl or ply");
+  throw Error(ErrorCode::InvalidArgument, "--format " + std::string(name) + ": expected vtu, vtk, msh41, msh41-binary, msh22, mesh, inp, stl or ply");
 }
 
 std::string_view to_string(MeshFormat format) noexcept {
   switch (format) {
     case MeshFormat::Vtu: return "vtu";
+    case MeshFormat::VtkLegacy: return "vtk";
     case MeshFormat::Msh41Ascii: return "msh41";
     case MeshFormat::Msh41Binary: return "msh41-binary";
     case MeshFormat::Msh22Ascii: return "msh22";
@@ -52,6 +54,21 @@ std::string_view to_string(MeshFormat format) noexcept {
     case MeshFormat::Ply: return "ply";
   }
   return "unknown";
+}
+
+std::string_view extension_of(MeshFormat format) noexcept {
+  switch (format) {
+    case MeshFormat::Vtu: return ".vtu";
+    case MeshFormat::VtkLegacy: return ".vtk";
+    case MeshFormat::Msh41Ascii:
+    case MeshFormat::Msh41Binary:
+    case MeshFormat::Msh22Ascii: return ".msh";
+    case MeshFormat::Medit: return ".mesh";
+    case MeshFormat::Abaqus: return ".inp";
+    case MeshFormat::Stl: return ".stl";
+    case MeshFormat::Ply: return ".ply";
+  }
+  return "";
 }
 
 std::string label_name(const MeshWriteOptions& options, MeshLabel label) {
@@ -77,6 +94,7 @@ void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, co
       faces.commit();
       break;
     }
+    case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, out.temporary(), target); break;
     case MeshFormat::Msh41Ascii:
     case MeshFormat::Msh41Binary:
     case MeshFormat::Msh22Ascii: detail::write_msh(mesh, out.temporary(), format, options, target); break;

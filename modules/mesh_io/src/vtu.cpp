@@ -19,6 +19,7 @@
 #include <vtkSmartPointer.h>
 #include <vtkStringArray.h>
 #include <vtkUnstructuredGrid.h>
+#include <vtkUnstructuredGridWriter.h>
 #include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
@@ -159,12 +160,9 @@ vtkDataArray* label_array(vtkUnstructuredGrid* grid) {
   return nullptr;
 }
 
-}  // namespace
-
-void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_file, const std::string& target) {
-  const vtkSmartPointer<vtkPoints> points = make_points(mesh);
-
-  vtkNew<vtkUnstructuredGrid> grid;
+// The tets with cell data Label and MinDihedral and field data SPACE = LPS: the grid of both VTK formats.
+vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* points) {
+  auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
   grid->SetPoints(points);
   grid->SetCells(VTK_TETRA, make_cells<4>(mesh.tets));
   vtkNew<vtkIntArray> labels;
@@ -179,6 +177,33 @@ void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_
   for (std::size_t t = 0; t < angles.size(); ++t) min_dihedral->SetValue(static_cast<vtkIdType>(t), angles[t]);
   grid->GetCellData()->AddArray(min_dihedral);
   add_space_lps(grid);
+  return grid;
+}
+
+void write_legacy_grid(vtkUnstructuredGrid* grid, const fs::path& file, const std::string& target) {
+  vtkNew<vtkUnstructuredGridWriter> writer;
+  vtkNew<MessageCollector> messages;
+  messages->watch(writer);
+  writer->SetFileName(file.c_str());
+  writer->SetInputData(grid);
+  writer->SetFileTypeToBinary();
+  const int written = writer->Write();
+  const unsigned long code = writer->GetErrorCode();
+  if (written == 1 && code == vtkErrorCode::NoError && messages->errors.empty() && messages->pipeline.empty()) return;
+  const std::string why = code != vtkErrorCode::NoError ? describe(code) : messages->first();
+  throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write VTK file: " + why);
+}
+
+}  // namespace
+
+void write_vtk_legacy(const TetMesh& mesh, const fs::path& file, const std::string& target) {
+  const vtkSmartPointer<vtkPoints> points = make_points(mesh);
+  write_legacy_grid(tet_grid(mesh, points), file, target);
+}
+
+void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_file, const std::string& target) {
+  const vtkSmartPointer<vtkPoints> points = make_points(mesh);
+  const vtkSmartPointer<vtkUnstructuredGrid> grid = tet_grid(mesh, points);
 
   // The faces share the mesh's point list, so vertex ids mean the same in both files.
   vtkNew<vtkUnstructuredGrid> faces;

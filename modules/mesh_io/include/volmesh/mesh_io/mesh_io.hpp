@@ -4,6 +4,7 @@
 //   .vtu   VTK XML unstructured grid (through VTK): cell data "Label" (Int32) and "MinDihedral" (Float64),
 //          field data "SPACE" = "LPS" (so 3D Slicer places it over the image); the boundary and interface
 //          triangles go to a second file "<stem>.faces.vtu" with cell data "LabelPair" (2 x Int32)
+//   .vtk   VTK legacy (binary) unstructured grid of the tets, same cell and field data (written only)
 //   .msh   Gmsh: 4.1 ASCII (default), 4.1 binary, 2.2 ASCII; one volume entity and physical group per label
 //          (tag = label value), one surface entity and physical group per label pair; physical names from
 //          MeshWriteOptions::label_names
@@ -31,14 +32,16 @@
 
 namespace volmesh {
 
-enum class MeshFormat { Vtu, Msh41Ascii, Msh41Binary, Msh22Ascii, Medit, Abaqus, Stl, Ply };
+enum class MeshFormat { Vtu, VtkLegacy, Msh41Ascii, Msh41Binary, Msh22Ascii, Medit, Abaqus, Stl, Ply };
 
 // The format for `path`'s extension (.msh -> Msh41Ascii). Throws Error(InvalidArgument) for an unknown one.
 MeshFormat mesh_format_for(const std::filesystem::path& path);
 
-// Parses a --format value: vtu, msh41, msh41-binary, msh22, mesh, inp, stl, ply.
+// Parses a --format value: vtu, vtk, msh41, msh41-binary, msh22, mesh, inp, stl, ply.
 MeshFormat parse_mesh_format(std::string_view name);
 std::string_view to_string(MeshFormat format) noexcept;
+// The file extension of a format's files (".msh" for every Gmsh variant).
+std::string_view extension_of(MeshFormat format) noexcept;
 
 struct MeshWriteOptions {
   // Tissue names for physical groups, element sets and surfaces; a label without a name is "label_<value>".
