@@ -3,33 +3,36 @@
 // 73 cannot create output, 75 temporary failure).
 #include <CLI/CLI.hpp>
 
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
 
 #include "volmesh/core/error.hpp"
+#include "volmesh/pipeline/batch.hpp"
+#include "volmesh/pipeline/console.hpp"
 #include "volmesh/pipeline/inspect.hpp"
 #include "volmesh/pipeline/mesh_case.hpp"
 #include "volmesh/pipeline/stats.hpp"
 
-#ifndef VOLMESH_VERSION
-#error "VOLMESH_VERSION must be defined by the build"
-#endif
-
 int main(int argc, char** argv) {
   CLI::App app{"volmesh: tetrahedral meshes of medical images for finite-element simulation", "volmesh"};
-  app.set_version_flag("--version", "volmesh " VOLMESH_VERSION);
+  app.set_version_flag("--version", "volmesh " + std::string(volmesh::volmesh_version()));
   app.require_subcommand(1);
   app.footer(
       "Examples:\n"
       "  volmesh mesh testdata/skull_2.9.inr --iso 2.9 -o skull.vtu -o skull.msh --report skull.json\n"
       "  volmesh mesh testdata/liver.inr.gz --facet-size 2 --facet-distance 1 --cell-size 3 --radius-edge 3 -o liver.vtu\n"
+      "  volmesh mesh seg.nrrd --tissues tissues.txt --preset fine -o seg.msh --format msh22 -o seg.inp --quiet\n"
       "  volmesh info testdata/skull_2.9.inr --iso 2.9\n"
       "  volmesh info testdata/liver.inr.gz\n"
       "  volmesh info /data/ct_folder --series 1.2.840.113619.2.55.3\n"
+      "  volmesh batch cases.csv --out runs --jobs 2 -- --preset coarse\n"
+      "  volmesh batch /data/segmentations --pattern '*.nii.gz' --out runs -o mesh.vtu -o mesh.inp\n"
       "  volmesh stats mesh.msh --json\n"
       "  volmesh stats skull.vtu --image testdata/skull_2.9.inr --iso 2.9\n"
-      "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry.");
+      "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry,\n"
+      "130 interrupted (Ctrl-C or SIGTERM; no output file is left); batch: 1 if any case failed.");
 
   volmesh::InspectOptions inspect;
   std::string image, meaning = "auto";
@@ -50,7 +53,15 @@ int main(int argc, char** argv) {
   bool mesh_json = false;
   CLI::App* mesh = app.add_subcommand("mesh", "Mesh an image: a grey-level scan at --iso, or a label map (one tissue per label)");
   mesh->add_option("INPUT", mesh_input, "Image file or DICOM folder")->required();
-  mesh->add_option("-o,--output", outputs, "Output mesh(es): .vtu .msh .mesh .inp .stl .ply")->required();
+  mesh->add_option("-o,--output", outputs, "Output mesh(es): .vtu .vtk .msh .mesh .inp .stl .ply")->required();
+  mesh->add_option("--format", mesh_options.formats,
+                   "Force the format of the outputs with its extension: msh22, msh41, msh41-binary (also vtu mesh inp stl ply)");
+  mesh->add_option("--tissues", mesh_options.tissues, "Label maps: a table of LABEL NAME lines (or a Slicer colour table): mesh and name those labels");
+  mesh->add_option("--preset", mesh_options.preset, "Default sizes from the voxel spacing: coarse, default or fine")
+      ->check(CLI::IsMember({"coarse", "default", "fine"}));
+  mesh->add_option("--sparse", mesh_options.sparse, "Oracle storage: on (OpenVDB sparse grid), off (dense), auto (sparse for large, mostly empty images)")
+      ->check(CLI::IsMember({"auto", "on", "off"}));
+  mesh->add_option("--threads", mesh_options.threads, "Threads to use (0: all; refinement and pumping are sequential today)");
   mesh->add_option("--iso", mesh_options.iso, "Grey level: mesh where the value is above (or below) this isovalue");
   mesh->add_option("--inside", inside, "Grey level: the object is above or below the isovalue")->check(CLI::IsMember({"above", "below"}));
   mesh->add_option("--labels", label_list, "Label maps: the labels to mesh (default: all non-zero)")->delimiter(',');
@@ -77,8 +88,23 @@ int main(int argc, char** argv) {
   mesh->add_option("--pump-target-angle", mesh_options.pump_target_angle_deg, "Pump tets whose smallest dihedral angle is below this, deg (default 15)");
   mesh->add_option("--pump-time-limit", mesh_options.pump_time_limit_s, "Stop pumping after this many seconds (default: no limit)");
   mesh->add_option("--max-vertices", mesh_options.max_vertices, "Stop refining at this many vertices");
-  mesh->add_option("--report", report_path, "Also write the report as JSON to this file");
-  mesh->add_flag("--json", mesh_json, "Print the report as JSON");
+  mesh->add_option("--report", report_path, "Write the JSON report here (default: beside the first output, <stem>.report.json)");
+  mesh->add_flag("--json", mesh_json, "Print the report as JSON on stdout");
+  bool quiet = false;
+  mesh->add_flag("--quiet", quiet, "No progress and no summary; errors only (the report is still written)");
+
+  std::string batch_source, batch_out;
+  volmesh::BatchOptions batch_options;
+  std::vector<std::string> batch_patterns, batch_outputs;
+  CLI::App* batch = app.add_subcommand("batch", "Mesh many cases, each in its own process; resumable (a rerun skips finished cases)");
+  batch->add_option("MANIFEST", batch_source, "CSV manifest (columns case_id, input, optional per-case options) or a folder of images")->required();
+  batch->add_option("MESH_OPTIONS", batch_options.args, "After --: options for every case's volmesh mesh");
+  batch->add_option("--out", batch_out, "Output folder: one subfolder per case, summary.csv and summary.json")->required();
+  batch->add_option("--jobs", batch_options.jobs, "Cases run at once (default 1)");
+  batch->add_option("--pattern", batch_patterns, "Folder input: file name patterns (default *.nrrd *.nhdr *.nii *.nii.gz *.mha *.mhd *.inr *.inr.gz)");
+  batch->add_option("-o,--output", batch_outputs, "Output file names inside each case folder (default mesh.vtu)");
+  int case_index = 0;
+  batch->add_option("--case-index", case_index, "Run only the N-th case (1-based; a SLURM array task) and write no run summary");
 
   std::string mesh_path, svg_path;
   bool stats_json = false, strict = false;
@@ -133,9 +159,43 @@ int main(int argc, char** argv) {
       mesh_options.pump = !no_pump;
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());
-      const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options);
-      if (!report_path.empty()) volmesh::write_report(report, report_path);
-      std::cout << (mesh_json ? volmesh::to_json(report) : volmesh::to_text(report));
+      volmesh::install_interrupt_handlers();
+      volmesh::ConsoleReporter console(quiet ? volmesh::ConsoleReporter::Mode::Quiet : volmesh::ConsoleReporter::Mode::Auto);
+      const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options, console);
+      console.finish();
+      volmesh::write_report(report, report_path.empty() ? volmesh::default_report_path(mesh_options) : std::filesystem::path(report_path));
+      if (mesh_json) std::cout << volmesh::to_json(report);
+      else if (!quiet) std::cout << volmesh::to_text(report);
+    }
+    if (batch->parsed()) {
+      std::error_code ec;
+      if (batch_patterns.empty()) batch_patterns = {"*.nrrd", "*.nhdr", "*.nii", "*.nii.gz", "*.mha", "*.mhd", "*.inr", "*.inr.gz"};
+      std::vector<volmesh::BatchCase> cases = std::filesystem::is_directory(batch_source, ec)
+                                                        ? volmesh::scan_folder(batch_source, batch_patterns)
+                                                        : volmesh::read_manifest(batch_source);
+      if (case_index != 0) {
+        if (case_index < 0 || case_index > static_cast<int>(cases.size()))
+          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument,
+                               "--case-index " + std::to_string(case_index) + ": the manifest has " + std::to_string(cases.size()) + " cases");
+        cases = {cases[static_cast<std::size_t>(case_index - 1)]};
+        batch_options.write_summary = false;
+      }
+      batch_options.out = batch_out;
+      if (!batch_outputs.empty()) batch_options.outputs = batch_outputs;
+      for (const std::string& name : batch_options.outputs)
+        if (name.empty() || name.find('/') != std::string::npos)
+          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "batch -o " + name + ": give a file name, not a path");
+      batch_options.volmesh = std::filesystem::read_symlink("/proc/self/exe", ec);
+      if (ec) batch_options.volmesh = argv[0];
+      volmesh::install_interrupt_handlers();
+      volmesh::ConsoleReporter console;
+      const volmesh::BatchResult result = volmesh::run_batch(cases, batch_options, console);
+      console.finish();
+      std::cout << "batch: " << result.ok << " done, " << result.skipped << " skipped (done before), " << result.failed << " failed"
+                << (result.interrupted ? ", interrupted" : "") << (batch_options.write_summary ? "; summary in " + (std::filesystem::path(batch_out) / "summary.csv").string() : std::string())
+                << "\n";
+      if (result.interrupted) return volmesh::exit_status(volmesh::ErrorCode::Cancelled);
+      if (result.failed > 0) return 1;
     }
     if (stats->parsed()) {
       std::optional<volmesh::SurfaceReference> reference;

@@ -5,19 +5,46 @@
 
 #include "volmesh/oracle/grey_oracle.hpp"
 #include "volmesh/oracle/label_oracle.hpp"
+#include "volmesh/oracle_vdb/vdb_oracle.hpp"
 
 namespace volmesh::detail {
 
-std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source) {
+namespace {
+
+// The fraction of voxels inside the object (grey level) or carrying a selected label.
+double object_fraction(const Volume& volume, const ImageOracleOptions& options) {
+  std::int64_t inside = 0;
+  volume.visit([&](const auto& voxels) {
+    for (const auto v : voxels) {
+      const double x = static_cast<double>(v);
+      if (options.iso) {
+        inside += options.inside_above ? x > *options.iso : x < *options.iso;
+      } else if (x != 0) {
+        inside += options.labels.empty() || std::find(options.labels.begin(), options.labels.end(), static_cast<Label>(x)) != options.labels.end();
+      }
+    }
+  });
+  return static_cast<double>(inside) / static_cast<double>(std::max<std::int64_t>(volume.voxel_count(), 1));
+}
+
+}  // namespace
+
+std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source, bool* chose_sparse) {
+  bool sparse = options.sparse == SparseMode::On;
+  if (options.sparse == SparseMode::Auto)
+    sparse = volume.voxel_count() >= (std::int64_t{1} << 26) && options.smooth_sigma_mm == 0 && object_fraction(volume, options) < 0.1;
+  if (chose_sparse) *chose_sparse = sparse;
   if (options.iso) {
     GreyOracleOptions grey;
     grey.iso = *options.iso;
     grey.inside_above = options.inside_above;
+    if (sparse) return make_sparse_grey_oracle(volume, grey, source);
     return std::make_unique<GreyLevelOracle>(volume, grey, source);
   }
   LabelOracleOptions labels;
   labels.labels = options.labels;
   labels.smooth_sigma_mm = options.smooth_sigma_mm;
+  if (sparse) return make_sparse_label_oracle(volume, labels, source);
   return std::make_unique<LabelOracle>(volume, labels, source);
 }
 

@@ -12,14 +12,22 @@
 
 namespace volmesh::detail {
 
+enum class SparseMode { Auto, On, Off };
+
 struct ImageOracleOptions {
   std::optional<double> iso;  // grey level at this isovalue; unset: a label map
   bool inside_above = true;
   std::vector<Label> labels;  // label maps: which labels (empty: all non-zero)
   double smooth_sigma_mm = 0;
+  // On: the OpenVDB oracle (memory follows the object, not the box; the same answers); Off: the dense
+  // one; Auto: sparse for images of 2^26 voxels or more of which under a tenth is object, unless smoothing
+  // is asked for (the sparse label oracle has none).
+  SparseMode sparse = SparseMode::Off;
 };
 
-std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source);
+// `chose_sparse`, when given, tells which oracle was built.
+std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source,
+                                          bool* chose_sparse = nullptr);
 
 // The distance from world point `p` to the oracle's boundary (any label change), searched along 13 lines
 // through p: the 3 axes, 6 face diagonals and 4 body diagonals of the image grid, out to `radius_mm` each

@@ -1,20 +1,27 @@
 #include "volmesh/pipeline/mesh_case.hpp"
 
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <sstream>
 
 #include "image_oracle.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/sha256.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
 #include "volmesh/mesher/refine.hpp"
+
+#ifndef VOLMESH_VERSION
+#error "VOLMESH_VERSION must be defined by the build"
+#endif
 
 namespace volmesh {
 
@@ -69,7 +76,73 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+double peak_rss_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024;  // Linux reports KiB
+}
+
+std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorCode::NoInput, path.string() + ": cannot read the tissues file");
+  std::map<Label, std::string> names;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    line = line.substr(0, line.find('#'));
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream fields(line);
+    long long label = 0;
+    std::string name;
+    if (!(fields >> label)) {
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      throw Error(ErrorCode::BadData, path.string() + ":" + std::to_string(number) + ": expected LABEL NAME, got \"" + line + "\"");
+    }
+    if (!(fields >> name) || label <= 0 || label > 65535)
+      throw Error(ErrorCode::BadData, path.string() + ":" + std::to_string(number) + ": expected a label in 1..65535 and a name");
+    if (!names.emplace(static_cast<Label>(label), name).second)
+      throw Error(ErrorCode::BadData, path.string() + ":" + std::to_string(number) + ": label " + std::to_string(label) + " listed twice");
+  }
+  if (names.empty()) throw Error(ErrorCode::BadData, path.string() + ": no tissue listed");
+  return names;
+}
+
+// The spacing factors of a preset: facet size, facet distance (of the smallest spacing) and cell size.
+struct PresetFactors {
+  double facet_size, facet_distance, cell_size;
+};
+PresetFactors preset_factors(const std::string& name) {
+  if (name == "coarse") return {3, 0.5, 4};
+  if (name == "default") return {1.5, 0.25, 2};
+  if (name == "fine") return {0.75, 0.125, 1};
+  throw Error(ErrorCode::InvalidArgument, "--preset " + name + ": expected coarse, default or fine");
+}
+
+// Each output's format: from its extension, unless a forced format has the same extension.
+std::vector<MeshFormat> output_formats(const MeshOptions& options) {
+  std::vector<MeshFormat> formats;
+  for (const auto& out : options.outputs) formats.push_back(mesh_format_for(out));
+  for (const std::string& name : options.formats) {
+    const MeshFormat forced = parse_mesh_format(name);
+    bool used = false;
+    for (std::size_t k = 0; k < formats.size(); ++k)
+      if (extension_of(forced) == extension_of(mesh_format_for(options.outputs[k]))) {
+        formats[k] = forced;
+        used = true;
+      }
+    if (!used) throw Error(ErrorCode::InvalidArgument, "--format " + name + ": no output ends in " + std::string(extension_of(forced)));
+  }
+  return formats;
+}
+
 }  // namespace
+
+std::string_view volmesh_version() noexcept { return VOLMESH_VERSION; }
+
+std::filesystem::path default_report_path(const MeshOptions& options) {
+  if (options.outputs.empty()) return {};
+  std::filesystem::path p = options.outputs.front();
+  return p.replace_extension().string() + ".report.json";
+}
 
 MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
   if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "no output: give -o FILE (.vtu .msh .mesh .inp .stl .ply)");
@@ -81,8 +154,26 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     if (!std::filesystem::is_directory(folder, ec))
       throw Error(ErrorCode::CannotCreateOutput, out.string() + ": cannot write, folder " + folder.string() + " does not exist");
   }
+  const std::vector<MeshFormat> formats = output_formats(options);
+  const PresetFactors preset = preset_factors(options.preset);
+  if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
+    throw Error(ErrorCode::InvalidArgument, "--sparse " + options.sparse + ": expected auto, on or off");
+  if (options.threads < 0) throw Error(ErrorCode::InvalidArgument, "--threads " + std::to_string(options.threads) + " must be >= 0");
+  MeshWriteOptions write_options;
+  std::vector<Label> labels = options.labels;
+  if (!options.tissues.empty()) {
+    for (const auto& [label, name] : read_tissues(options.tissues)) {
+      write_options.label_names[label] = name;
+      if (options.labels.empty()) labels.push_back(label);
+    }
+  }
   MeshRunReport report;
   report.input = input.string();
+  report.options = options;
+  const auto warn = [&](const std::string& message) {
+    report.warnings.push_back(message);
+    reporter.log(LogLevel::Warning, message);
+  };
 
   auto t = std::chrono::steady_clock::now();
   reporter.progress("read", 0);
@@ -90,7 +181,11 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   read.dicom_series_uid = options.dicom_series_uid;
   // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
   auto volume = std::make_unique<const Volume>(read_volume(input, read));
+  report.input_sha256 = sha256_of_path(input);
+  report.geometry = volume->geometry();
   report.read_s = seconds_since(t);
+  reporter.progress("read", 1);
+  reporter.throw_if_cancelled("read");
   const Vec3 spacing = volume->geometry().spacing_mm;
 
   t = std::chrono::steady_clock::now();
@@ -98,18 +193,21 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   detail::ImageOracleOptions oracle_options;
   oracle_options.iso = options.iso;
   oracle_options.inside_above = options.inside_above;
-  oracle_options.labels = options.labels;
+  oracle_options.labels = labels;
   oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
-  const std::unique_ptr<Oracle> oracle = detail::make_image_oracle(*volume, oracle_options, report.input);
+  oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
+  const std::unique_ptr<Oracle> oracle = detail::make_image_oracle(*volume, oracle_options, report.input, &report.sparse_oracle);
   volume.reset();
   report.oracle_s = seconds_since(t);
+  reporter.progress("oracle", 1);
+  reporter.throw_if_cancelled("oracle");
 
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
   RefineCriteria criteria;
   criteria.facet_angle_deg = options.facet_angle_deg;
-  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : options.facet_size_field.empty() ? 1.5 * largest : 0;
-  criteria.facet_distance_mm = options.no_facet_distance ? 0 : options.facet_distance_mm > 0 ? options.facet_distance_mm : 0.25 * smallest;
-  criteria.cell_size_mm = options.no_cell_size ? 0 : options.cell_size_mm > 0 ? options.cell_size_mm : 2 * largest;
+  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : options.facet_size_field.empty() ? preset.facet_size * largest : 0;
+  criteria.facet_distance_mm = options.no_facet_distance ? 0 : options.facet_distance_mm > 0 ? options.facet_distance_mm : preset.facet_distance * smallest;
+  criteria.cell_size_mm = options.no_cell_size ? 0 : options.cell_size_mm > 0 ? options.cell_size_mm : preset.cell_size * largest;
   criteria.radius_edge = options.radius_edge;
   // Below a tenth of a voxel the image says nothing about the surface, and its trilinear interpolant can
   // have singular points there (a saddle of the interpolant at the isovalue makes a double cone; three
@@ -158,14 +256,21 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.skipped_min_size = refined.skipped_min_size;
   if (refined.skipped_min_size > 0)
     reporter.log(LogLevel::Info, std::to_string(refined.skipped_min_size) + " elements left unrefined below --min-size " + std::to_string(criteria.min_size_mm) + " mm");
-  if (refined.hit_max_vertices) reporter.log(LogLevel::Warning, "refinement stopped at --max-vertices " + std::to_string(criteria.max_vertices));
+  if (refined.hit_max_vertices) warn("refinement stopped at --max-vertices " + std::to_string(criteria.max_vertices) + ": the criteria are not met everywhere");
+  if (refined.pump.ran && refined.pump.stopped_by == "time limit") warn("pumping stopped at --pump-time-limit; slivers may remain");
   report.check = check_mesh(refined.mesh);
   report.quality = quality_report(refined.mesh);
+  if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
+  for (const Label label : labels)
+    if (!report.check.labels.count(label)) warn("label " + std::to_string(label) + " has no tetrahedron in the mesh");
 
+  reporter.throw_if_cancelled("write");
   t = std::chrono::steady_clock::now();
   reporter.progress("write", 0);
-  for (const auto& out : options.outputs) write_mesh(refined.mesh, out);
+  for (std::size_t k = 0; k < options.outputs.size(); ++k) write_mesh(refined.mesh, options.outputs[k], formats[k], write_options);
   report.write_s = seconds_since(t);
+  reporter.progress("write", 1);
+  report.peak_rss_mib = peak_rss_mib();
   return report;
 }
 
@@ -217,13 +322,59 @@ std::string to_text(const MeshRunReport& r) {
     text += line;
   }
   text += r.check.ok() ? "valid: yes\n" : "valid: no\n";
+  for (const std::string& w : r.warnings) text += "warning: " + w + "\n";
   for (const std::string& f : r.check.findings) text += "finding: " + f + "\n";
   return text;
 }
 
 std::string to_json(const MeshRunReport& r) {
   nlohmann::ordered_json j;
+  j["volmesh_version"] = std::string(volmesh_version());
   j["input"] = r.input;
+  j["input_sha256"] = r.input_sha256;
+  const ImageGeometry& g = r.geometry;
+  nlohmann::ordered_json direction = nlohmann::ordered_json::array();
+  for (const auto& row : g.direction.m) direction.push_back({row[0], row[1], row[2]});
+  j["input_geometry"] = {{"size", {g.size[0], g.size[1], g.size[2]}},
+                         {"spacing_mm", {g.spacing_mm.x, g.spacing_mm.y, g.spacing_mm.z}},
+                         {"origin_mm", {g.origin_mm.x, g.origin_mm.y, g.origin_mm.z}},
+                         {"direction", direction},
+                         {"frame", "LPS"}};
+  const MeshOptions& o = r.options;
+  nlohmann::ordered_json outputs = nlohmann::ordered_json::array(), label_sizes = nlohmann::ordered_json::object();
+  for (const auto& out : o.outputs) outputs.push_back(out.string());
+  for (const auto& [label, size] : o.label_size_mm) label_sizes[std::to_string(label)] = size;
+  const auto path_or_null = [](const std::filesystem::path& p) { return p.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(p.string()); };
+  j["parameters"] = {{"kind", o.iso ? "grey" : "labels"},
+                     {"iso", o.iso ? nlohmann::ordered_json(*o.iso) : nlohmann::ordered_json(nullptr)},
+                     {"inside", o.inside_above ? "above" : "below"},
+                     {"labels", o.labels},
+                     {"tissues", path_or_null(o.tissues)},
+                     {"series", o.dicom_series_uid},
+                     {"smooth_sigma_mm", o.smooth_sigma_mm},
+                     {"sparse", o.sparse},
+                     {"preset", o.preset},
+                     {"facet_angle_deg", o.facet_angle_deg},
+                     {"facet_size_mm", o.facet_size_mm},
+                     {"facet_distance_mm", o.facet_distance_mm},
+                     {"cell_size_mm", o.cell_size_mm},
+                     {"radius_edge", o.radius_edge},
+                     {"min_size_mm", o.min_size_mm},
+                     {"boundary_sliver_angle_deg", o.boundary_sliver_angle_deg},
+                     {"max_vertices", o.max_vertices},
+                     {"label_size_mm", label_sizes},
+                     {"size_field", path_or_null(o.size_field)},
+                     {"lipschitz", o.lipschitz_size_field},
+                     {"facet_size_field", path_or_null(o.facet_size_field)},
+                     {"no_facet_distance", o.no_facet_distance},
+                     {"no_cell_size", o.no_cell_size},
+                     {"pump", o.pump},
+                     {"pump_target_angle_deg", o.pump_target_angle_deg},
+                     {"pump_time_limit_s", o.pump_time_limit_s},
+                     {"threads", o.threads},
+                     {"outputs", outputs},
+                     {"formats", o.formats}};
+  j["oracle"] = r.sparse_oracle ? "sparse (OpenVDB)" : "dense";
   j["criteria"] = {{"facet_angle_deg", r.facet_angle_deg},
                    {"facet_size_mm", bound_json(r.facet_size_mm)},
                    {"facet_distance_mm", bound_json(r.facet_distance_mm)},
@@ -245,6 +396,8 @@ std::string to_json(const MeshRunReport& r) {
     j["pump"] = {{"target_angle_deg", r.pump_target_angle_deg}, {"weights_changed", r.pump.pumped}, {"slivers_before", r.pump.slivers_before},
                  {"slivers_after", r.pump.slivers_after}, {"min_dihedral_before_deg", r.pump.min_quality_before},
                  {"min_dihedral_after_deg", r.pump.min_quality_after}, {"stopped_by", r.pump.stopped_by}};
+  j["peak_rss_mib"] = r.peak_rss_mib;
+  j["warnings"] = r.warnings;
   const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));
   for (auto it = quality.begin(); it != quality.end(); ++it) j[it.key()] = it.value();
   return j.dump(2) + "\n";

@@ -5,8 +5,10 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "volmesh/core/geometry.hpp"
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
@@ -15,16 +17,28 @@
 
 namespace volmesh {
 
+// The version of volmesh, as the build sets it (CMake's project version).
+std::string_view volmesh_version() noexcept;
+
 struct MeshOptions {
   std::string dicom_series_uid;       // DICOM folders with several series
   std::optional<double> iso;          // grey level: mesh {value > iso} (or < with inside_above = false)
   bool inside_above = true;
-  std::vector<Label> labels;          // label maps: which labels (empty: all non-zero)
+  std::vector<Label> labels;          // label maps: which labels (empty: all non-zero, or the tissues file's)
+  // A label -> tissue table: lines "LABEL NAME" or "LABEL,NAME" (a 3D Slicer colour table's "LABEL NAME R G
+  // B A" too; '#' starts a comment). Selects those labels unless `labels` is given, and names them in the
+  // outputs (physical groups, element sets, surfaces).
+  std::filesystem::path tissues;
   double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
+  // The oracle's storage: "on" an OpenVDB sparse grid (memory follows the object, answers are the same),
+  // "off" the dense image, "auto" sparse for images of 2^26 voxels or more that are under a tenth object.
+  std::string sparse = "auto";
   // Refinement criteria (0 = unset); unset sizes are derived from the voxel spacing: facet size 1.5 x the
-  // largest spacing, facet distance 0.25 x the smallest, cell size 2 x the largest. (CGAL's skull example
+  // largest spacing, facet distance 0.25 x the smallest, cell size 2 x the largest (preset "default";
+  // "coarse" doubles these factors, "fine" halves them). (CGAL's skull example
   // uses 1.5 / 0.5 / 2 x for its 4 mm voxels; at 0.5 x volmesh's skull surface had 7 pinched edges where
   // the bone is thin, at 0.25 x it is a closed manifold, measured.)
+  std::string preset = "default";  // coarse | default | fine
   double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
   double min_size_mm = 0;  // 0: a tenth of the smallest spacing
   // Refine tets with four surface vertices below this smallest dihedral angle (0: off); see
@@ -47,11 +61,22 @@ struct MeshOptions {
   // Sliver pumping after refinement (section 6.2): on unless `pump` is false.
   bool pump = true;
   double pump_target_angle_deg = 15, pump_time_limit_s = 0;
+  int threads = 0;  // 0: all cores. Recorded in the report; refinement and pumping are sequential today.
   std::vector<std::filesystem::path> outputs;  // format from each extension
+  // Forced formats (parse_mesh_format names: msh22, msh41-binary, ...), each applied to the outputs with
+  // its extension; one that matches no output is refused.
+  std::vector<std::string> formats;
 };
+
+// Where the report goes when no --report is given: beside the first output, "<stem>.report.json".
+std::filesystem::path default_report_path(const MeshOptions& options);
 
 struct MeshRunReport {
   std::string input;
+  std::string input_sha256;  // of the file, or of every file of a DICOM folder (sha256_of_path)
+  ImageGeometry geometry;
+  bool sparse_oracle = false;  // which oracle --sparse chose
+  MeshOptions options;       // as given (the criteria below are as used)
   // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
   // left unrefined.
   double facet_angle_deg = 0, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 0, min_size_mm = 0;
@@ -66,6 +91,8 @@ struct MeshRunReport {
   PumpResult pump;
   MeshCheck check;
   QualityReport quality;
+  double peak_rss_mib = 0;            // the process's peak resident memory at the end of the run
+  std::vector<std::string> warnings;  // also logged through the Reporter
 };
 
 // Throws Error as the readers, oracles and writers do; writes every output atomically.

@@ -1,0 +1,68 @@
+// `volmesh batch`: many cases, each meshed by its own `volmesh mesh` process, so one failing or crashing
+// case never stops the others. Resumable: a case whose outputs exist and whose input digest and
+// parameters match its completion record is skipped; a case killed half-way (even by kill -9) has no
+// completion record and its outputs are never half written (they are renamed into place), so a rerun
+// does it again.
+//
+// Layout of the output folder:
+//   DIR/<case_id>/mesh.vtu (the outputs), report.json, log.txt (the case's stdout and stderr),
+//   done.json (the completion record, written last); DIR/summary.csv and DIR/summary.json for the run.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "volmesh/core/reporter.hpp"
+
+namespace volmesh {
+
+struct BatchCase {
+  std::string id;                 // a folder name: letters, digits, '.', '_', '-'
+  std::filesystem::path input;    // image file or DICOM folder
+  std::vector<std::string> args;  // per-case options for `volmesh mesh` (before the run-wide ones)
+};
+
+// A CSV manifest with a header row. Columns "case_id" and "input" are required (input paths relative to
+// the manifest's folder); an "options" column holds extra arguments separated by spaces; any other column
+// X gives "--X VALUE" (underscores become dashes; "true" gives the bare flag, empty or "false" nothing).
+// Quoted fields ("a, b") are allowed. Throws NoInput / BadData naming the file and line.
+std::vector<BatchCase> read_manifest(const std::filesystem::path& csv);
+
+// The images in a folder whose names match one of `patterns` ('*' and '?' wildcards, e.g. "*.nrrd"), in
+// name order; the case id is the name without its image extension (.nii.gz, .inr.gz, ...).
+std::vector<BatchCase> scan_folder(const std::filesystem::path& folder, const std::vector<std::string>& patterns);
+
+struct BatchOptions {
+  std::filesystem::path out;                 // the output folder (created)
+  int jobs = 1;                              // cases run at once
+  std::vector<std::string> args;             // options for every case's `volmesh mesh` (after per-case ones)
+  std::vector<std::string> outputs = {"mesh.vtu"};  // file names inside each case folder
+  std::filesystem::path volmesh;             // the volmesh executable to run for each case
+  // False for one case of a run spread over jobs (a SLURM array task): the run's summaries are written by
+  // a last `volmesh batch` over the whole manifest, which skips every finished case.
+  bool write_summary = true;
+};
+
+struct BatchCaseResult {
+  std::string id, input, status;  // status: "ok", "skipped" (done before, unchanged), "failed"
+  int exit_code = 0;              // of the case's process; 128 + N if killed by signal N
+  double seconds = 0;
+  std::int64_t vertices = 0, tets = 0;
+  double min_dihedral_deg = 0, max_dihedral_deg = 0;
+  bool valid = false;
+  std::string error;  // the case's last error line
+};
+
+struct BatchResult {
+  std::vector<BatchCaseResult> cases;
+  int ok = 0, skipped = 0, failed = 0;
+  bool interrupted = false;
+};
+
+// Runs the cases (duplicate ids are refused), writes the summaries atomically, and reports one progress
+// line per finished case. Throws Error for a bad option or an output folder that cannot be made.
+BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& options, Reporter& reporter);
+
+}  // namespace volmesh

@@ -1,0 +1,386 @@
+#include "volmesh/pipeline/batch.hpp"
+
+#include <fcntl.h>
+#include <fnmatch.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "volmesh/core/error.hpp"
+#include "volmesh/core/sha256.hpp"
+#include "volmesh/mesh_io/report.hpp"
+#include "volmesh/pipeline/console.hpp"
+
+namespace volmesh {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// One CSV record: fields split at commas outside double quotes; "" inside quotes is a quote.
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        fields.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        fields.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.emplace_back();
+    } else if (c != '\r') {
+      fields.back() += c;
+    }
+  }
+  for (std::string& f : fields) {
+    const auto first = f.find_first_not_of(" \t"), last = f.find_last_not_of(" \t");
+    f = first == std::string::npos ? "" : f.substr(first, last - first + 1);
+  }
+  return fields;
+}
+
+bool valid_case_id(const std::string& id) {
+  if (id.empty() || id == "." || id == "..") return false;
+  return std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-'; });
+}
+
+std::vector<std::string> split_spaces(const std::string& text) {
+  std::istringstream in(text);
+  std::vector<std::string> words;
+  for (std::string w; in >> w;) words.push_back(w);
+  return words;
+}
+
+std::string case_id_of(const std::string& name) {
+  std::string lower = name;
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* ext : {".nii.gz", ".inr.gz", ".nii", ".nrrd", ".nhdr", ".mha", ".mhd", ".inr", ".vdb"}) {
+    const std::size_t n = std::strlen(ext);
+    if (lower.size() > n && lower.compare(lower.size() - n, n, ext) == 0) return name.substr(0, name.size() - n);
+  }
+  return name;
+}
+
+// What a completed case is keyed by: the input's content, the arguments and the output names. A rerun
+// with any of them changed does the case again.
+std::string case_key(const std::string& input_digest, const std::vector<std::string>& args, const std::vector<std::string>& outputs) {
+  Sha256 h;
+  h.update(input_digest);
+  for (const auto* list : {&args, &outputs}) {
+    h.update(std::string_view("\n", 1));
+    for (const std::string& a : *list) {
+      h.update(a);
+      h.update(std::string_view("\0", 1));
+    }
+  }
+  return h.hex();
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The line that says what went wrong: the last "volmesh: ..." line of the log, else its last line.
+std::string last_error_line(const fs::path& log) {
+  std::istringstream in(read_text(log));
+  std::string line, last, error;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    last = line;
+    if (line.rfind("volmesh: error", 0) == 0 || line.rfind("volmesh: usage error", 0) == 0 || line.rfind("volmesh: internal error", 0) == 0) error = line;
+  }
+  return error.empty() ? last : error;
+}
+
+// Figures for the summary from a case's report.json; false if it is missing or unreadable.
+bool read_figures(const fs::path& report, BatchCaseResult& r) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(read_text(report));
+    r.vertices = j.at("vertices").get<std::int64_t>();
+    r.tets = j.at("tets").get<std::int64_t>();
+    r.min_dihedral_deg = j.at("quality").at("min_dihedral_deg").get<double>();
+    r.max_dihedral_deg = j.at("quality").at("max_dihedral_deg").get<double>();
+    r.valid = j.at("check").at("ok").get<bool>();
+    return true;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+struct Running {
+  std::size_t index;
+  std::string key;
+  std::chrono::steady_clock::time_point start;
+};
+
+std::string csv_quote(const std::string& field) {
+  if (field.find_first_of(",\"\n") == std::string::npos) return field;
+  std::string q = "\"";
+  for (char c : field) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+void write_summaries(const fs::path& out, const BatchResult& result) {
+  std::ostringstream csv;
+  csv << "case_id,input,status,exit_code,seconds,vertices,tets,min_dihedral_deg,max_dihedral_deg,valid,error\n";
+  nlohmann::ordered_json cases = nlohmann::ordered_json::array();
+  for (const BatchCaseResult& c : result.cases) {
+    csv << csv_quote(c.id) << ',' << csv_quote(c.input) << ',' << c.status << ',' << c.exit_code << ',' << c.seconds << ',' << c.vertices << ','
+        << c.tets << ',' << c.min_dihedral_deg << ',' << c.max_dihedral_deg << ',' << (c.valid ? "yes" : "no") << ',' << csv_quote(c.error) << '\n';
+    cases.push_back({{"case_id", c.id}, {"input", c.input}, {"status", c.status}, {"exit_code", c.exit_code}, {"seconds", c.seconds},
+                     {"vertices", c.vertices}, {"tets", c.tets}, {"min_dihedral_deg", c.min_dihedral_deg},
+                     {"max_dihedral_deg", c.max_dihedral_deg}, {"valid", c.valid}, {"error", c.error}});
+  }
+  nlohmann::ordered_json j;
+  j["ok"] = result.ok;
+  j["skipped"] = result.skipped;
+  j["failed"] = result.failed;
+  j["interrupted"] = result.interrupted;
+  j["cases"] = cases;
+  write_text_file(out / "summary.csv", csv.str());
+  write_text_file(out / "summary.json", j.dump(2) + "\n");
+}
+
+}  // namespace
+
+std::vector<BatchCase> read_manifest(const fs::path& csv) {
+  std::ifstream in(csv);
+  if (!in) throw Error(ErrorCode::NoInput, csv.string() + ": cannot read the manifest");
+  std::string line;
+  std::vector<std::string> header;
+  int number = 0;
+  while (header.empty() && std::getline(in, line)) {
+    ++number;
+    if (line.find_first_not_of(" \t\r") != std::string::npos && line[line.find_first_not_of(" \t")] != '#') header = csv_fields(line);
+  }
+  const auto column = [&](const char* name) { return std::find(header.begin(), header.end(), name) - header.begin(); };
+  const std::size_t id_col = static_cast<std::size_t>(column("case_id")), input_col = static_cast<std::size_t>(column("input"));
+  if (id_col >= header.size() || input_col >= header.size())
+    throw Error(ErrorCode::BadData, csv.string() + ":" + std::to_string(number) + ": the header must name columns case_id and input");
+  std::vector<BatchCase> cases;
+  std::set<std::string> ids;
+  while (std::getline(in, line)) {
+    ++number;
+    const auto first = line.find_first_not_of(" \t\r");
+    if (first == std::string::npos || line[first] == '#') continue;
+    const std::vector<std::string> fields = csv_fields(line);
+    const std::string where = csv.string() + ":" + std::to_string(number) + ": ";
+    if (fields.size() != header.size())
+      throw Error(ErrorCode::BadData, where + std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
+    BatchCase c;
+    c.id = fields[id_col];
+    if (!valid_case_id(c.id)) throw Error(ErrorCode::BadData, where + "case_id \"" + c.id + "\" must be letters, digits, '.', '_' or '-'");
+    if (!ids.insert(c.id).second) throw Error(ErrorCode::BadData, where + "case_id " + c.id + " appears twice");
+    if (fields[input_col].empty()) throw Error(ErrorCode::BadData, where + "no input");
+    c.input = fs::path(fields[input_col]).is_absolute() ? fs::path(fields[input_col]) : csv.parent_path() / fields[input_col];
+    for (std::size_t k = 0; k < header.size(); ++k) {
+      if (k == id_col || k == input_col || fields[k].empty() || fields[k] == "false") continue;
+      if (header[k] == "options") {
+        for (const std::string& w : split_spaces(fields[k])) c.args.push_back(w);
+        continue;
+      }
+      std::string flag = "--" + header[k];
+      std::replace(flag.begin(), flag.end(), '_', '-');
+      c.args.push_back(flag);
+      if (fields[k] != "true") c.args.push_back(fields[k]);
+    }
+    cases.push_back(std::move(c));
+  }
+  if (cases.empty()) throw Error(ErrorCode::BadData, csv.string() + ": no case listed");
+  return cases;
+}
+
+std::vector<BatchCase> scan_folder(const fs::path& folder, const std::vector<std::string>& patterns) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) throw Error(ErrorCode::NoInput, folder.string() + ": no such folder");
+  std::vector<fs::path> found;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    const std::string name = entry.path().filename().string();
+    for (const std::string& pattern : patterns)
+      if (fnmatch(pattern.c_str(), name.c_str(), 0) == 0) {
+        found.push_back(entry.path());
+        break;
+      }
+  }
+  if (ec) throw Error(ErrorCode::NoInput, folder.string() + ": cannot list: " + ec.message());
+  std::sort(found.begin(), found.end());
+  std::vector<BatchCase> cases;
+  std::set<std::string> ids;
+  for (const fs::path& p : found) {
+    BatchCase c{case_id_of(p.filename().string()), p, {}};
+    if (!valid_case_id(c.id)) throw Error(ErrorCode::BadData, p.string() + ": its name makes no valid case id (letters, digits, '.', '_', '-')");
+    if (!ids.insert(c.id).second) throw Error(ErrorCode::BadData, p.string() + ": case id " + c.id + " given by two files");
+    cases.push_back(std::move(c));
+  }
+  if (cases.empty()) throw Error(ErrorCode::BadData, folder.string() + ": no file matches the patterns");
+  return cases;
+}
+
+BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& options, Reporter& reporter) {
+  if (options.jobs < 1) throw Error(ErrorCode::InvalidArgument, "--jobs " + std::to_string(options.jobs) + " must be >= 1");
+  if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "batch: no output name");
+  std::set<std::string> ids;
+  for (const BatchCase& c : cases)
+    if (!ids.insert(c.id).second) throw Error(ErrorCode::InvalidArgument, "batch: case id " + c.id + " appears twice");
+  std::error_code ec;
+  fs::create_directories(options.out, ec);
+  if (!fs::is_directory(options.out)) throw Error(ErrorCode::CannotCreateOutput, options.out.string() + ": cannot create the output folder");
+
+  BatchResult result;
+  result.cases.resize(cases.size());
+  std::vector<std::string> keys(cases.size());
+  std::vector<std::size_t> pending;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const BatchCase& c = cases[i];
+    BatchCaseResult& r = result.cases[i];
+    r.id = c.id;
+    r.input = c.input.string();
+    std::vector<std::string> args = c.args;
+    args.insert(args.end(), options.args.begin(), options.args.end());
+    std::string digest;
+    try {
+      digest = sha256_of_path(c.input);
+    } catch (const Error&) {
+      digest.clear();  // the case's own process will say what is wrong with its input
+    }
+    keys[i] = case_key(digest, args, options.outputs);
+    const fs::path dir = options.out / c.id;
+    bool complete = !digest.empty() && fs::exists(dir / "report.json");
+    for (const std::string& name : options.outputs) complete = complete && fs::exists(dir / name);
+    if (complete) {
+      try {
+        const nlohmann::json done = nlohmann::json::parse(read_text(dir / "done.json"));
+        complete = done.at("key").get<std::string>() == keys[i] && read_figures(dir / "report.json", r);
+      } catch (const std::exception&) {
+        complete = false;
+      }
+    }
+    if (complete) {
+      r.status = "skipped";
+      ++result.skipped;
+    } else {
+      pending.push_back(i);
+    }
+  }
+
+  std::map<pid_t, Running> running;
+  std::size_t next = 0, finished = 0;
+  const std::size_t to_run = pending.size();
+  bool forwarded = false;
+  while (next < pending.size() || !running.empty()) {
+    if (reporter.cancel_requested()) {
+      result.interrupted = true;
+      // The children share the terminal's process group and got Ctrl-C too; a SIGTERM sent to this
+      // process alone (a scheduler's) is passed on so that they stop cleanly as well.
+      if (!forwarded)
+        for (const auto& [pid, job] : running) kill(pid, SIGTERM);
+      forwarded = true;
+    }
+    while (!result.interrupted && next < pending.size() && static_cast<int>(running.size()) < options.jobs) {
+      const std::size_t i = pending[next++];
+      const BatchCase& c = cases[i];
+      const fs::path dir = options.out / c.id;
+      fs::create_directories(dir, ec);
+      // A stale record must not outlive the outputs it vouched for; leftovers of a killed run go too.
+      fs::remove(dir / "done.json", ec);
+      for (const auto& entry : fs::directory_iterator(dir, ec))
+        if (entry.path().filename().string().rfind(".tmp-", 0) == 0) fs::remove_all(entry.path(), ec);
+      std::vector<std::string> argv = {options.volmesh.string(), "mesh", c.input.string()};
+      for (const std::string& name : options.outputs) {
+        argv.push_back("-o");
+        argv.push_back((dir / name).string());
+      }
+      argv.push_back("--report");
+      argv.push_back((dir / "report.json").string());
+      argv.insert(argv.end(), c.args.begin(), c.args.end());
+      argv.insert(argv.end(), options.args.begin(), options.args.end());
+      const std::string log = (dir / "log.txt").string();
+      const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+      if (fd < 0) throw Error(ErrorCode::CannotCreateOutput, log + ": cannot create: " + std::strerror(errno));
+      std::vector<char*> raw;
+      for (std::string& a : argv) raw.push_back(a.data());
+      raw.push_back(nullptr);
+      const pid_t pid = fork();
+      if (pid < 0) {
+        close(fd);
+        throw Error(ErrorCode::Temporary, std::string("batch: cannot start a process: ") + std::strerror(errno));
+      }
+      if (pid == 0) {
+        dup2(fd, STDOUT_FILENO);
+        dup2(fd, STDERR_FILENO);
+        execv(raw[0], raw.data());
+        const std::string message = "volmesh: error: cannot run " + argv[0] + ": " + std::strerror(errno) + "\n";
+        (void)!write(STDERR_FILENO, message.data(), message.size());
+        _exit(70);
+      }
+      close(fd);
+      running[pid] = {i, keys[i], std::chrono::steady_clock::now()};
+    }
+    if (running.empty()) break;
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) continue;  // a signal: look at the cancel request again
+      throw Error(ErrorCode::Internal, std::string("batch: waitpid: ") + std::strerror(errno));
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    const Running job = it->second;
+    running.erase(it);
+    const BatchCase& c = cases[job.index];
+    BatchCaseResult& r = result.cases[job.index];
+    const fs::path dir = options.out / c.id;
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - job.start).count();
+    r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    if (r.exit_code == 0 && read_figures(dir / "report.json", r)) {
+      nlohmann::ordered_json done;
+      done["key"] = job.key;
+      done["case_id"] = c.id;
+      done["seconds"] = r.seconds;
+      write_text_file(dir / "done.json", done.dump(2) + "\n");
+      r.status = "ok";
+      ++result.ok;
+    } else {
+      r.status = "failed";
+      r.error = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) + (WCOREDUMP(status) ? " (core dumped)" : "")
+                                    : last_error_line(dir / "log.txt");
+      if (r.exit_code == 0) r.error = "exit 0 but no readable report.json";
+      ++result.failed;
+    }
+    ++finished;
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%.1f s", r.seconds);
+    reporter.log(LogLevel::Info, "[" + std::to_string(finished) + "/" + std::to_string(to_run) + "] " + c.id + ": " + r.status + ", " + seconds +
+                                     (r.error.empty() ? "" : ": " + r.error));
+    reporter.progress("batch", static_cast<double>(finished) / static_cast<double>(std::max<std::size_t>(to_run, 1)), c.id + " " + r.status);
+  }
+  for (BatchCaseResult& r : result.cases)
+    if (r.status.empty()) r.status = "not run";  // interrupted before it started
+  if (options.write_summary) write_summaries(options.out, result);
+  return result;
+}
+
+}  // namespace volmesh

@@ -1,0 +1,151 @@
+#!/usr/bin/env bash
+# volmesh mesh as a person at a terminal uses it: progress (bar on a terminal, lines in a log), --quiet,
+# --json, the report beside the mesh, presets, forced formats, tissue tables, every output format, exit
+# codes, and Ctrl-C / SIGTERM leaving no output.
+set -u
+volmesh=$1
+data=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/cli_lib.sh"
+make_labels "$work/balls.nrrd"
+
+# Not a terminal: plain progress lines on stderr, one per stage end at least; the summary on stdout; the
+# report written beside the first output.
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/plain.vtu" >"$work/plain.out" 2>"$work/plain.err" || fail "plain run: exit $?"
+for stage in read oracle refine pump write; do
+  grep -Eq "^volmesh: \[ *[0-9.]+ s\] $stage 100%" "$work/plain.err" || fail "no final progress line for $stage: $(head -c 600 "$work/plain.err")"
+done
+grep -q $'\r' "$work/plain.err" && fail "carriage returns in a log"
+grep -q "^valid: yes" "$work/plain.out" || fail "summary missing on stdout"
+[ -s "$work/plain.report.json" ] || fail "no report beside the mesh (plain.report.json)"
+
+# The report: version, input digest and geometry, parameters as given, criteria as used, memory, quality.
+sha=$(sha256sum "$work/balls.nrrd" | cut -d' ' -f1)
+python3 - "$work/plain.report.json" "$sha" <<'PY' || fail "report content"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["volmesh_version"] and r["input_sha256"] == sys.argv[2], (r["volmesh_version"], r["input_sha256"])
+g = r["input_geometry"]
+assert g["size"] == [24, 24, 24] and g["origin_mm"] == [10, -20, 30] and g["frame"] == "LPS", g
+assert abs(g["direction"][1][0] - 0.6) < 1e-9, g["direction"]
+p = r["parameters"]
+assert p["kind"] == "labels" and p["preset"] == "default" and p["outputs"][0].endswith("plain.vtu") and p["pump"] is True, p
+assert abs(r["criteria"]["facet_size_mm"] - 1.5) < 1e-9 and r["peak_rss_mib"] > 1 and r["warnings"] == [], r
+assert sum(r["quality"]["histograms"]["radius_ratio"]["counts"]) == r["tets"], r["quality"]
+assert set(r["check"]["labels"]) == {"1", "2"}, r["check"]["labels"]
+assert all(r["seconds"][s] is not None for s in ("read", "oracle", "refine", "pump", "write")), r["seconds"]
+PY
+
+# --quiet: nothing on either stream; --json: the report on stdout, and only that.
+out=$("$volmesh" mesh "$work/balls.nrrd" -o "$work/quiet.msh" --quiet 2>&1) || fail "quiet run: exit $?"
+[ -z "$out" ] || fail "--quiet printed: $out"
+[ -s "$work/quiet.msh" ] && [ -s "$work/quiet.report.json" ] || fail "--quiet: outputs missing"
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/j.vtu" --json --report "$work/elsewhere.json" 2>/dev/null >"$work/j.out" || fail "json run: exit $?"
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["tets"] > 100' "$work/j.out" || fail "--json stdout is not the report"
+[ -s "$work/elsewhere.json" ] && [ ! -e "$work/j.report.json" ] || fail "--report FILE: report not (only) at FILE"
+
+# A terminal gets a redrawn bar (script(1) gives the command a pseudo-terminal).
+if command -v script >/dev/null; then
+  script -qec "'$volmesh' mesh '$work/balls.nrrd' -o '$work/tty.vtu'" /dev/null >"$work/tty.out" 2>&1 || fail "tty run: exit $?"
+  grep -q $'\r' "$work/tty.out" && grep -Eq 'refine +\[#+' "$work/tty.out" || fail "no progress bar on a terminal: $(head -c 300 "$work/tty.out" | cat -v)"
+else
+  fail "script(1) missing (package bsdutils)"
+fi
+
+# Presets: coarse < default < fine in tets; an explicit size still wins over the preset.
+for p in coarse default fine; do
+  "$volmesh" mesh "$work/balls.nrrd" -o "$work/$p.vtu" --preset $p --no-pump --quiet || fail "preset $p: exit $?"
+done
+python3 - "$work" <<'PY' || fail "presets do not order the sizes"
+import json, sys
+t = {p: json.load(open(f"{sys.argv[1]}/{p}.report.json"))["tets"] for p in ("coarse", "default", "fine")}
+assert t["coarse"] < t["default"] < t["fine"], t
+PY
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/fixed.vtu" --preset fine --facet-size 2.5 --quiet || fail "preset + size: exit $?"
+[ "$(json_get "$work/fixed.report.json" 'r["criteria"]["facet_size_mm"]')" = "2.5" ] || fail "--facet-size did not win over --preset"
+
+# The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests); its box is the grid's
+# active region, so the first sample and then the mesh differ, but not the shape: same topology per label,
+# volumes within 1%.
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/sparse.msh" --sparse on --quiet || fail "--sparse on: exit $?"
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/dense.msh" --sparse off --quiet || fail "--sparse off: exit $?"
+python3 - "$work/sparse.report.json" "$work/dense.report.json" <<'PY' || fail "--sparse on and off: different shapes"
+import json, sys
+s, d = (json.load(open(f))["check"] for f in sys.argv[1:])
+assert s["ok"] and d["ok"] and s["labels"].keys() == d["labels"].keys(), (s, d)
+for label, t in d["labels"].items():
+    u = s["labels"][label]
+    assert u["euler_characteristic"] == t["euler_characteristic"] and abs(u["volume_mm3"] - t["volume_mm3"]) < 0.01 * t["volume_mm3"], (label, u, t)
+PY
+[ "$(json_get "$work/sparse.report.json" 'r["oracle"]')" = "sparse (OpenVDB)" ] || fail "report does not say the oracle was sparse"
+[ "$(json_get "$work/plain.report.json" 'r["oracle"]')" = "dense" ] || fail "small image: --sparse auto did not stay dense"
+
+# Every output format from its extension, and forced Gmsh variants.
+"$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/all.vtu" -o "$work/all.vtk" -o "$work/all.msh" -o "$work/all.mesh" \
+  -o "$work/all.inp" -o "$work/all.stl" -o "$work/all.ply" || fail "all formats: exit $?"
+for f in all.vtu all.faces.vtu all.vtk all.msh all.mesh all.inp all.stl all.ply; do [ -s "$work/$f" ] || fail "format: $f missing"; done
+/usr/bin/python3 - "$work/all.vtk" "$(json_get "$work/all.report.json" 'r["tets"]')" <<'PY' || fail "legacy .vtk not read back by VTK"
+import sys
+from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+reader = vtkUnstructuredGridReader()
+reader.SetFileName(sys.argv[1])
+reader.ReadAllScalarsOn()
+reader.ReadAllFieldsOn()
+reader.Update()
+grid = reader.GetOutput()
+labels = grid.GetCellData().GetArray("Label")
+assert grid.GetNumberOfCells() == int(sys.argv[2]) and labels is not None, (grid.GetNumberOfCells(), sys.argv[2])
+assert {int(labels.GetValue(i)) for i in range(labels.GetNumberOfValues())} == {1, 2}
+assert all(grid.GetCellType(i) == 10 for i in range(grid.GetNumberOfCells()))  # VTK_TETRA
+PY
+"$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/v22.msh" --format msh22 || fail "msh22: exit $?"
+[ "$(sed -n 2p "$work/v22.msh" | cut -d' ' -f1)" = "2.2" ] || fail "--format msh22 wrote $(sed -n 2p "$work/v22.msh")"
+"$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/bin.msh" --format msh41-binary || fail "msh41-binary: exit $?"
+[ "$(sed -n 2p "$work/bin.msh" | cut -d' ' -f1,2 | tr -d '\r')" = "4.1 1" ] || fail "--format msh41-binary wrote $(sed -n 2p "$work/bin.msh")"
+
+# Tissue tables: select and name labels (Slicer colour-table lines accepted).
+printf '# label name r g b a\n2 tumour 255 0 0 255\n' >"$work/tissues.txt"
+"$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump --tissues "$work/tissues.txt" -o "$work/t.msh" || fail "tissues: exit $?"
+grep -q '"tumour"' "$work/t.msh" || fail "tissue name not in the physical names"
+[ "$(json_get "$work/t.report.json" 'sorted(r["check"]["labels"])')" = "['2']" ] || fail "tissues file did not select label 2 only"
+
+# Exit codes, one line naming the problem, and no file left behind.
+mkdir "$work/refused"
+expect_refused() {
+  local name=$1 status=$2 pattern=$3
+  shift 4
+  local err rc
+  err=$("$volmesh" "$@" 2>&1 >/dev/null); rc=$?
+  [ $rc -eq "$status" ] || fail "$name: exit $rc, expected $status ($err)"
+  grep -Eq -- "$pattern" <<<"$err" || fail "$name: message lacks /$pattern/: $err"
+  [ "$(grep -c . <<<"$err")" -le 1 ] || fail "$name: more than one line: $err"
+  [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
+}
+head -c 200 "$work/balls.nrrd" >"$work/truncated.nrrd"
+printf '2 tumour\nx y\n' >"$work/bad_tissues.txt"
+expect_refused missing-input 66 "missing.nrrd" -- mesh "$work/missing.nrrd" -o "$work/refused/x.vtu"
+expect_refused truncated-input 65 "truncated.nrrd" -- mesh "$work/truncated.nrrd" -o "$work/refused/x.vtu"
+expect_refused no-folder 73 "does not exist" -- mesh "$work/balls.nrrd" -o "$work/refused/no/x.vtu"
+expect_refused bad-preset 64 "preset" -- mesh "$work/balls.nrrd" --preset huge -o "$work/refused/x.vtu"
+expect_refused unmatched-format 64 "no output ends in .msh" -- mesh "$work/balls.nrrd" --format msh22 -o "$work/refused/x.vtu"
+expect_refused bad-format 64 "expected vtu" -- mesh "$work/balls.nrrd" --format obj -o "$work/refused/x.vtu"
+expect_refused bad-tissues 65 "bad_tissues.txt:2" -- mesh "$work/balls.nrrd" --tissues "$work/bad_tissues.txt" -o "$work/refused/x.vtu"
+expect_refused missing-tissues 66 "nothere.txt" -- mesh "$work/balls.nrrd" --tissues "$work/nothere.txt" -o "$work/refused/x.vtu"
+expect_refused bad-threads 64 "threads" -- mesh "$work/balls.nrrd" --threads -2 -o "$work/refused/x.vtu"
+
+# Ctrl-C and SIGTERM during refinement: exit 130 soon after, no output, no temporary, no report.
+for sig in INT TERM; do
+  mkdir -p "$work/sig$sig"
+  "$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --preset fine -o "$work/sig$sig/s.vtu" -o "$work/sig$sig/s.msh" 2>"$work/sig$sig.err" &
+  pid=$!
+  for _ in $(seq 100); do grep -q "oracle 100%" "$work/sig$sig.err" 2>/dev/null && break; sleep 0.1; done
+  kill -$sig $pid
+  start=$(date +%s)
+  wait $pid; rc=$?
+  [ $rc -eq 130 ] || fail "SIG$sig: exit $rc, expected 130: $(tail -2 "$work/sig$sig.err")"
+  [ $(( $(date +%s) - start )) -le 10 ] || fail "SIG$sig: took more than 10 s to stop"
+  [ -z "$(ls -A "$work/sig$sig")" ] || fail "SIG$sig: left files: $(ls -A "$work/sig$sig")"
+  grep -q "cancel" "$work/sig$sig.err" || fail "SIG$sig: no message: $(tail -1 "$work/sig$sig.err")"
+done
+finish
