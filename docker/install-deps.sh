@@ -26,6 +26,8 @@ packages=(
   # the real readers and solvers the exported meshes are tested against: meshio, Gmsh (program and
   # python API), CalculiX (a linear static solve of the .inp), dolfinx (reads .msh, solves Poisson), VTK python
   python3-meshio gmsh python3-gmsh calculix-ccx python3-dolfinx python3-vtk9
+  # front ends: the batch workflow runs on Snakemake 7; script(1) gives the progress-bar test a terminal
+  snakemake bsdutils
 )
 
 missing=()
