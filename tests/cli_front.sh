@@ -65,9 +65,9 @@ PY
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/fixed.vtu" --preset fine --facet-size 2.5 --quiet || fail "preset + size: exit $?"
 [ "$(json_get "$work/fixed.report.json" 'r["criteria"]["facet_size_mm"]')" = "2.5" ] || fail "--facet-size did not win over --preset"
 
-# The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests); its box is the grid's
-# active region, so the first sample and then the mesh differ, but not the shape: same topology per label,
-# volumes within 1%.
+# The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests); the meshes are not
+# bit-identical (different vertex counts on this ball, cause not pinned down) but have the same shape:
+# same topology per label, volumes within 1%.
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/sparse.msh" --sparse on --quiet || fail "--sparse on: exit $?"
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/dense.msh" --sparse off --quiet || fail "--sparse off: exit $?"
 python3 - "$work/sparse.report.json" "$work/dense.report.json" <<'PY' || fail "--sparse on and off: different shapes"
@@ -80,6 +80,19 @@ for label, t in d["labels"].items():
 PY
 [ "$(json_get "$work/sparse.report.json" 'r["oracle"]')" = "sparse (OpenVDB)" ] || fail "report does not say the oracle was sparse"
 [ "$(json_get "$work/plain.report.json" 'r["oracle"]')" = "dense" ] || fail "small image: --sparse auto did not stay dense"
+
+# An OpenVDB file (volmesh convert) is meshed straight from the sparse grid: same shape as the image.
+"$volmesh" convert "$work/balls.nrrd" "$work/balls.vdb" || fail "convert to .vdb: exit $?"
+"$volmesh" mesh "$work/balls.vdb" -o "$work/vdb.msh" --quiet || fail "mesh a .vdb: exit $?"
+python3 - "$work/vdb.report.json" "$work/dense.report.json" <<'PY' || fail ".vdb input: different shape"
+import json, sys
+v, d = (json.load(open(f)) for f in sys.argv[1:])
+assert v["oracle"] == "sparse (OpenVDB)" and v["input_geometry"]["spacing_mm"] == [1, 1, 1] and v["check"]["ok"], v["input_geometry"]
+for label, t in d["check"]["labels"].items():
+    u = v["check"]["labels"][label]
+    assert u["euler_characteristic"] == t["euler_characteristic"] and abs(u["volume_mm3"] - t["volume_mm3"]) < 0.01 * t["volume_mm3"], (label, u, t)
+PY
+err=$("$volmesh" mesh "$work/balls.vdb" --iso 0.5 -o "$work/x.vtu" 2>&1); [ $? -eq 64 ] && grep -q "label grid" <<<"$err" || fail ".vdb label grid with --iso: $err"
 
 # Every output format from its extension, and forced Gmsh variants.
 "$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/all.vtu" -o "$work/all.vtk" -o "$work/all.msh" -o "$work/all.mesh" \
@@ -123,6 +136,14 @@ expect_refused() {
   [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
 }
 head -c 200 "$work/balls.nrrd" >"$work/truncated.nrrd"
+# A float image as .vdb: a grey-level grid, which needs --iso.
+python3 - "$work/grey.nrrd" <<'PY'
+import struct, sys
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: float\ndimension: 3\nsizes: 4 4 4\nspacings: 1 1 1\nencoding: raw\nendian: little\n\n")
+    f.write(struct.pack("<64f", *[float((i % 4) + (i // 4 % 4) + (i // 16)) for i in range(64)]))
+PY
+"$volmesh" convert "$work/grey.nrrd" "$work/grey.vdb" || fail "convert a float image to .vdb: exit $?"
 printf '2 tumour\nx y\n' >"$work/bad_tissues.txt"
 expect_refused missing-input 66 "missing.nrrd" -- mesh "$work/missing.nrrd" -o "$work/refused/x.vtu"
 expect_refused truncated-input 65 "truncated.nrrd" -- mesh "$work/truncated.nrrd" -o "$work/refused/x.vtu"
@@ -132,6 +153,9 @@ expect_refused unmatched-format 64 "no output ends in .msh" -- mesh "$work/balls
 expect_refused bad-format 64 "expected vtu" -- mesh "$work/balls.nrrd" --format obj -o "$work/refused/x.vtu"
 expect_refused bad-tissues 65 "bad_tissues.txt:2" -- mesh "$work/balls.nrrd" --tissues "$work/bad_tissues.txt" -o "$work/refused/x.vtu"
 expect_refused missing-tissues 66 "nothere.txt" -- mesh "$work/balls.nrrd" --tissues "$work/nothere.txt" -o "$work/refused/x.vtu"
+expect_refused convert-format 64 "cannot write this image format" -- convert "$work/balls.nrrd" "$work/refused/x.obj"
+expect_refused convert-missing 66 "missing.nrrd" -- convert "$work/missing.nrrd" "$work/refused/x.vdb"
+expect_refused vdb-no-iso 64 "give --iso" -- mesh "$work/grey.vdb" -o "$work/refused/x.vtu"
 expect_refused bad-threads 64 "threads" -- mesh "$work/balls.nrrd" --threads -2 -o "$work/refused/x.vtu"
 
 # Ctrl-C and SIGTERM during refinement: exit 130 soon after, no output, no temporary, no report.

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
       "  volmesh mesh seg.nrrd --tissues tissues.txt --preset fine -o seg.msh --format msh22 -o seg.inp --quiet\n"
       "  volmesh info testdata/skull_2.9.inr --iso 2.9\n"
       "  volmesh info testdata/liver.inr.gz\n"
+      "  volmesh convert big_labels.nrrd big_labels.vdb && volmesh mesh big_labels.vdb -o big.vtu\n"
       "  volmesh info /data/ct_folder --series 1.2.840.113619.2.55.3\n"
       "  volmesh batch cases.csv --out runs --jobs 2 -- --preset coarse\n"
       "  volmesh batch /data/segmentations --pattern '*.nii.gz' --out runs -o mesh.vtu -o mesh.inp\n"
@@ -46,13 +47,19 @@ int main(int argc, char** argv) {
   info->add_option("--iso", iso, "Grey-level isovalue to check against the value range");
   info->add_flag("--json", json, "Print the summary as JSON");
 
+  std::string convert_input, convert_output, convert_series;
+  CLI::App* convert = app.add_subcommand("convert", "Write an image in another format, e.g. a huge label map as an OpenVDB sparse grid (.vdb)");
+  convert->add_option("INPUT", convert_input, "Image file or DICOM folder")->required();
+  convert->add_option("OUTPUT", convert_output, "Output image: .vdb .nrrd .nii .nii.gz .mha .inr .inr.gz")->required();
+  convert->add_option("--series", convert_series, "DICOM SeriesInstanceUID when the folder holds several");
+
   volmesh::MeshOptions mesh_options;
   std::string mesh_input, inside = "above", report_path;
   std::vector<std::string> outputs;
   std::vector<int> label_list;
   bool mesh_json = false;
   CLI::App* mesh = app.add_subcommand("mesh", "Mesh an image: a grey-level scan at --iso, or a label map (one tissue per label)");
-  mesh->add_option("INPUT", mesh_input, "Image file or DICOM folder")->required();
+  mesh->add_option("INPUT", mesh_input, "Image file (.nrrd .nii .mha .inr .vdb ...) or DICOM folder")->required();
   mesh->add_option("-o,--output", outputs, "Output mesh(es): .vtu .vtk .msh .mesh .inp .stl .ply")->required();
   mesh->add_option("--format", mesh_options.formats,
                    "Force the format of the outputs with its extension: msh22, msh41, msh41-binary (also vtu mesh inp stl ply)");
@@ -142,6 +149,7 @@ int main(int argc, char** argv) {
       const volmesh::ImageReport report = volmesh::inspect_image(image, inspect);
       std::cout << (json ? volmesh::to_json(report) : volmesh::to_text(report));
     }
+    if (convert->parsed()) volmesh::convert_image(convert_input, convert_output, convert_series);
     if (mesh->parsed()) {
       for (const std::string& item : label_sizes) {
         const auto eq = item.find('=');

@@ -348,7 +348,7 @@ std::unique_ptr<Oracle> make_sparse_label_oracle(const Volume& volume, const Lab
 }
 
 std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const std::string& grid_name, const GreyOracleOptions& grey,
-                                        const LabelOracleOptions& labels) {
+                                        const LabelOracleOptions& labels, ImageGeometry* geometry_out) {
   initialize_openvdb();
   const std::string source = path.string();
   std::error_code ec;
@@ -374,6 +374,7 @@ std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const
   const Coord offset = active.min();
   const Coord size = active.dim();
   const ImageGeometry geometry = geometry_of(base->transform(), offset, size, source);
+  if (geometry_out) *geometry_out = geometry;
   if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
     float min = floats->background(), max = floats->background();
     for (auto it = floats->cbeginValueOn(); it; ++it) {
@@ -391,6 +392,30 @@ std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const
     return label_oracle_from_grid(ints, geometry, offset, labels, source);
   }
   throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" is of type " + base->type() + "; volmesh reads float and int32 grids");
+}
+
+bool vdb_grid_is_grey(const std::filesystem::path& path, const std::string& grid_name) {
+  initialize_openvdb();
+  const std::string source = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
+  try {
+    openvdb::io::File file(source);
+    file.open();
+    std::string name = grid_name;
+    if (name.empty()) {
+      const auto names = file.beginName();
+      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
+      name = names.gridName();
+    } else if (!file.hasGrid(name)) {
+      throw Error(ErrorCode::BadData, source + ": has no grid named \"" + name + "\"");
+    }
+    const bool grey = file.readGridMetadata(name)->type() == openvdb::FloatGrid::gridType();
+    file.close();
+    return grey;
+  } catch (const openvdb::Exception& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read OpenVDB file: " + one_line(e.what()));
+  }
 }
 
 void write_vdb(const Volume& volume, const std::filesystem::path& path, const std::string& grid_name) {

@@ -2,10 +2,13 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cctype>
 #include <cstdio>
 #include <sstream>
 
+#include "volmesh/core/error.hpp"
 #include "volmesh/image/io.hpp"
+#include "volmesh/oracle_vdb/vdb_oracle.hpp"
 
 namespace volmesh {
 
@@ -20,6 +23,21 @@ std::string fixed(double v, int digits) {
 std::string triple(Vec3 v, int digits) { return fixed(v.x, digits) + " " + fixed(v.y, digits) + " " + fixed(v.z, digits); }
 
 }  // namespace
+
+void convert_image(const std::filesystem::path& input, const std::filesystem::path& output, const std::string& dicom_series_uid) {
+  std::string name = output.filename().string();
+  for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const auto ends_with = [&](std::string_view ext) { return name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0; };
+  const bool vdb = ends_with(".vdb");
+  // Refused before reading what may be a large input.
+  if (!vdb && !ends_with(".nrrd") && !ends_with(".nii") && !ends_with(".nii.gz") && !ends_with(".mha") && !ends_with(".inr") && !ends_with(".inr.gz"))
+    throw Error(ErrorCode::InvalidArgument, output.string() + ": cannot write this image format (expected .vdb .nrrd .nii .nii.gz .mha .inr .inr.gz)");
+  ReadOptions read;
+  read.dicom_series_uid = dicom_series_uid;
+  const Volume volume = read_volume(input, read);
+  if (vdb) write_vdb(volume, output, "image");
+  else write_volume(volume, output);
+}
 
 ImageReport inspect_image(const std::filesystem::path& path, const InspectOptions& options) {
   ReadOptions read;

@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -18,6 +19,9 @@
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
 #include "volmesh/mesher/refine.hpp"
+#include "volmesh/oracle/grey_oracle.hpp"
+#include "volmesh/oracle/label_oracle.hpp"
+#include "volmesh/oracle_vdb/vdb_oracle.hpp"
 
 #ifndef VOLMESH_VERSION
 #error "VOLMESH_VERSION must be defined by the build"
@@ -177,30 +181,53 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
 
   auto t = std::chrono::steady_clock::now();
   reporter.progress("read", 0);
-  ReadOptions read;
-  read.dicom_series_uid = options.dicom_series_uid;
-  // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
-  auto volume = std::make_unique<const Volume>(read_volume(input, read));
-  report.input_sha256 = sha256_of_path(input);
-  report.geometry = volume->geometry();
-  report.read_s = seconds_since(t);
-  reporter.progress("read", 1);
-  reporter.throw_if_cancelled("read");
-  const Vec3 spacing = volume->geometry().spacing_mm;
+  std::unique_ptr<Oracle> oracle;
+  std::string extension = input.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (extension == ".vdb") {
+    // An OpenVDB file is already the sparse oracle's storage: read straight into it, no dense image.
+    if (options.sparse == "off") throw Error(ErrorCode::InvalidArgument, report.input + ": a .vdb input is sparse; --sparse off does not apply");
+    if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, report.input + ": --smooth is not available for .vdb inputs");
+    const bool grey_grid = vdb_grid_is_grey(input, "");
+    if (grey_grid && !options.iso) throw Error(ErrorCode::InvalidArgument, report.input + ": holds a float (grey-level) grid: give --iso");
+    if (!grey_grid && options.iso) throw Error(ErrorCode::InvalidArgument, report.input + ": holds a label grid: --iso does not apply");
+    GreyOracleOptions grey;
+    grey.iso = options.iso.value_or(0);
+    grey.inside_above = options.inside_above;
+    LabelOracleOptions label_options;
+    label_options.labels = labels;
+    oracle = read_vdb_oracle(input, "", grey, label_options, &report.geometry);
+    report.input_sha256 = sha256_of_path(input);
+    report.sparse_oracle = true;
+    report.read_s = seconds_since(t);
+    reporter.progress("read", 1);
+    reporter.throw_if_cancelled("read");
+  } else {
+    ReadOptions read;
+    read.dicom_series_uid = options.dicom_series_uid;
+    // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
+    auto volume = std::make_unique<const Volume>(read_volume(input, read));
+    report.input_sha256 = sha256_of_path(input);
+    report.geometry = volume->geometry();
+    report.read_s = seconds_since(t);
+    reporter.progress("read", 1);
+    reporter.throw_if_cancelled("read");
 
-  t = std::chrono::steady_clock::now();
-  reporter.progress("oracle", 0);
-  detail::ImageOracleOptions oracle_options;
-  oracle_options.iso = options.iso;
-  oracle_options.inside_above = options.inside_above;
-  oracle_options.labels = labels;
-  oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
-  oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
-  const std::unique_ptr<Oracle> oracle = detail::make_image_oracle(*volume, oracle_options, report.input, &report.sparse_oracle);
-  volume.reset();
-  report.oracle_s = seconds_since(t);
+    t = std::chrono::steady_clock::now();
+    reporter.progress("oracle", 0);
+    detail::ImageOracleOptions oracle_options;
+    oracle_options.iso = options.iso;
+    oracle_options.inside_above = options.inside_above;
+    oracle_options.labels = labels;
+    oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
+    oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
+    oracle = detail::make_image_oracle(*volume, oracle_options, report.input, &report.sparse_oracle);
+    volume.reset();
+    report.oracle_s = seconds_since(t);
+  }
   reporter.progress("oracle", 1);
   reporter.throw_if_cancelled("oracle");
+  const Vec3 spacing = report.geometry.spacing_mm;
 
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
   RefineCriteria criteria;

@@ -45,8 +45,14 @@ std::unique_ptr<Oracle> build_sparse_label_oracle(const ImageGeometry& geometry,
 // .vdb files. Reading picks the grid named `grid_name` (empty: the first grid): a float grid becomes a grey
 // oracle with `grey` (iso etc.), an integer grid a label oracle with `labels`. Throws NoInput for a missing
 // file, BadData for an unreadable file, a missing grid or an unsupported grid type.
+// `geometry`, when given, receives the grid's geometry (the box of its active voxels).
 std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const std::string& grid_name,
-                                        const GreyOracleOptions& grey, const LabelOracleOptions& labels);
+                                        const GreyOracleOptions& grey, const LabelOracleOptions& labels,
+                                        ImageGeometry* geometry = nullptr);
+
+// Whether the grid read_vdb_oracle would pick is a float (grey-level) grid, from the file's metadata only.
+// Same errors as read_vdb_oracle for a missing or unreadable file or grid.
+bool vdb_grid_is_grey(const std::filesystem::path& path, const std::string& grid_name);
 
 // Writes a dense image as a sparse grid named `grid_name` (atomically): float images as a FloatGrid whose
 // background is the image's minimum, integer images as an Int32Grid with background 0.

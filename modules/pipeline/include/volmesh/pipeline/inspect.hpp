@@ -26,6 +26,11 @@ struct ImageReport {
 // Throws Error as the readers and checks do (missing file, bad data, isovalue out of range, empty label map).
 ImageReport inspect_image(const std::filesystem::path& path, const InspectOptions& options);
 
+// `volmesh convert`: an image (or DICOM series) to another image file, by the output's extension: the
+// image formats write_volume knows, or .vdb (an OpenVDB sparse grid: float for grey levels, int32 labels
+// with background 0), which volmesh mesh reads without ever holding the dense image. Written atomically.
+void convert_image(const std::filesystem::path& input, const std::filesystem::path& output, const std::string& dicom_series_uid);
+
 std::string to_text(const ImageReport& report);
 std::string to_json(const ImageReport& report);
 
