@@ -9,7 +9,7 @@ FROM debian:bookworm
 
 COPY . /src/volmesh
 # The same dependency script as a bare machine, then a release build installed on the PATH.
-RUN bash /src/volmesh/docker/install-deps.sh \
+RUN bash /src/volmesh/docker/install-deps.sh --build \
  && cmake -S /src/volmesh -B /src/volmesh/build -G Ninja -DCMAKE_BUILD_TYPE=Release -DVOLMESH_TESTS=OFF \
  && cmake --build /src/volmesh/build \
  && install -m 755 /src/volmesh/build/bin/volmesh /usr/local/bin/volmesh \

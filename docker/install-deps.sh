@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package volmesh needs to build and test. Idempotent: packages already present are
-# skipped, and when nothing is missing apt is not touched at all (no network, seconds).
+# Installs every Debian 12 package volmesh needs to build and test (with --build: to build only). Idempotent:
+# packages already present are skipped, and when nothing is missing apt is not touched at all (no network,
+# seconds).
 # Also what docker/Dockerfile runs, so the container and a bare machine are built the same way.
 set -euo pipefail
 
@@ -21,6 +22,8 @@ packages=(
   libeigen3-dev libcli11-dev nlohmann-json3-dev
   # compressed inputs (.inr.gz, .nii.gz)
   zlib1g-dev
+)
+test_packages=(
   # tests and benchmarks; python3 checks JSON output in the end-to-end tests
   libgtest-dev libgmock-dev libbenchmark-dev python3
   # the real readers and solvers the exported meshes are tested against: meshio, Gmsh (program and
@@ -29,6 +32,11 @@ packages=(
   # front ends: the batch workflow runs on Snakemake 7; script(1) gives the progress-bar test a terminal
   snakemake bsdutils
 )
+
+# --build: only what building volmesh needs (the container); default: also what the tests need.
+if [ "${1:-}" != "--build" ]; then
+  packages+=("${test_packages[@]}")
+fi
 
 missing=()
 for p in "${packages[@]}"; do
