@@ -72,6 +72,12 @@ for f in mesh.vtu mesh.faces.vtu report.json done.json; do [ -e "$work/slow/skul
 [ -s "$work/slow/skull/done.json" ] && [ -s "$work/slow/skull/mesh.vtu" ] || fail "rerun after kill -9 did not complete the case"
 [ -z "$(find "$work/slow" -name '.tmp-*')" ] || fail "temporaries left: $(find "$work/slow" -name '.tmp-*')"
 
+# --timeout: a case running too long is stopped cleanly (no output) and marked failed, the run goes on.
+"$volmesh" batch "$work/slow.csv" --out "$work/timeout" --timeout 1 -- --preset fine >/dev/null 2>&1; rc=$?
+[ $rc -eq 1 ] || fail "--timeout: exit $rc, expected 1"
+grep -q "timed out after 1 s" "$work/timeout/summary.csv" || fail "--timeout: not in the summary: $(cat "$work/timeout/summary.csv")"
+[ ! -e "$work/timeout/skull/mesh.vtu" ] && [ ! -e "$work/timeout/skull/done.json" ] || fail "--timeout: the stopped case left outputs"
+
 # A folder is a manifest: one case per matching image, named after the file.
 "$volmesh" batch "$work/in" --pattern 'a.nrrd' --pattern 'c.*' --out "$work/folder" -o mesh.msh >/dev/null 2>&1 || fail "folder: exit $?"
 [ -s "$work/folder/a/mesh.msh" ] && [ -s "$work/folder/c/mesh.msh" ] && [ ! -e "$work/folder/b" ] || fail "folder cases: $(ls "$work/folder")"

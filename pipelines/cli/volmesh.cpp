@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
   batch->add_option("MESH_OPTIONS", batch_options.args, "After --: options for every case's volmesh mesh");
   batch->add_option("--out", batch_out, "Output folder: one subfolder per case, summary.csv and summary.json")->required();
   batch->add_option("--jobs", batch_options.jobs, "Cases run at once (default 1)");
+  batch->add_option("--timeout", batch_options.timeout_s, "Stop a case after this many seconds and mark it failed (default: none)");
   batch->add_option("--pattern", batch_patterns, "Folder input: file name patterns (default *.nrrd *.nhdr *.nii *.nii.gz *.mha *.mhd *.inr *.inr.gz)");
   batch->add_option("-o,--output", batch_outputs, "Output file names inside each case folder (default mesh.vtu)");
   int case_index = 0;

@@ -4,6 +4,7 @@
 #include <fnmatch.h>
 #include <signal.h>
 #include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <nlohmann/json.hpp>
@@ -134,6 +135,7 @@ struct Running {
   std::size_t index;
   std::string key;
   std::chrono::steady_clock::time_point start;
+  bool timed_out = false;  // sent SIGTERM for exceeding the time limit (SIGKILL 10 s later)
 };
 
 std::string csv_quote(const std::string& field) {
@@ -241,6 +243,7 @@ std::vector<BatchCase> scan_folder(const fs::path& folder, const std::vector<std
 
 BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& options, Reporter& reporter) {
   if (options.jobs < 1) throw Error(ErrorCode::InvalidArgument, "--jobs " + std::to_string(options.jobs) + " must be >= 1");
+  if (!(options.timeout_s >= 0)) throw Error(ErrorCode::InvalidArgument, "--timeout must be >= 0 seconds");
   if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "batch: no output name");
   std::set<std::string> ids;
   for (const BatchCase& c : cases)
@@ -341,10 +344,27 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
     }
     if (running.empty()) break;
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid < 0) {
       if (errno == EINTR) continue;  // a signal: look at the cancel request again
       throw Error(ErrorCode::Internal, std::string("batch: waitpid: ") + std::strerror(errno));
+    }
+    if (pid == 0) {
+      // Nothing ended: enforce the time limit (SIGTERM lets the case stop cleanly; SIGKILL if it does not
+      // within 10 s), then look again in a tenth of a second.
+      const auto now = std::chrono::steady_clock::now();
+      for (auto& [child, job] : running) {
+        const double seconds = std::chrono::duration<double>(now - job.start).count();
+        if (options.timeout_s > 0 && !job.timed_out && seconds > options.timeout_s) {
+          kill(child, SIGTERM);
+          job.timed_out = true;
+        } else if (job.timed_out && seconds > options.timeout_s + 10) {
+          kill(child, SIGKILL);
+        }
+      }
+      timespec pause{0, 100'000'000};
+      nanosleep(&pause, nullptr);
+      continue;
     }
     const auto it = running.find(pid);
     if (it == running.end()) continue;
@@ -368,6 +388,7 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
       r.error = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status)) + (WCOREDUMP(status) ? " (core dumped)" : "")
                                     : last_error_line(dir / "log.txt");
       if (r.exit_code == 0) r.error = "exit 0 but no readable report.json";
+      if (job.timed_out) r.error = "timed out after " + std::to_string(static_cast<long long>(options.timeout_s)) + " s (--timeout)";
       ++result.failed;
     }
     ++finished;

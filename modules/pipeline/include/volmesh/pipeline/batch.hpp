@@ -40,6 +40,7 @@ struct BatchOptions {
   std::vector<std::string> args;             // options for every case's `volmesh mesh` (after per-case ones)
   std::vector<std::string> outputs = {"mesh.vtu"};  // file names inside each case folder
   std::filesystem::path volmesh;             // the volmesh executable to run for each case
+  double timeout_s = 0;                      // a case running longer is stopped and marked failed (0: none)
   // False for one case of a run spread over jobs (a SLURM array task): the run's summaries are written by
   // a last `volmesh batch` over the whole manifest, which skips every finished case.
   bool write_summary = true;
