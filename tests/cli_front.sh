@@ -53,6 +53,18 @@ else
   fail "script(1) missing (package bsdutils)"
 fi
 
+# No tuning: the bundled liver label map with no option is a valid mesh (every label's surface closed and
+# manifold) of a size a solver takes; with the spacing alone as a guide it had 1.3M tets, and below a
+# voxel of facet distance non-manifold interface edges.
+"$volmesh" mesh "$data/liver.inr.gz" -o "$work/liver.vtu" --quiet || fail "liver with defaults: exit $?"
+python3 - "$work/liver.report.json" <<'PY' || fail "liver with defaults"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["check"]["ok"] and r["warnings"] == [], (r["check"].get("findings"), r["warnings"])
+assert 20000 < r["tets"] < 300000 and r["quality"]["min_dihedral_deg"] > 5, (r["tets"], r["quality"]["min_dihedral_deg"])
+assert all(t["euler_characteristic"] == 2 * t["components"] for t in r["check"]["labels"].values()), r["check"]["labels"]
+PY
+
 # Presets: coarse < default < fine in tets; an explicit size still wins over the preset.
 for p in coarse default fine; do
   "$volmesh" mesh "$work/balls.nrrd" -o "$work/$p.vtu" --preset $p --no-pump --quiet || fail "preset $p: exit $?"

@@ -110,14 +110,23 @@ std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
   return names;
 }
 
-// The spacing factors of a preset: facet size, facet distance (of the smallest spacing) and cell size.
+// A preset's default sizes: facet size, facet distance (of the smallest spacing) and cell size as factors
+// of the voxel spacing, and the facet and cell sizes' floors as fractions of the object's diagonal, so a
+// finely sampled large object does not get millions of tets by default (the liver at 0.6 mm voxels: 1.3M
+// tets from the spacing alone, measured).
+//
+// A label map's boundary is known to about a voxel only (its indicator is a staircase), so its facet
+// distance is a factor of the largest spacing: on the liver (0.62 x 0.62 x 1.33 mm) a facet distance of
+// 0.5 x the largest spacing gave 25 non-manifold interface edges, 1 x none (measured).
 struct PresetFactors {
   double facet_size, facet_distance, cell_size;
+  double facet_per_diagonal, cell_per_diagonal;
+  double label_facet_distance;  // of the largest spacing
 };
 PresetFactors preset_factors(const std::string& name) {
-  if (name == "coarse") return {3, 0.5, 4};
-  if (name == "default") return {1.5, 0.25, 2};
-  if (name == "fine") return {0.75, 0.125, 1};
+  if (name == "coarse") return {3, 0.5, 4, 1.0 / 75, 1.0 / 20, 2};
+  if (name == "default") return {1.5, 0.25, 2, 1.0 / 150, 1.0 / 40, 1};
+  if (name == "fine") return {0.75, 0.125, 1, 1.0 / 300, 1.0 / 80, 0.75};
   throw Error(ErrorCode::InvalidArgument, "--preset " + name + ": expected coarse, default or fine");
 }
 
@@ -230,11 +239,16 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   const Vec3 spacing = report.geometry.spacing_mm;
 
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
+  const Box3 object = oracle->bounding_box();
+  const double diagonal = norm(object.hi - object.lo);
+  const double default_facet_size = std::max(preset.facet_size * largest, preset.facet_per_diagonal * diagonal);
+  const double default_cell_size = std::max(preset.cell_size * largest, preset.cell_per_diagonal * diagonal);
   RefineCriteria criteria;
   criteria.facet_angle_deg = options.facet_angle_deg;
-  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : options.facet_size_field.empty() ? preset.facet_size * largest : 0;
-  criteria.facet_distance_mm = options.no_facet_distance ? 0 : options.facet_distance_mm > 0 ? options.facet_distance_mm : preset.facet_distance * smallest;
-  criteria.cell_size_mm = options.no_cell_size ? 0 : options.cell_size_mm > 0 ? options.cell_size_mm : preset.cell_size * largest;
+  criteria.facet_size_mm = options.facet_size_mm > 0 ? options.facet_size_mm : options.facet_size_field.empty() ? default_facet_size : 0;
+  const double default_facet_distance = options.iso ? preset.facet_distance * smallest : preset.label_facet_distance * largest;
+  criteria.facet_distance_mm = options.no_facet_distance ? 0 : options.facet_distance_mm > 0 ? options.facet_distance_mm : default_facet_distance;
+  criteria.cell_size_mm = options.no_cell_size ? 0 : options.cell_size_mm > 0 ? options.cell_size_mm : default_cell_size;
   criteria.radius_edge = options.radius_edge;
   // Below a tenth of a voxel the image says nothing about the surface, and its trilinear interpolant can
   // have singular points there (a saddle of the interpolant at the isovalue makes a double cone; three

@@ -33,9 +33,11 @@ struct MeshOptions {
   // The oracle's storage: "on" an OpenVDB sparse grid (memory follows the object, answers are the same),
   // "off" the dense image, "auto" sparse for images of 2^26 voxels or more that are under a tenth object.
   std::string sparse = "auto";
-  // Refinement criteria (0 = unset); unset sizes are derived from the voxel spacing: facet size 1.5 x the
-  // largest spacing, facet distance 0.25 x the smallest, cell size 2 x the largest (preset "default";
-  // "coarse" doubles these factors, "fine" halves them). (CGAL's skull example
+  // Refinement criteria (0 = unset); unset sizes are derived from the voxel spacing and the object's size:
+  // facet size 1.5 x the largest spacing but at least 1/150 of the object's diagonal, facet distance 0.25 x
+  // the smallest spacing for grey levels and 1 x the largest for label maps, cell size 2 x the largest
+  // spacing but at least 1/40 of the diagonal (preset "default"; "coarse" doubles these, "fine" halves them
+  // except the label maps' facet distance, 0.75 x). (CGAL's skull example
   // uses 1.5 / 0.5 / 2 x for its 4 mm voxels; at 0.5 x volmesh's skull surface had 7 pinched edges where
   // the bone is thin, at 0.25 x it is a closed manifold, measured.)
   std::string preset = "default";  // coarse | default | fine
