@@ -16,6 +16,9 @@ esac
 
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 jobs=$(nproc)
+# Paths below the source tree are hashed relative to it, so every clone (CI's are fresh ones) shares the
+# cache instead of missing on its own absolute include paths.
+export CCACHE_BASEDIR="$root"
 
 bash "$root/docker/install-deps.sh"
 cmake -S "$root" -B "$root/build" -G Ninja -DCMAKE_BUILD_TYPE=Release

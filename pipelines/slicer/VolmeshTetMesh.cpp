@@ -32,9 +32,9 @@ std::string module_xml() {
 <executable>
   <category>Surface Models</category>
   <title>Tetrahedral Mesh (volmesh)</title>
-  <description><![CDATA[Makes a labeled tetrahedral mesh for finite-element simulation from a label map (one tissue per label) or from a scalar volume at an isovalue, with the Delaunay refinement of Oudot, Rineau and Yvinec followed by sliver pumping. The output is a VTK unstructured grid with cell data "Label" (the tissue) and "MinDihedral"; it is placed on the image (LPS). Sizes left at 0 are derived from the voxel spacing.]]></description>
+  <description><![CDATA[Makes a labeled tetrahedral mesh for finite-element simulation from a label map (one tissue per label) or from a scalar volume at an isovalue, with the Delaunay refinement of Oudot, Rineau and Yvinec followed by sliver pumping. The output is a VTK unstructured grid with cell data "Label" (the tissue) and "MinDihedral"; it is placed on the image (LPS). Sizes left at 0 are derived from the voxel spacing and the object's size. Documentation: the README of volmesh, section "3D Slicer".]]></description>
   <version>)") + std::string(volmesh::volmesh_version()) + R"(</version>
-  <documentation-url>https://github.com/volmesh/volmesh#3d-slicer</documentation-url>
+  <documentation-url></documentation-url>
   <license>GPL-3.0-or-later</license>
   <contributor>The volmesh developers</contributor>
   <parameters>
