@@ -77,9 +77,9 @@ PY
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/fixed.vtu" --preset fine --facet-size 2.5 --quiet || fail "preset + size: exit $?"
 [ "$(json_get "$work/fixed.report.json" 'r["criteria"]["facet_size_mm"]')" = "2.5" ] || fail "--facet-size did not win over --preset"
 
-# The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests); the meshes are not
-# bit-identical (different vertex counts on this ball, cause not pinned down) but have the same shape:
-# same topology per label, volumes within 1%.
+# The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests), but it gives other
+# surface seeds (22 points here against the dense oracle's 2), so the first sample and the mesh differ;
+# the shape does not: same topology per label, volumes within 1%.
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/sparse.msh" --sparse on --quiet || fail "--sparse on: exit $?"
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/dense.msh" --sparse off --quiet || fail "--sparse off: exit $?"
 python3 - "$work/sparse.report.json" "$work/dense.report.json" <<'PY' || fail "--sparse on and off: different shapes"
