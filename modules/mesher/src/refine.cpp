@@ -296,6 +296,12 @@ class Refiner {
     const Point cc = rt_.geom_traits().construct_weighted_circumcenter_3_object()(c->vertex(0)->point(), c->vertex(1)->point(),
                                                                                  c->vertex(2)->point(), c->vertex(3)->point());
     info.circumcenter = vec(cc);
+    // Four exactly coplanar and cocircular points (a symmetric input, e.g. the tanglecube at 128^3) can make
+    // a flat cell, whose circumcentre is not finite: it stands at the cell's centroid, so its label and its
+    // facets' dual edges stay defined.
+    if (!std::isfinite(info.circumcenter.x) || !std::isfinite(info.circumcenter.y) || !std::isfinite(info.circumcenter.z))
+      info.circumcenter = 0.25 * (vec(c->vertex(0)->point().point()) + vec(c->vertex(1)->point().point()) + vec(c->vertex(2)->point().point()) +
+                                  vec(c->vertex(3)->point().point()));
     info.label = oracle_.subdomain_at(info.circumcenter);
   }
 
@@ -548,13 +554,20 @@ class Refiner {
     return false;
   }
 
-  // Inserts p; false if it coincides with a vertex (nothing changes then).
+  // Inserts p; false if it coincides with a vertex, or nearly (nothing changes then). Near a singular point
+  // of the boundary (the tanglecube's interpolant at 128^3 has one) the dual edges of near-degenerate cells
+  // are rounded far enough that their crossing is a vertex already there, to 1e-14 mm: inserting it made
+  // flat tets. A point within a thousandth of the minimum size of a vertex of its cell is taken as that
+  // vertex.
   bool insert(Vec3 p, bool on_surface, Cell hint) {
     Rt::Locate_type type;
     int li, lj;
     const WeightedPoint wp(point(p), 0);
     const Cell located = rt_.locate(wp, type, li, lj, hint);
     if (type == Rt::VERTEX) return false;
+    if (!rt_.is_infinite(located))
+      for (int k = 0; k < 4; ++k)
+        if (norm(vec(located->vertex(k)->point().point()) - p) < coincidence_mm_) return false;
     const Vertex v = rt_.insert(wp, type, located, li, lj);
     if (v == Vertex()) return false;
     v->info().on_surface = on_surface;
@@ -854,6 +867,8 @@ class Refiner {
   std::vector<Cell> conflicts_, new_cells_, region_;
   std::vector<Vertex> adjacent_;
   std::uint32_t epoch_ = 0;  // pumping: marks the cells of the star under evaluation
+  // Points closer than this to a vertex are that vertex (see insert).
+  double coincidence_mm_ = 1e-3 * (criteria_.min_size_mm > 0 ? criteria_.min_size_mm : 1e-6 * norm(oracle_.bounding_box().hi - oracle_.bounding_box().lo));
 };
 
 }  // namespace

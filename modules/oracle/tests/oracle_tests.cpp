@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -162,6 +164,20 @@ int sampled_changes(const Oracle& o, Vec3 a, Vec3 b, int samples) {
     prev = l;
   }
   return changes;
+}
+
+// The dual edge of an exactly flat cell had a NaN end; the voxel walk never ended on it. Non-finite
+// segments cross nothing, at once.
+TEST(GreyOracle, NonFiniteSegmentCrossesNothing) {
+  const SampledSphere s;
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  std::vector<Crossing> out;
+  s.oracle->crossings({nan, 10, 10}, {20, 12, 14}, out);
+  s.oracle->crossings({3, 4, 5}, {inf, 12, 14}, out);
+  s.oracle->crossings({3, 4, 5}, {-inf, nan, 14}, out);
+  EXPECT_TRUE(out.empty());
+  s.oracle->crossings({-5, 12.5 * 1.2, 10.5 * 1.4}, {40, 12.5 * 1.2, 10.5 * 1.4}, out);
+  EXPECT_EQ(out.size(), 2u) << "a finite diameter still crosses twice";
 }
 
 TEST(GreyOracle, InsideTestMatchesTruthAwayFromSurface) {

@@ -12,9 +12,13 @@ namespace volmesh::detail {
 // Calls visit(i, j, k, t_enter, t_exit) for each cell [i, i+1] x [j, j+1] x [k, k+1] of a grid of
 // `nodes` nodes per axis met by the segment u(t) = ua + t du (index coordinates, nodes at integers),
 // t in [0, 1], in increasing t (3-D DDA of Amanatides and Woo). Pieces outside the grid are skipped: the
-// oracles give them the outside label. Returns false if the segment misses the grid.
+// oracles give them the outside label. Returns false if the segment misses the grid, or has a non-finite
+// end: a NaN there (the circumcentre of an exactly flat cell) made every step comparison false and the
+// walk never ended.
 template <class Visit>
 bool walk_cells(const double ua[3], const double du[3], const std::int64_t nodes[3], Visit&& visit) {
+  for (int axis = 0; axis < 3; ++axis)
+    if (!std::isfinite(ua[axis]) || !std::isfinite(du[axis])) return false;
   double t0 = 0, t1 = 1;
   for (int axis = 0; axis < 3; ++axis) {
     const double hi = static_cast<double>(nodes[axis] - 1);
