@@ -62,8 +62,8 @@ skull,$data/skull_2.9.inr,2.9
 CSV
 setsid "$volmesh" batch "$work/slow.csv" --out "$work/slow" -- --preset fine >/dev/null 2>&1 &
 leader=$!
-for _ in $(seq 150); do grep -q "oracle 100%" "$work/slow/skull/log.txt" 2>/dev/null && break; sleep 0.1; done
-grep -q "oracle 100%" "$work/slow/skull/log.txt" 2>/dev/null || fail "kill test: the case never reached refinement"
+sleep 1.5  # the case reads and builds its oracle in 0.1 s and refines for 2-3 s: this is mid-refinement
+pgrep -f "mesh $data/skull_2.9.inr" >/dev/null || fail "kill test: the case was not running any more (too fast to test)"
 kill -9 -- -$leader
 wait $leader 2>/dev/null
 sleep 0.5

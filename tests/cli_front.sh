@@ -137,16 +137,6 @@ grep -q '"tumour"' "$work/t.msh" || fail "tissue name not in the physical names"
 
 # Exit codes, one line naming the problem, and no file left behind.
 mkdir "$work/refused"
-expect_refused() {
-  local name=$1 status=$2 pattern=$3
-  shift 4
-  local err rc
-  err=$("$volmesh" "$@" 2>&1 >/dev/null); rc=$?
-  [ $rc -eq "$status" ] || fail "$name: exit $rc, expected $status ($err)"
-  grep -Eq -- "$pattern" <<<"$err" || fail "$name: message lacks /$pattern/: $err"
-  [ "$(grep -c . <<<"$err")" -le 1 ] || fail "$name: more than one line: $err"
-  [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
-}
 head -c 200 "$work/balls.nrrd" >"$work/truncated.nrrd"
 # A float image as .vdb: a grey-level grid, which needs --iso.
 python3 - "$work/grey.nrrd" <<'PY'
@@ -175,7 +165,8 @@ for sig in INT TERM; do
   mkdir -p "$work/sig$sig"
   "$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --preset fine -o "$work/sig$sig/s.vtu" -o "$work/sig$sig/s.msh" 2>"$work/sig$sig.err" &
   pid=$!
-  for _ in $(seq 100); do grep -q "oracle 100%" "$work/sig$sig.err" 2>/dev/null && break; sleep 0.1; done
+  sleep 1.5  # reading and the oracle take 0.1 s, refinement 2-3 s: this is mid-refinement
+  kill -0 $pid 2>/dev/null || fail "SIG$sig: the run ended before the signal (too fast to test)"
   kill -$sig $pid
   start=$(date +%s)
   wait $pid; rc=$?

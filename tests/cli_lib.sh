@@ -29,3 +29,16 @@ PY
 
 # json_get FILE EXPR: evaluates a Python expression on the parsed JSON `r` and prints it.
 json_get() { python3 -c "import json,sys; r=json.load(open(sys.argv[1])); print($2)" "$1"; }
+
+# expect_refused NAME STATUS PATTERN -- ARGS...: `$volmesh ARGS` exits STATUS with one line on stderr
+# matching PATTERN and leaves nothing in $work/refused (which the caller creates).
+expect_refused() {
+  local name=$1 status=$2 pattern=$3
+  shift 4
+  local err rc
+  err=$("$volmesh" "$@" 2>&1 >/dev/null); rc=$?
+  [ $rc -eq "$status" ] || fail "$name: exit $rc, expected $status ($err)"
+  grep -Eq -- "$pattern" <<<"$err" || fail "$name: message lacks /$pattern/: $err"
+  [ "$(grep -c . <<<"$err")" -le 1 ] || fail "$name: more than one line: $err"
+  [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
+}

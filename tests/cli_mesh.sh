@@ -6,8 +6,7 @@ volmesh=$1
 data=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-failures=0
-fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+source "$(dirname "$0")/cli_lib.sh"
 
 out=$("$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/skull.vtu" -o "$work/skull.msh" --report "$work/skull.json"); rc=$?
 [ $rc -eq 0 ] || fail "skull: exit $rc"
@@ -75,16 +74,6 @@ mean = {l: v["volume_mm3"] / v["tets"] for l, v in labels.items()}
 assert mean["127"] < 0.5 * mean["255"], mean
 PY
 
-# expect_refused NAME STATUS PATTERN -- ARGS...: exit STATUS, one line naming the problem, no output file.
-expect_refused() {
-  local name=$1 status=$2 pattern=$3
-  shift 4
-  local err rc
-  err=$("$volmesh" "$@" 2>&1 >/dev/null); rc=$?
-  [ $rc -eq "$status" ] || fail "$name: exit $rc, expected $status ($err)"
-  grep -Eq -- "$pattern" <<<"$err" || fail "$name: message lacks /$pattern/: $err"
-  [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
-}
 mkdir "$work/refused"
 expect_refused no-output 64 "output" -- mesh "$data/skull_2.9.inr" --iso 2.9
 expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/refused/x.obj"
@@ -97,4 +86,4 @@ make_field "$work/negative.nrrd" -1
 expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"
 expect_refused missing-folder 73 "does not exist" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/nofolder/x.vtu"
 
-if [ $failures -eq 0 ]; then echo "cli_mesh: all checks passed"; else echo "cli_mesh: $failures failures"; exit 1; fi
+finish

@@ -133,23 +133,30 @@ std::string describe(unsigned long code) {
   }
 }
 
-void write_grid(vtkUnstructuredGrid* grid, const fs::path& file, const std::string& target) {
-  vtkNew<vtkXMLUnstructuredGridWriter> writer;
+// Runs a configured VTK writer on `grid` into `file`; throws CannotCreateOutput naming `target` and the
+// format if VTK reports a failure (the error code, where set, says it without naming the temporary file
+// VTK was given).
+template <class Writer>
+void run_writer(Writer* writer, vtkUnstructuredGrid* grid, const fs::path& file, const std::string& target, const char* format) {
   vtkNew<MessageCollector> messages;
   messages->watch(writer);
   writer->SetFileName(file.c_str());
   writer->SetInputData(grid);
+  const int written = writer->Write();
+  const unsigned long code = writer->GetErrorCode();
+  if (written == 1 && code == vtkErrorCode::NoError && messages->errors.empty() && messages->pipeline.empty()) return;
+  const std::string why = code != vtkErrorCode::NoError ? describe(code) : messages->first();
+  throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write " + format + " file: " + why);
+}
+
+void write_grid(vtkUnstructuredGrid* grid, const fs::path& file, const std::string& target) {
+  vtkNew<vtkXMLUnstructuredGridWriter> writer;
   // Raw binary appended data, zlib-compressed, with 64-bit block headers so arrays beyond 4 GiB still work.
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
   writer->SetCompressorTypeToZLib();
   writer->SetHeaderTypeToUInt64();
-  const int written = writer->Write();
-  const unsigned long code = writer->GetErrorCode();
-  if (written == 1 && code == vtkErrorCode::NoError && messages->errors.empty() && messages->pipeline.empty()) return;
-  // The error code, where set, says it without naming the temporary file VTK was given.
-  const std::string why = code != vtkErrorCode::NoError ? describe(code) : messages->first();
-  throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write VTU file: " + why);
+  run_writer(writer.Get(), grid, file, target, "VTU");
 }
 
 // The labels of the cells: "Label" as this writer names them, else the names other tools write ("MaterialIds":
@@ -182,16 +189,8 @@ vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* po
 
 void write_legacy_grid(vtkUnstructuredGrid* grid, const fs::path& file, const std::string& target) {
   vtkNew<vtkUnstructuredGridWriter> writer;
-  vtkNew<MessageCollector> messages;
-  messages->watch(writer);
-  writer->SetFileName(file.c_str());
-  writer->SetInputData(grid);
   writer->SetFileTypeToBinary();
-  const int written = writer->Write();
-  const unsigned long code = writer->GetErrorCode();
-  if (written == 1 && code == vtkErrorCode::NoError && messages->errors.empty() && messages->pipeline.empty()) return;
-  const std::string why = code != vtkErrorCode::NoError ? describe(code) : messages->first();
-  throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write VTK file: " + why);
+  run_writer(writer.Get(), grid, file, target, "VTK");
 }
 
 }  // namespace

@@ -422,16 +422,21 @@ TEST(Pump, NestedLabelsKeepTheirInterfaces) {
   expect_pumping_keeps_boundary_and_improves(make_nested_spheres({0, 0, 0}, 4, 7, 10), criteria(1.5));
 }
 
-TEST(Pump, LiverKeepsItsInterfaces) {
+// The bundled liver label map, and coarse criteria that mesh it in about a second.
+LabelOracle liver_oracle() {
   const Volume liver = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz");
-  const LabelOracle oracle(liver, {}, "liver");
+  return LabelOracle(liver, {}, "liver");
+}
+RefineCriteria coarse_liver_criteria() {
   RefineCriteria c;
   c.facet_size_mm = 6;
   c.facet_distance_mm = 2;
   c.cell_size_mm = 8;
   c.radius_edge = 3;
-  expect_pumping_keeps_boundary_and_improves(oracle, c);
+  return c;
 }
+
+TEST(Pump, LiverKeepsItsInterfaces) { expect_pumping_keeps_boundary_and_improves(liver_oracle(), coarse_liver_criteria()); }
 
 // Random points: their Delaunay triangulation has slivers, and also needles and caps that no weight
 // fixes. Pumping must raise the worst angle and lower the count below the target, moving no point.
@@ -547,13 +552,8 @@ std::int64_t boundary_slivers(const TetMesh& mesh, double angle_deg) {
 // removes them: none below the bound at termination, where without the rule there are some, and every
 // label's surface stays a closed manifold. (Smooth analytic shapes give none; the liver's labels do.)
 TEST(Refine, BoundarySliversAreRefinedAway) {
-  const Volume liver = read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz");
-  const LabelOracle oracle(liver, {}, "liver");
-  RefineCriteria c;
-  c.facet_size_mm = 6;
-  c.facet_distance_mm = 2;
-  c.cell_size_mm = 8;
-  c.radius_edge = 3;
+  const LabelOracle oracle = liver_oracle();
+  RefineCriteria c = coarse_liver_criteria();
   c.pump.enabled = true;
   const RefineResult plain = refine(oracle, c);
   ASSERT_GT(boundary_slivers(plain.mesh, 10), 0) << "no boundary sliver to remove: the test proves nothing";

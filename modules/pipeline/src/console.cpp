@@ -43,7 +43,12 @@ ConsoleReporter::ConsoleReporter(Mode mode, std::FILE* out)
     : mode_(mode == Mode::Auto ? (isatty(fileno(out)) ? Mode::Bar : Mode::Lines) : mode), out_(out),
       start_(std::chrono::steady_clock::now()), stage_start_(start_), last_draw_(start_) {}
 
-ConsoleReporter::~ConsoleReporter() { finish(); }
+// Lines held back from the first second are dropped: the run failed (finish() was not called), and its
+// error line is then all that stderr shows.
+ConsoleReporter::~ConsoleReporter() {
+  if (bar_open_) std::fputc('\n', out_);
+  std::fflush(out_);
+}
 
 double ConsoleReporter::seconds_since_start() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
@@ -52,13 +57,15 @@ double ConsoleReporter::seconds_since_start() const {
 void ConsoleReporter::finish() {
   if (bar_open_) std::fputc('\n', out_);
   bar_open_ = false;
+  for (const std::string& line : pending_) std::fputs(line.c_str(), out_);
+  pending_.clear();
   std::fflush(out_);
 }
 
 void ConsoleReporter::log(LogLevel level, std::string_view message) {
   if (level == LogLevel::Warning) warnings_.emplace_back(message);
   if (mode_ == Mode::Quiet || level == LogLevel::Debug) return;
-  finish();
+  finish();  // held progress lines first, in order
   std::fprintf(out_, "volmesh: %s%.*s\n", level == LogLevel::Warning ? "warning: " : "", static_cast<int>(message.size()), message.data());
   std::fflush(out_);
 }
@@ -69,7 +76,8 @@ void ConsoleReporter::progress(std::string_view stage, double fraction, std::str
   if (mode_ == Mode::Quiet) return;
   const bool new_stage = stage != stage_;
   if (new_stage) {
-    finish();
+    if (bar_open_) std::fputc('\n', out_);
+    bar_open_ = false;
     stage_ = stage;
     stage_start_ = std::chrono::steady_clock::now();
   }
@@ -100,7 +108,18 @@ void ConsoleReporter::draw(double fraction, std::string_view detail, bool force)
     // fails at once prints its one error line only).
     if (fraction < 1 && since_draw < 10) return;
     std::snprintf(head, sizeof head, "volmesh: [%7.1f s] %s %3d%%", seconds_since_start(), stage_.c_str(), static_cast<int>(fraction * 100));
-    std::fprintf(out_, "%s%s%.*s\n", head, detail.empty() ? "" : ": ", static_cast<int>(detail.size()), detail.data());
+    std::string line = head;
+    if (!detail.empty()) line.append(": ").append(detail);
+    line += '\n';
+    // The first second's lines wait for finish(): a run that fails at once shows its error line only.
+    if (seconds_since_start() < 1) {
+      pending_.push_back(line);
+      last_draw_ = now;
+      return;
+    }
+    for (const std::string& held : pending_) std::fputs(held.c_str(), out_);
+    pending_.clear();
+    std::fputs(line.c_str(), out_);
   }
   std::fflush(out_);
   last_draw_ = now;

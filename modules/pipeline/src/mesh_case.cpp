@@ -71,8 +71,7 @@ SizeImage read_size_field(const std::filesystem::path& path, bool lipschitz) {
 }
 
 // A size field image as the refiner asks for it: at grid-frame points of `frame` (which must outlive it).
-std::function<double(Vec3)> size_field_at(const std::filesystem::path& path, bool lipschitz, const Oracle& frame) {
-  const auto field = std::make_shared<const SizeImage>(read_size_field(path, lipschitz));
+std::function<double(Vec3)> size_field_at(std::shared_ptr<const SizeImage> field, const Oracle& frame) {
   return [field, &frame](Vec3 p) { return field->at(frame.grid_to_world(p)); };
 }
 
@@ -180,6 +179,12 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
       if (options.labels.empty()) labels.push_back(label);
     }
   }
+  // Option files before the input, which may be large: a bad one is refused before any work.
+  if (!options.size_field.empty() && !options.facet_size_field.empty())
+    throw Error(ErrorCode::InvalidArgument, "--facet-size-field and --size-field: give one of them");
+  std::shared_ptr<const SizeImage> size_field, facet_size_field;
+  if (!options.size_field.empty()) size_field = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field));
+  if (!options.facet_size_field.empty()) facet_size_field = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false));
   MeshRunReport report;
   report.input = input.string();
   report.options = options;
@@ -260,11 +265,8 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     criteria.cell_size_per_label[label] = size;
     criteria.facet_size_per_label[label] = size;
   }
-  if (!options.size_field.empty() && !options.facet_size_field.empty())
-    throw Error(ErrorCode::InvalidArgument, "--facet-size-field and --size-field: give one of them");
-  if (!options.size_field.empty())
-    criteria.cell_size_field = criteria.facet_size_field = size_field_at(options.size_field, options.lipschitz_size_field, *oracle);
-  if (!options.facet_size_field.empty()) criteria.facet_size_field = size_field_at(options.facet_size_field, false, *oracle);
+  if (size_field) criteria.cell_size_field = criteria.facet_size_field = size_field_at(size_field, *oracle);
+  if (facet_size_field) criteria.facet_size_field = size_field_at(facet_size_field, *oracle);
   criteria.pump.enabled = options.pump;
   criteria.pump.target = options.pump_target_angle_deg;
   criteria.pump.time_limit_s = options.pump_time_limit_s;

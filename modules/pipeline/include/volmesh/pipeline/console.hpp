@@ -29,7 +29,8 @@ class ConsoleReporter : public Reporter {
   void progress(std::string_view stage, double fraction, std::string_view detail = {}) override;
   bool cancel_requested() const override;
 
-  // Ends a bar line in progress (before the caller prints its own output).
+  // Ends a bar line in progress and prints the plain lines held back from the first second (call it when
+  // the run succeeded, before printing its own output; a failed run's held lines are dropped).
   void finish();
   const std::vector<std::string>& warnings() const { return warnings_; }
 
@@ -42,6 +43,7 @@ class ConsoleReporter : public Reporter {
   std::string stage_;
   std::chrono::steady_clock::time_point start_, stage_start_, last_draw_;
   bool bar_open_ = false;
+  std::vector<std::string> pending_;
   std::vector<std::string> warnings_;
 };
 
