@@ -105,6 +105,16 @@ for label, t in d["check"]["labels"].items():
     assert u["euler_characteristic"] == t["euler_characteristic"] and abs(u["volume_mm3"] - t["volume_mm3"]) < 0.01 * t["volume_mm3"], (label, u, t)
 PY
 err=$("$volmesh" mesh "$work/balls.vdb" --iso 0.5 -o "$work/x.vtu" 2>&1); [ $? -eq 64 ] && grep -q "label grid" <<<"$err" || fail ".vdb label grid with --iso: $err"
+# volmesh info on the grid: the same voxels per label as the image it came from, over its active box.
+"$volmesh" info "$work/balls.vdb" --json >"$work/info_vdb.json" && "$volmesh" info "$work/balls.nrrd" --json >"$work/info_nrrd.json" \
+  || fail "info on .vdb / .nrrd: exit $?"
+python3 - "$work/info_vdb.json" "$work/info_nrrd.json" <<'PY' || fail "info on a .vdb"
+import json, sys
+v, d = (json.load(open(f)) for f in sys.argv[1:])
+count = lambda r: {l["label"]: l["voxels"] for l in r["labels"] if l["label"] != 0}
+assert v["format"] == "OpenVDB" and v["label_map"] and count(v) == count(d), (count(v), count(d))
+assert all(l["components"] is None for l in v["labels"] if l["label"] != 0) and v["spacing_mm"] == d["spacing_mm"], v["labels"]
+PY
 
 # Every output format from its extension, and forced Gmsh variants.
 "$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/all.vtu" -o "$work/all.vtk" -o "$work/all.msh" -o "$work/all.mesh" \

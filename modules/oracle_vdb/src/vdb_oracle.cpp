@@ -394,6 +394,61 @@ std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const
   throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" is of type " + base->type() + "; volmesh reads float and int32 grids");
 }
 
+VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string& grid_name) {
+  initialize_openvdb();
+  const std::string source = path.string();
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
+  openvdb::GridBase::Ptr base;
+  try {
+    openvdb::io::File file(source);
+    file.open();
+    std::string name = grid_name;
+    if (name.empty()) {
+      const auto names = file.beginName();
+      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
+      name = names.gridName();
+    } else if (!file.hasGrid(name)) {
+      throw Error(ErrorCode::BadData, source + ": has no grid named \"" + name + "\"");
+    }
+    base = file.readGrid(name);
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw Error(ErrorCode::BadData, source + ": cannot read OpenVDB file: " + one_line(e.what()));
+  }
+  const CoordBBox active = base->evalActiveVoxelBoundingBox();
+  if (active.empty()) throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" has no active voxel");
+  VolumeSummary summary;
+  summary.geometry = geometry_of(base->transform(), active.min(), active.dim(), source);
+  const auto box_voxels = static_cast<std::int64_t>(active.volume());
+  if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
+    summary.type = ScalarType::Float32;
+    summary.min = summary.max = floats->background();
+    for (auto it = floats->cbeginValueOn(); it; ++it) {
+      summary.min = std::min<double>(summary.min, *it);
+      summary.max = std::max<double>(summary.max, *it);
+    }
+    return summary;
+  }
+  if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
+    summary.type = ScalarType::Int32;
+    summary.is_label_map = true;
+    std::map<std::int64_t, std::int64_t> counts;
+    std::int64_t stored = 0;
+    for (auto it = ints->cbeginValueOn(); it; ++it) {
+      const auto n = static_cast<std::int64_t>(it.getVoxelCount());
+      counts[*it] += n;
+      stored += n;
+    }
+    if (box_voxels > stored) counts[ints->background()] += box_voxels - stored;
+    summary.min = static_cast<double>(counts.begin()->first);
+    summary.max = static_cast<double>(counts.rbegin()->first);
+    for (const auto& [value, voxels] : counts) summary.labels.push_back({value, voxels, value == 0 ? 0 : -1});
+    return summary;
+  }
+  throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" is of type " + base->type() + "; volmesh reads float and int32 grids");
+}
+
 bool vdb_grid_is_grey(const std::filesystem::path& path, const std::string& grid_name) {
   initialize_openvdb();
   const std::string source = path.string();

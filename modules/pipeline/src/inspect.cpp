@@ -40,6 +40,21 @@ void convert_image(const std::filesystem::path& input, const std::filesystem::pa
 }
 
 ImageReport inspect_image(const std::filesystem::path& path, const InspectOptions& options) {
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".vdb") {
+    // A sparse grid is summarised from its stored values; it is never made dense.
+    ImageReport report;
+    report.path = path.string();
+    report.format = "OpenVDB";
+    report.summary = summarize_vdb(path, "");
+    if (options.iso) {
+      if (report.summary.is_label_map) throw Error(ErrorCode::InvalidArgument, report.path + ": holds a label grid: --iso does not apply");
+      check_isovalue(report.summary.min, report.summary.max, *options.iso, report.path);
+      report.iso = options.iso;
+    }
+    return report;
+  }
   ReadOptions read;
   read.dicom_series_uid = options.dicom_series_uid;
   const Volume volume = read_volume(path, read);
@@ -75,8 +90,11 @@ std::string to_text(const ImageReport& r) {
   out << "pixel type: " << to_string(s.type) << (s.is_label_map ? " (label map)" : " (grey level)") << "\n";
   out << "range:      " << s.min << " .. " << s.max << "\n";
   if (r.iso) {
-    out << "isovalue:   " << *r.iso << ", " << r.voxels_above_iso << " voxels above ("
-        << fixed(100.0 * static_cast<double>(r.voxels_above_iso) / static_cast<double>(g.voxel_count()), 2) << "%)\n";
+    out << "isovalue:   " << *r.iso;
+    if (r.format != "OpenVDB")
+      out << ", " << r.voxels_above_iso << " voxels above ("
+          << fixed(100.0 * static_cast<double>(r.voxels_above_iso) / static_cast<double>(g.voxel_count()), 2) << "%)";
+    out << "\n";
   }
   if (s.is_label_map) {
     out << "labels:     " << s.labels.size() << "\n";
@@ -84,7 +102,8 @@ std::string to_text(const ImageReport& r) {
     for (const LabelInfo& l : s.labels) {
       char line[96];
       std::snprintf(line, sizeof line, "%10lld %12lld  %10s\n", static_cast<long long>(l.value),
-                    static_cast<long long>(l.voxels), l.value == 0 ? "background" : std::to_string(l.components).c_str());
+                    static_cast<long long>(l.voxels),
+                    l.value == 0 ? "background" : l.components < 0 ? "-" : std::to_string(l.components).c_str());
       out << line;
     }
   }
@@ -107,11 +126,13 @@ std::string to_json(const ImageReport& r) {
   j["max"] = s.max;
   if (r.iso) {
     j["iso"] = *r.iso;
-    j["voxels_above_iso"] = r.voxels_above_iso;
+    if (r.format != "OpenVDB") j["voxels_above_iso"] = r.voxels_above_iso;
   }
   if (s.is_label_map) {
     j["labels"] = nlohmann::ordered_json::array();
-    for (const LabelInfo& l : s.labels) j["labels"].push_back({{"label", l.value}, {"voxels", l.voxels}, {"components", l.components}});
+    for (const LabelInfo& l : s.labels)
+      j["labels"].push_back({{"label", l.value}, {"voxels", l.voxels},
+                             {"components", l.components < 0 ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(l.components)}});
   }
   return j.dump(2) + "\n";
 }

@@ -20,7 +20,7 @@ constexpr int kMaxAutoLabels = 256;
 struct LabelInfo {
   std::int64_t value = 0;   // the image's own label value
   std::int64_t voxels = 0;  // how many voxels carry it
-  int components = 0;       // face-connected components (0 for the background value 0, not computed)
+  int components = 0;       // face-connected components (0 for the background value 0; -1: not computed, .vdb files)
 };
 
 struct VolumeSummary {

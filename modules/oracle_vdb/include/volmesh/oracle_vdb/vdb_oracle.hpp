@@ -15,6 +15,7 @@
 #include <memory>
 #include <string>
 
+#include "volmesh/image/summary.hpp"
 #include "volmesh/image/volume.hpp"
 #include "volmesh/oracle/grey_oracle.hpp"
 #include "volmesh/oracle/label_oracle.hpp"
@@ -49,6 +50,12 @@ std::unique_ptr<Oracle> build_sparse_label_oracle(const ImageGeometry& geometry,
 std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const std::string& grid_name,
                                         const GreyOracleOptions& grey, const LabelOracleOptions& labels,
                                         ImageGeometry* geometry = nullptr);
+
+// What `volmesh info` shows of a .vdb file's grid (the one read_vdb_oracle would pick): the geometry of
+// its active voxels' box, float32 (grey level) or int32 (labels), the value range (the background
+// included), and for labels the voxel count per value over that box (0: the background). Components are
+// not computed (-1): labelling them is what a sparse grid avoids. Same errors as read_vdb_oracle.
+VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string& grid_name);
 
 // Whether the grid read_vdb_oracle would pick is a float (grey-level) grid, from the file's metadata only.
 // Same errors as read_vdb_oracle for a missing or unreadable file or grid.
