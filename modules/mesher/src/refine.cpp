@@ -396,10 +396,9 @@ class Refiner {
       if (!c->vertex(k)->info().on_surface) return false;
     return true;
   }
-  static double quality_dihedral_deg(Cell c) {
+  static TetQuality cell_quality(Cell c) {
     return tet_quality(vec(c->vertex(0)->point().point()), vec(c->vertex(1)->point().point()), vec(c->vertex(2)->point().point()),
-                       vec(c->vertex(3)->point().point()))
-        .min_dihedral_deg;
+                       vec(c->vertex(3)->point().point()));
   }
 
   // > 0 when the cell of D|O(P) must be refined: Rule R3 (size, radius-edge), then the boundary slivers
@@ -412,7 +411,7 @@ class Refiner {
     const double bound = criteria_.boundary_sliver_angle_deg;
     if (bound <= 0 || c->info().label == 0 || !all_vertices_on_surface(c)) return 0;
     if (respect_min_size_ && criteria_.min_size_mm > 0 && circumradius(c) < criteria_.min_size_mm) return 0;
-    const double angle = quality_dihedral_deg(c);
+    const double angle = cell_quality(c).min_dihedral_deg;
     return angle < bound ? bound / std::max(angle, 1e-3) - 1 : 0;
   }
   double r3_priority(Cell c) const {
@@ -583,13 +582,13 @@ class Refiner {
 
   // ---- Sliver pumping (section 6.2) ----
 
-  double quality_of(const Point& a, const Point& b, const Point& c, const Point& d) const {
-    const TetQuality q = tet_quality(vec(a), vec(b), vec(c), vec(d));
+  double pump_measure(const TetQuality& q) const {
     return criteria_.pump.quality == PumpQuality::MinDihedral ? q.min_dihedral_deg : q.radius_ratio;
   }
-  double quality_of(Cell c) const {
-    return quality_of(c->vertex(0)->point().point(), c->vertex(1)->point().point(), c->vertex(2)->point().point(), c->vertex(3)->point().point());
+  double quality_of(const Point& a, const Point& b, const Point& c, const Point& d) const {
+    return pump_measure(tet_quality(vec(a), vec(b), vec(c), vec(d)));
   }
+  double quality_of(Cell c) const { return pump_measure(cell_quality(c)); }
 
   // A candidate star of vertex v: the cells it replaces (marked with the current epoch) and, for each
   // boundary facet of that region, the outside neighbour and its facet index (the new cell is built on it).

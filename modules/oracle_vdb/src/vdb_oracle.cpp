@@ -6,6 +6,7 @@
 #include <openvdb/tools/Prune.h>
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <map>
 #include <mutex>
@@ -347,59 +348,16 @@ std::unique_ptr<Oracle> make_sparse_label_oracle(const Volume& volume, const Lab
   return build_sparse_label_oracle(volume.geometry(), [&](const SlabSink& sink) { sink(0, volume); }, options, source);
 }
 
-std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const std::string& grid_name, const GreyOracleOptions& grey,
-                                        const LabelOracleOptions& labels, ImageGeometry* geometry_out) {
-  initialize_openvdb();
-  const std::string source = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
-  openvdb::GridBase::Ptr base;
-  try {
-    openvdb::io::File file(source);
-    file.open();
-    if (grid_name.empty()) {
-      const auto names = file.beginName();
-      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
-      base = file.readGrid(names.gridName());
-    } else {
-      if (!file.hasGrid(grid_name)) throw Error(ErrorCode::BadData, source + ": has no grid named \"" + grid_name + "\"");
-      base = file.readGrid(grid_name);
-    }
-    file.close();
-  } catch (const openvdb::Exception& e) {
-    throw Error(ErrorCode::BadData, source + ": cannot read OpenVDB file: " + one_line(e.what()));
-  }
-  const CoordBBox active = base->evalActiveVoxelBoundingBox();
-  if (active.empty()) throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" has no active voxel");
-  const Coord offset = active.min();
-  const Coord size = active.dim();
-  const ImageGeometry geometry = geometry_of(base->transform(), offset, size, source);
-  if (geometry_out) *geometry_out = geometry;
-  if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
-    float min = floats->background(), max = floats->background();
-    for (auto it = floats->cbeginValueOn(); it; ++it) {
-      min = std::min(min, *it);
-      max = std::max(max, *it);
-    }
-    // The background is what lies beyond the stored voxels: it must be outside the object.
-    GreyOracleOptions with_background = grey;
-    with_background.outside_value = floats->background();
-    resolve_outside_value(min, max, with_background, source);
-    return std::make_unique<SparseGreyOracle>(floats, geometry, offset, with_background);
-  }
-  if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
-    if (ints->background() != 0) throw Error(ErrorCode::BadData, source + ": label grid background is " + std::to_string(ints->background()) + ", must be 0");
-    return label_oracle_from_grid(ints, geometry, offset, labels, source);
-  }
-  throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" is of type " + base->type() + "; volmesh reads float and int32 grids");
-}
+namespace {
 
-VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string& grid_name) {
+// The grid read_vdb_oracle and the others pick in a .vdb file: `grid_name`, or the first one. With
+// `metadata_only`, the grid's metadata and transform without its tree. Throws NoInput for a missing file,
+// BadData for an unreadable file or a missing grid.
+openvdb::GridBase::Ptr read_grid(const std::filesystem::path& path, const std::string& grid_name, bool metadata_only) {
   initialize_openvdb();
   const std::string source = path.string();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
-  openvdb::GridBase::Ptr base;
   try {
     openvdb::io::File file(source);
     file.open();
@@ -411,23 +369,69 @@ VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string
     } else if (!file.hasGrid(name)) {
       throw Error(ErrorCode::BadData, source + ": has no grid named \"" + name + "\"");
     }
-    base = file.readGrid(name);
+    openvdb::GridBase::Ptr base = metadata_only ? file.readGridMetadata(name) : file.readGrid(name);
     file.close();
+    return base;
   } catch (const openvdb::Exception& e) {
     throw Error(ErrorCode::BadData, source + ": cannot read OpenVDB file: " + one_line(e.what()));
   }
-  const CoordBBox active = base->evalActiveVoxelBoundingBox();
-  if (active.empty()) throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" has no active voxel");
+}
+
+// The box of a read grid's active voxels; BadData if it has none.
+CoordBBox active_box(const openvdb::GridBase& base, const std::string& source) {
+  const CoordBBox active = base.evalActiveVoxelBoundingBox();
+  if (active.empty()) throw Error(ErrorCode::BadData, source + ": grid \"" + base.getName() + "\" has no active voxel");
+  return active;
+}
+
+// The range of a float grid's stored values and its background (what lies beyond them).
+std::pair<float, float> value_range(const openvdb::FloatGrid& grid) {
+  float min = grid.background(), max = grid.background();
+  for (auto it = grid.cbeginValueOn(); it; ++it) {
+    min = std::min(min, *it);
+    max = std::max(max, *it);
+  }
+  return {min, max};
+}
+
+[[noreturn]] void unsupported_grid(const openvdb::GridBase& base, const std::string& source) {
+  throw Error(ErrorCode::BadData, source + ": grid \"" + base.getName() + "\" is of type " + base.type() + "; volmesh reads float and int32 grids");
+}
+
+}  // namespace
+
+std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const std::string& grid_name, const GreyOracleOptions& grey,
+                                        const LabelOracleOptions& labels, ImageGeometry* geometry_out) {
+  const std::string source = path.string();
+  const openvdb::GridBase::Ptr base = read_grid(path, grid_name, false);
+  const CoordBBox active = active_box(*base, source);
+  const Coord offset = active.min();
+  const ImageGeometry geometry = geometry_of(base->transform(), offset, active.dim(), source);
+  if (geometry_out) *geometry_out = geometry;
+  if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
+    const auto [min, max] = value_range(*floats);
+    // The background is what lies beyond the stored voxels: it must be outside the object.
+    GreyOracleOptions with_background = grey;
+    with_background.outside_value = floats->background();
+    resolve_outside_value(min, max, with_background, source);
+    return std::make_unique<SparseGreyOracle>(floats, geometry, offset, with_background);
+  }
+  if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
+    if (ints->background() != 0) throw Error(ErrorCode::BadData, source + ": label grid background is " + std::to_string(ints->background()) + ", must be 0");
+    return label_oracle_from_grid(ints, geometry, offset, labels, source);
+  }
+  unsupported_grid(*base, source);
+}
+
+VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string& grid_name) {
+  const std::string source = path.string();
+  const openvdb::GridBase::Ptr base = read_grid(path, grid_name, false);
+  const CoordBBox active = active_box(*base, source);
   VolumeSummary summary;
   summary.geometry = geometry_of(base->transform(), active.min(), active.dim(), source);
-  const auto box_voxels = static_cast<std::int64_t>(active.volume());
   if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
     summary.type = ScalarType::Float32;
-    summary.min = summary.max = floats->background();
-    for (auto it = floats->cbeginValueOn(); it; ++it) {
-      summary.min = std::min<double>(summary.min, *it);
-      summary.max = std::max<double>(summary.max, *it);
-    }
+    std::tie(summary.min, summary.max) = value_range(*floats);
     return summary;
   }
   if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
@@ -440,37 +444,18 @@ VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string
       counts[*it] += n;
       stored += n;
     }
+    const auto box_voxels = static_cast<std::int64_t>(active.volume());
     if (box_voxels > stored) counts[ints->background()] += box_voxels - stored;
     summary.min = static_cast<double>(counts.begin()->first);
     summary.max = static_cast<double>(counts.rbegin()->first);
     for (const auto& [value, voxels] : counts) summary.labels.push_back({value, voxels, value == 0 ? 0 : -1});
     return summary;
   }
-  throw Error(ErrorCode::BadData, source + ": grid \"" + base->getName() + "\" is of type " + base->type() + "; volmesh reads float and int32 grids");
+  unsupported_grid(*base, source);
 }
 
 bool vdb_grid_is_grey(const std::filesystem::path& path, const std::string& grid_name) {
-  initialize_openvdb();
-  const std::string source = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
-  try {
-    openvdb::io::File file(source);
-    file.open();
-    std::string name = grid_name;
-    if (name.empty()) {
-      const auto names = file.beginName();
-      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
-      name = names.gridName();
-    } else if (!file.hasGrid(name)) {
-      throw Error(ErrorCode::BadData, source + ": has no grid named \"" + name + "\"");
-    }
-    const bool grey = file.readGridMetadata(name)->type() == openvdb::FloatGrid::gridType();
-    file.close();
-    return grey;
-  } catch (const openvdb::Exception& e) {
-    throw Error(ErrorCode::BadData, source + ": cannot read OpenVDB file: " + one_line(e.what()));
-  }
+  return read_grid(path, grid_name, true)->type() == openvdb::FloatGrid::gridType();
 }
 
 void write_vdb(const Volume& volume, const std::filesystem::path& path, const std::string& grid_name) {

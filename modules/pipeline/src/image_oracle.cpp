@@ -1,6 +1,7 @@
 #include "image_oracle.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 #include "volmesh/oracle/grey_oracle.hpp"
@@ -28,6 +29,12 @@ double object_fraction(const Volume& volume, const ImageOracleOptions& options) 
 }
 
 }  // namespace
+
+bool is_vdb_file(const std::filesystem::path& path) {
+  std::string extension = path.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return extension == ".vdb";
+}
 
 std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source, bool* chose_sparse) {
   bool sparse = options.sparse == SparseMode::On;

@@ -2,6 +2,7 @@
 // the pipeline module).
 #pragma once
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,6 +25,9 @@ struct ImageOracleOptions {
   // is asked for (the sparse label oracle has none).
   SparseMode sparse = SparseMode::Off;
 };
+
+// Whether `path` names an OpenVDB file (.vdb, any case): read with oracle_vdb, never as a dense image.
+bool is_vdb_file(const std::filesystem::path& path);
 
 // `chose_sparse`, when given, tells which oracle was built.
 std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source,

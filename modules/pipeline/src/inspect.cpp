@@ -1,5 +1,7 @@
 #include "volmesh/pipeline/inspect.hpp"
 
+#include "image_oracle.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <cctype>
@@ -28,7 +30,7 @@ void convert_image(const std::filesystem::path& input, const std::filesystem::pa
   std::string name = output.filename().string();
   for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   const auto ends_with = [&](std::string_view ext) { return name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0; };
-  const bool vdb = ends_with(".vdb");
+  const bool vdb = detail::is_vdb_file(output);
   // Refused before reading what may be a large input.
   if (!vdb && !ends_with(".nrrd") && !ends_with(".nii") && !ends_with(".nii.gz") && !ends_with(".mha") && !ends_with(".inr") && !ends_with(".inr.gz"))
     throw Error(ErrorCode::InvalidArgument, output.string() + ": cannot write this image format (expected .vdb .nrrd .nii .nii.gz .mha .inr .inr.gz)");
@@ -40,9 +42,7 @@ void convert_image(const std::filesystem::path& input, const std::filesystem::pa
 }
 
 ImageReport inspect_image(const std::filesystem::path& path, const InspectOptions& options) {
-  std::string extension = path.extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension == ".vdb") {
+  if (detail::is_vdb_file(path)) {
     // A sparse grid is summarised from its stored values; it is never made dense.
     ImageReport report;
     report.path = path.string();

@@ -4,7 +4,6 @@
 #include <sys/resource.h>
 
 #include <algorithm>
-#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -196,9 +195,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   auto t = std::chrono::steady_clock::now();
   reporter.progress("read", 0);
   std::unique_ptr<Oracle> oracle;
-  std::string extension = input.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (extension == ".vdb") {
+  if (detail::is_vdb_file(input)) {
     // An OpenVDB file is already the sparse oracle's storage: read straight into it, no dense image.
     if (options.sparse == "off") throw Error(ErrorCode::InvalidArgument, report.input + ": a .vdb input is sparse; --sparse off does not apply");
     if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, report.input + ": --smooth is not available for .vdb inputs");
