@@ -1,5 +1,7 @@
 #include "volmesh/core/error.hpp"
 
+#include <utility>
+
 namespace volmesh {
 
 int exit_status(ErrorCode code) noexcept {
@@ -47,5 +49,14 @@ std::string one_line(std::string_view text) {
 }
 
 Error::Error(ErrorCode code, const std::string& message) : std::runtime_error(one_line(message)), code_(code) {}
+
+Error::Error(ErrorCode code, std::string parameter, const std::string& problem)
+    : std::runtime_error(one_line(parameter + " " + problem)), code_(code), parameter_(std::move(parameter)), problem_(one_line(problem)) {}
+
+std::string Error::message_naming(std::string_view name) const {
+  return parameter_.empty() ? std::string(what()) : std::string(name) + " " + problem_;
+}
+
+Error Error::renamed(std::string parameter) const { return parameter_.empty() ? *this : Error(code_, std::move(parameter), problem_); }
 
 }  // namespace volmesh

@@ -41,6 +41,22 @@ TEST(Error, MessageIsFoldedToOneLine) {
   EXPECT_EQ(e.code(), ErrorCode::BadData);
 }
 
+TEST(Error, AParameterIsNamedByEachFrontEnd) {
+  const Error e(ErrorCode::InvalidArgument, "facet_size_mm", "-1 must be >= 0");
+  EXPECT_STREQ(e.what(), "facet_size_mm -1 must be >= 0");
+  EXPECT_EQ(e.parameter(), "facet_size_mm");
+  EXPECT_EQ(e.message_naming("--facet-size"), "--facet-size -1 must be >= 0");
+  const Error renamed = e.renamed("size");
+  EXPECT_EQ(renamed.code(), ErrorCode::InvalidArgument);
+  EXPECT_STREQ(renamed.what(), "size -1 must be >= 0");
+  EXPECT_EQ(renamed.message_naming("--facetSize"), "--facetSize -1 must be >= 0");
+  // An error about no parameter keeps its message whatever a front end calls things.
+  const Error plain(ErrorCode::BadData, "a.nrrd: truncated");
+  EXPECT_TRUE(plain.parameter().empty());
+  EXPECT_EQ(plain.message_naming("--x"), "a.nrrd: truncated");
+  EXPECT_STREQ(plain.renamed("y").what(), "a.nrrd: truncated");
+}
+
 TEST(Reporter, NullReporterNeverCancels) {
   EXPECT_FALSE(null_reporter().cancel_requested());
   EXPECT_NO_THROW(null_reporter().throw_if_cancelled("refine"));

@@ -8,10 +8,6 @@
 
 namespace volmesh {
 
-namespace {
-constexpr double kPi = 3.14159265358979323846;
-}
-
 TetQuality tet_quality(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
   const Vec3 p[4] = {a, b, c, d};
   // Outward face normals (length = twice the face area), face f opposite vertex f.

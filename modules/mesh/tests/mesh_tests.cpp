@@ -9,8 +9,6 @@
 namespace volmesh {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 TetMesh two_label_box() {
   return make_box_mesh({0, 0, 0}, {2, 1, 1}, {8, 4, 4}, [](Vec3 c) { return c.x < 1 ? 3 : 7; });
 }

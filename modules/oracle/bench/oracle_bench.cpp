@@ -29,7 +29,6 @@ namespace {
 constexpr std::size_t kQueries = 65536;
 // The refiner's reference case uses 2 mm sizes, so its edges are about this long.
 constexpr double kMeshEdgeMm = 2.0;
-constexpr double kPi = 3.14159265358979323846;
 
 struct Segment {
   Vec3 a, b;

@@ -30,10 +30,24 @@ class Error : public std::runtime_error {
   // `message` is one line; newlines in it are folded to "; " so callers can pass third-party text.
   Error(ErrorCode code, const std::string& message);
 
+  // An error about one parameter: `parameter` is the library's name for it (a field of a parameter struct,
+  // "facet_size_mm"), `problem` says what is wrong with the value ("-1 must be >= 0"). what() reads
+  // "facet_size_mm -1 must be >= 0"; each front end names the parameter its own way with message_naming()
+  // (the command line's "--facet-size", the Slicer module's "--facetSize").
+  Error(ErrorCode code, std::string parameter, const std::string& problem);
+
   ErrorCode code() const noexcept { return code_; }
+  // The parameter at fault, or empty when the error is not about one.
+  const std::string& parameter() const noexcept { return parameter_; }
+  // The message with the parameter called `name`; what() when the error is not about a parameter.
+  std::string message_naming(std::string_view name) const;
+  // The same error about the same value, under another parameter name: for a layer that sets a lower
+  // layer's parameter from one of its own (the pipeline's pump_target_angle_deg is the pumper's target).
+  Error renamed(std::string parameter) const;
 
  private:
   ErrorCode code_;
+  std::string parameter_, problem_;
 };
 
 // Folds a possibly multi-line third-party message into one line: trims each line, joins with "; ".
