@@ -167,7 +167,7 @@ expect_refused bad-tissues 65 "bad_tissues.txt:2" -- mesh "$work/balls.nrrd" --t
 expect_refused missing-tissues 66 "nothere.txt" -- mesh "$work/balls.nrrd" --tissues "$work/nothere.txt" -o "$work/refused/x.vtu"
 expect_refused convert-format 64 "cannot write this image format" -- convert "$work/balls.nrrd" "$work/refused/x.obj"
 expect_refused convert-missing 66 "missing.nrrd" -- convert "$work/missing.nrrd" "$work/refused/x.vdb"
-expect_refused vdb-no-iso 64 "give --iso" -- mesh "$work/grey.vdb" -o "$work/refused/x.vtu"
+expect_refused vdb-no-iso 64 "^volmesh: error: --iso .*grey-level" -- mesh "$work/grey.vdb" -o "$work/refused/x.vtu"
 expect_refused bad-threads 64 "threads" -- mesh "$work/balls.nrrd" --threads -2 -o "$work/refused/x.vtu"
 
 # Ctrl-C and SIGTERM during refinement: exit 130 soon after, no output, no temporary, no report.

@@ -1,11 +1,18 @@
-# CGAL stays inside this module: linked PRIVATE, included only by src/refine.cpp.
+# CGAL stays inside this module: linked PRIVATE, included only through src/cgal_types.hpp. The pure
+# parts (criteria, initial sample, Lipschitz lift) do not include it, which keeps them cheap to compile.
 find_package(CGAL 5.5 REQUIRED)
 
 volmesh_module(mesher
-  SOURCES src/refine.cpp
+  SOURCES
+    src/criteria.cpp src/criteria_eval.cpp src/initial_sample.cpp src/lipschitz.cpp
+    src/complex.cpp src/facet_level.cpp src/cell_level.cpp src/manifold_repair.cpp src/refiner.cpp
+    src/pump_star.cpp src/pump.cpp
   DEPS volmesh::core volmesh::oracle volmesh::mesh
   PRIVATE_DEPS CGAL::CGAL)
 
 if(VOLMESH_TESTS)
   volmesh_test(mesher_tests SOURCES tests/mesher_tests.cpp DEPS volmesh::mesher)
+  # The stages on their own, through the private headers: this test includes CGAL too.
+  volmesh_test(mesher_stage_tests SOURCES tests/stage_tests.cpp DEPS volmesh::mesher CGAL::CGAL)
+  target_include_directories(mesher_stage_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 endif()

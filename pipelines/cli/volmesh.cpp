@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <string>
 
@@ -14,6 +15,39 @@
 #include "volmesh/pipeline/inspect.hpp"
 #include "volmesh/pipeline/mesh_case.hpp"
 #include "volmesh/pipeline/stats.hpp"
+
+namespace {
+
+// The command line's name for a parameter the library names (Error::parameter()).
+std::string flag_of(const std::string& parameter) {
+  static const std::map<std::string, std::string> kFlags = {
+      {"facet_angle_deg", "--facet-angle"},
+      {"facet_size_mm", "--facet-size"},
+      {"facet_distance_mm", "--facet-distance"},
+      {"cell_size_mm", "--cell-size"},
+      {"radius_edge", "--radius-edge"},
+      {"min_size_mm", "--min-size"},
+      {"boundary_sliver_angle_deg", "--boundary-sliver-angle"},
+      {"max_vertices", "--max-vertices"},
+      {"label_size_mm", "--label-size"},
+      {"size_field", "--size-field"},
+      {"facet_size_field", "--facet-size-field"},
+      {"pump_target_angle_deg", "--pump-target-angle"},
+      {"pump_time_limit_s", "--pump-time-limit"},
+      {"preset", "--preset"},
+      {"sparse", "--sparse"},
+      {"threads", "--threads"},
+      {"formats", "--format"},
+      {"iso", "--iso"},
+      {"smooth_sigma_mm", "--smooth"},
+      {"jobs", "--jobs"},
+      {"timeout_s", "--timeout"},
+  };
+  const auto it = kFlags.find(parameter);
+  return it != kFlags.end() ? it->second : parameter;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"volmesh: tetrahedral meshes of medical images for finite-element simulation", "volmesh"};
@@ -220,7 +254,7 @@ int main(int argc, char** argv) {
     }
     return 0;
   } catch (const volmesh::Error& e) {
-    std::cerr << "volmesh: error: " << e.what() << "\n";
+    std::cerr << "volmesh: error: " << e.message_naming(flag_of(e.parameter())) << "\n";
     return volmesh::exit_status(e.code());
   } catch (const std::bad_alloc&) {
     std::cerr << "volmesh: error: out of memory\n";

@@ -331,13 +331,22 @@ int run(int argc, char** argv) {
   return 0;
 }
 
+// This module's name for a parameter the library names (Error::parameter()): the flag Slicer passes.
+std::string flag_of(const std::string& parameter) {
+  static const std::map<std::string, std::string> kFlags = {
+      {"iso", "--isovalue"},           {"preset", "--preset"},          {"facet_size_mm", "--facetSize"}, {"facet_distance_mm", "--facetDistance"},
+      {"cell_size_mm", "--cellSize"},  {"radius_edge", "--radiusEdge"}, {"facet_angle_deg", "--facetAngle"}, {"smooth_sigma_mm", "--smooth"}};
+  const auto it = kFlags.find(parameter);
+  return it != kFlags.end() ? it->second : parameter;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
     return run(argc, argv);
   } catch (const volmesh::Error& e) {
-    std::fprintf(stderr, "%s: error: %s\n", kName, e.what());
+    std::fprintf(stderr, "%s: error: %s\n", kName, e.message_naming(flag_of(e.parameter())).c_str());
     return volmesh::exit_status(e.code());
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "%s: error: out of memory\n", kName);

@@ -38,7 +38,7 @@ MeshFormat parse_mesh_format(std::string_view name) {
   for (MeshFormat f : {MeshFormat::Vtu, MeshFormat::VtkLegacy, MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii, MeshFormat::Medit,
                        MeshFormat::Abaqus, MeshFormat::Stl, MeshFormat::Ply})
     if (to_string(f) == name) return f;
-  throw Error(ErrorCode::InvalidArgument, "--format " + std::string(name) + ": expected vtu, vtk, msh41, msh41-binary, msh22, mesh, inp, stl or ply");
+  throw Error(ErrorCode::InvalidArgument, "formats", std::string(name) + ": expected vtu, vtk, msh41, msh41-binary, msh22, mesh, inp, stl or ply");
 }
 
 std::string_view to_string(MeshFormat format) noexcept {

@@ -7,17 +7,40 @@
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesher/pump.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/analytic.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/oracle/grey_oracle.hpp"
 #include "volmesh/oracle/label_oracle.hpp"
+#include <optional>
 #include <random>
 
 namespace volmesh {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+// A run as the pipeline makes it: refine, pump if asked, read the mesh off the complex.
+struct Meshed {
+  TetMesh mesh;
+  RefineStats stats;
+  std::optional<PumpResult> pump;
+};
+Meshed mesh_with(const Oracle& oracle, const RefineCriteria& c, const std::optional<PumpCriteria>& pc = std::nullopt, Reporter& reporter = null_reporter()) {
+  Refinement refined = refine(oracle, c, reporter);
+  Meshed r{{}, refined.stats, std::nullopt};
+  if (pc) r.pump = pump(refined.complex, *pc, reporter);
+  r.mesh = refined.complex.to_mesh();
+  return r;
+}
+
+// Pumping alone on the Delaunay triangulation of given points.
+Meshed pump_points(const Oracle& oracle, const std::vector<Vec3>& points, const PumpCriteria& pc, Reporter& reporter = null_reporter()) {
+  MeshComplex complex = triangulate(oracle, points);
+  Meshed r;
+  r.pump = pump(complex, pc, reporter);
+  r.mesh = complex.to_mesh();
+  return r;
+}
 
 RefineCriteria criteria(double size_mm) {
   RefineCriteria c;
@@ -35,10 +58,10 @@ double circumradius(Vec3 a, Vec3 b, Vec3 c) {
 }
 
 // What every output must satisfy: valid, criteria met on termination.
-void expect_valid_and_within_criteria(const RefineResult& r, const RefineCriteria& c) {
+void expect_valid_and_within_criteria(const Meshed& r, const RefineCriteria& c) {
   const MeshCheck check = check_mesh(r.mesh);
   EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
-  EXPECT_FALSE(r.hit_max_vertices);
+  EXPECT_FALSE(r.stats.hit_max_vertices);
   for (const Tet& t : r.mesh.tets) {
     const TetQuality q = tet_quality(r.mesh.points[t.v[0]], r.mesh.points[t.v[1]], r.mesh.points[t.v[2]], r.mesh.points[t.v[3]]);
     EXPECT_LE(q.radius_edge, c.radius_edge * (1 + 1e-9));
@@ -52,7 +75,7 @@ TEST(Refine, SphereIsAClosedManifoldOfEulerCharacteristicTwo) {
   const Vec3 center{1, 2, 3};
   const AnalyticOracle sphere = make_sphere(center, 10);
   const RefineCriteria c = criteria(2.5);
-  const RefineResult r = refine(sphere, c);
+  const Meshed r = mesh_with(sphere, c);
   expect_valid_and_within_criteria(r, c);
   const MeshCheck check = check_mesh(r.mesh);
   ASSERT_EQ(check.labels.size(), 1u);
@@ -66,7 +89,7 @@ TEST(Refine, SphereIsAClosedManifoldOfEulerCharacteristicTwo) {
 TEST(Refine, TorusHasEulerCharacteristicZero) {
   const AnalyticOracle torus = make_torus({0, 0, 0}, 6, 2.5);
   const RefineCriteria c = criteria(1.2);
-  const RefineResult r = refine(torus, c);
+  const Meshed r = mesh_with(torus, c);
   expect_valid_and_within_criteria(r, c);
   EXPECT_EQ(check_mesh(r.mesh).labels.at(1).euler_characteristic, 0);
 }
@@ -74,7 +97,7 @@ TEST(Refine, TorusHasEulerCharacteristicZero) {
 TEST(Refine, TwoDisjointSpheresAreBothMeshed) {
   const AnalyticOracle two = make_two_spheres({-6, 0, 0}, 4, {6, 0, 0}, 3);
   const RefineCriteria c = criteria(1.5);
-  const RefineResult r = refine(two, c);
+  const Meshed r = mesh_with(two, c);
   expect_valid_and_within_criteria(r, c);
   const MeshCheck check = check_mesh(r.mesh);
   EXPECT_EQ(check.labels.at(1).components, 2);
@@ -87,7 +110,7 @@ TEST(Refine, NestedSpheresGiveThreeLabelledShells) {
   // Fine settings: an inscribed polyhedron loses about area x distance / 2 of volume.
   RefineCriteria c = criteria(1.0);
   c.facet_distance_mm = 0.02;
-  const RefineResult r = refine(nested, c);
+  const Meshed r = mesh_with(nested, c);
   expect_valid_and_within_criteria(r, c);
   const MeshCheck check = check_mesh(r.mesh);
   ASSERT_EQ(check.labels.size(), 3u);
@@ -114,7 +137,7 @@ TEST(Refine, SampledSphereImageThroughTheGreyOracle) {
   options.iso = 0;
   const GreyLevelOracle oracle(image, options, "sphere");
   const RefineCriteria c = criteria(2);
-  const RefineResult r = refine(oracle, c);
+  const Meshed r = mesh_with(oracle, c);
   expect_valid_and_within_criteria(r, c);
   EXPECT_EQ(check_mesh(r.mesh).labels.at(1).euler_characteristic, 2);
   // The output is in world coordinates: boundary vertices on the sphere, to interpolation error.
@@ -124,7 +147,7 @@ TEST(Refine, SampledSphereImageThroughTheGreyOracle) {
 
 TEST(Refine, IsDeterministic) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
-  const RefineResult a = refine(sphere, criteria(1.5)), b = refine(sphere, criteria(1.5));
+  const Meshed a = mesh_with(sphere, criteria(1.5)), b = mesh_with(sphere, criteria(1.5));
   ASSERT_EQ(a.mesh.points.size(), b.mesh.points.size());
   ASSERT_EQ(a.mesh.tets.size(), b.mesh.tets.size());
   for (std::size_t i = 0; i < a.mesh.points.size(); ++i) ASSERT_EQ(a.mesh.points[i], b.mesh.points[i]);
@@ -135,27 +158,45 @@ TEST(Refine, MaxVerticesStopsAndIsReported) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
   RefineCriteria c = criteria(0.3);
   c.max_vertices = 500;
-  const RefineResult r = refine(sphere, c);
-  EXPECT_TRUE(r.hit_max_vertices);
-  EXPECT_LE(r.vertices, 500);
+  const Meshed r = mesh_with(sphere, c);
+  EXPECT_TRUE(r.stats.hit_max_vertices);
+  EXPECT_LE(r.stats.vertices, 500);
 }
 
-TEST(Refine, BadCriteriaAreRefused) {
+// Each refusal names the field at fault, so that every front end can name it its own way.
+TEST(Refine, BadCriteriaAreRefusedNamingTheField) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  const auto refused = [&](const RefineCriteria& c) {
+    try {
+      refine(sphere, c);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+      return e.parameter();
+    }
+    return std::string("accepted");
+  };
   RefineCriteria c = criteria(1);
   c.facet_angle_deg = 40;
-  EXPECT_THROW(refine(sphere, c), Error);
+  EXPECT_EQ(refused(c), "facet_angle_deg");
   c = criteria(1);
   c.cell_size_mm = -1;
-  EXPECT_THROW(refine(sphere, c), Error);
-  c = RefineCriteria{};
-  EXPECT_THROW(refine(sphere, c), Error);  // nothing bounds the surface sampling
+  EXPECT_EQ(refused(c), "cell_size_mm");
+  c = criteria(1);
+  c.radius_edge = 0.5;
+  EXPECT_EQ(refused(c), "radius_edge");
+  c = criteria(1);
+  c.boundary_sliver_angle_deg = 80;
+  EXPECT_EQ(refused(c), "boundary_sliver_angle_deg");
+  c = criteria(1);
+  c.cell_size_per_label[3] = std::nan("");
+  EXPECT_EQ(refused(c), "cell_size_per_label");
+  EXPECT_EQ(refused(RefineCriteria{}), "facet_size_mm");  // nothing bounds the surface sampling
 }
 
 TEST(Refine, TanglecubeHasGenusFive) {
   const AnalyticOracle cube = make_tanglecube(10);  // 10 mm per unit: the shape spans about 44 mm
   const RefineCriteria c = criteria(2.5);
-  const RefineResult r = refine(cube, c);
+  const Meshed r = mesh_with(cube, c);
   expect_valid_and_within_criteria(r, c);
   const MeshCheck check = check_mesh(r.mesh);
   EXPECT_EQ(check.labels.at(1).euler_characteristic, -8);  // 2 - 2g with g = 5
@@ -172,7 +213,7 @@ TEST(Refine, ReflectingImageDirectionStillGivesPositiveTets) {
   GreyOracleOptions options;
   options.iso = 0;
   const GreyLevelOracle oracle(sample_field([&](Vec3 p) { return 8 - norm(p - center); }, g), options, "mirrored");
-  const RefineResult r = refine(oracle, criteria(2));
+  const Meshed r = mesh_with(oracle, criteria(2));
   const MeshCheck check = check_mesh(r.mesh);
   // Orientation: no tet inside out. Slivers flat to rounding in world coordinates can remain until
   // sliver pumping exists (one in this case), so they are bounded, not forbidden.
@@ -197,7 +238,7 @@ TEST(Refine, FiftySmallLabelledBallsAreAllMeshed) {
   const LabelOracle oracle(test::ball_label_image(g, balls, false), {}, "balls");
   RefineCriteria c = criteria(1.0);
   c.facet_distance_mm = 0.3;
-  const RefineResult r = refine(oracle, c);
+  const Meshed r = mesh_with(oracle, c);
   const MeshCheck check = check_mesh(r.mesh);
   EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
   ASSERT_EQ(check.labels.size(), 50u);
@@ -231,23 +272,23 @@ TEST(Refine, ProgressRisesToOneWithCounts) {
     }
   } record;
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 10);
-  const RefineResult r = refine(sphere, criteria(0.7), record);
+  const Meshed r = mesh_with(sphere, criteria(0.7), std::nullopt, record);
   ASSERT_GT(record.fractions.size(), 3u);  // several reports along the way, then the final one
   for (std::size_t k = 1; k < record.fractions.size(); ++k) EXPECT_GE(record.fractions[k], record.fractions[k - 1]);
   EXPECT_GE(record.fractions.front(), 0);
   EXPECT_LT(record.fractions[record.fractions.size() - 2], 1);
   EXPECT_EQ(record.fractions.back(), 1);
   EXPECT_NE(record.details.front().find("cells queued"), std::string::npos) << record.details.front();
-  EXPECT_EQ(record.details.back(), std::to_string(r.vertices) + " vertices");
+  EXPECT_EQ(record.details.back(), std::to_string(r.stats.vertices) + " vertices");
 }
 
 TEST(Refine, MinimumSizeLeavesElementsAndSaysHowMany) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
   RefineCriteria c = criteria(0.5);
   c.min_size_mm = 1.0;
-  const RefineResult r = refine(sphere, c);
-  EXPECT_GT(r.skipped_min_size, 0);
-  EXPECT_FALSE(r.hit_max_vertices);
+  const Meshed r = mesh_with(sphere, c);
+  EXPECT_GT(r.stats.skipped_min_size, 0);
+  EXPECT_FALSE(r.stats.hit_max_vertices);
 }
 
 // The bundled images: closed manifold boundaries, and the same topology when the criteria move a little.
@@ -261,7 +302,7 @@ TEST(RealImages, SkullIsClosedManifoldAndStableUnderSmallChanges) {
     c.facet_size_mm = 4 * scale;
     c.facet_distance_mm = 0.8 * scale;
     c.cell_size_mm = 6 * scale;
-    const RefineResult r = refine(oracle, c);
+    const Meshed r = mesh_with(oracle, c);
     const MeshCheck check = check_mesh(r.mesh);
     EXPECT_TRUE(check.ok()) << "scale " << scale << ": " << (check.findings.empty() ? "" : check.findings.front());
     EXPECT_EQ(check.labels.at(1).components, 1) << "scale " << scale;
@@ -279,7 +320,7 @@ TEST(RealImages, LiverLabelsAreClosedManifoldsAndStable) {
     c.facet_distance_mm = 2 * scale;
     c.cell_size_mm = 8 * scale;
     c.radius_edge = 3;
-    const RefineResult r = refine(oracle, c);
+    const Meshed r = mesh_with(oracle, c);
     const MeshCheck check = check_mesh(r.mesh);
     EXPECT_TRUE(check.ok()) << "scale " << scale << ": " << (check.findings.empty() ? "" : check.findings.front());
     for (const Label l : {85, 127, 255}) {
@@ -301,7 +342,7 @@ TEST(SizingField, CellsObeyTheRawFieldAtTheirCircumcentres) {
   RefineCriteria c = criteria(2);
   c.cell_size_mm = 0;
   c.cell_size_field = [&](Vec3 p) { return 0.6 + 0.3 * norm(p - center); };  // fine at the centre, coarse outside
-  const RefineResult r = refine(sphere, c);
+  const Meshed r = mesh_with(sphere, c);
   ASSERT_FALSE(r.mesh.tets.empty());
   double inner = 0, outer = 0;
   int n_inner = 0, n_outer = 0;
@@ -333,7 +374,7 @@ TEST(SizingField, PerLabelSizes) {
   RefineCriteria c = criteria(2);
   c.cell_size_mm = 0;
   c.cell_size_per_label = {{1, 0.8}, {3, 2.5}};
-  const RefineResult r = refine(nested, c);
+  const Meshed r = mesh_with(nested, c);
   std::map<MeshLabel, std::pair<double, int>> volume;
   for (const Tet& t : r.mesh.tets) {
     volume[t.label].first += signed_volume(r.mesh, t);
@@ -384,12 +425,10 @@ std::vector<TriangleKey> boundary_of(const TetMesh& mesh) {
 
 // Pumping keeps the boundary and the labels and only improves the tets: run with and without it on the
 // same criteria (refinement is deterministic, so the points are the same).
-void expect_pumping_keeps_boundary_and_improves(const Oracle& oracle, RefineCriteria c) {
-  c.pump.enabled = false;
-  const RefineResult plain = refine(oracle, c);
-  c.pump.enabled = true;
-  const RefineResult pumped = refine(oracle, c);
-  ASSERT_TRUE(pumped.pump.ran);
+void expect_pumping_keeps_boundary_and_improves(const Oracle& oracle, const RefineCriteria& c) {
+  const Meshed plain = mesh_with(oracle, c);
+  const Meshed pumped = mesh_with(oracle, c, PumpCriteria{});
+  ASSERT_TRUE(pumped.pump);
   EXPECT_EQ(plain.mesh.points.size(), pumped.mesh.points.size()) << "no vertex added or removed";
   EXPECT_TRUE(boundary_of(plain.mesh) == boundary_of(pumped.mesh)) << "boundary/interface triangles changed";
   const MeshCheck before = check_mesh(plain.mesh), after = check_mesh(pumped.mesh);
@@ -404,9 +443,9 @@ void expect_pumping_keeps_boundary_and_improves(const Oracle& oracle, RefineCrit
   const QualityReport q0 = quality_report(plain.mesh), q1 = quality_report(pumped.mesh);
   EXPECT_GE(q1.min_dihedral_deg, q0.min_dihedral_deg);
   EXPECT_LT(q1.tets_below_10_deg, q0.tets_below_10_deg);
-  EXPECT_GT(pumped.pump.pumped, 0);
-  EXPECT_NEAR(pumped.pump.min_quality_after, q1.min_dihedral_deg, 1e-6);
-  EXPECT_LT(pumped.pump.slivers_after, pumped.pump.slivers_before);
+  EXPECT_GT(pumped.pump->pumped, 0);
+  EXPECT_NEAR(pumped.pump->min_quality_after, q1.min_dihedral_deg, 1e-6);
+  EXPECT_LT(pumped.pump->slivers_after, pumped.pump->slivers_before);
 }
 
 TEST(Pump, SphereKeepsBoundaryAndLosesSlivers) {
@@ -448,12 +487,12 @@ TEST(Pump, SliversOfRandomPointsAreRemoved) {
   const AnalyticOracle ball = make_sphere({5, 5, 5}, 3.5);
   PumpCriteria pc;
   pc.target = 15;
-  const RefineResult r = pump_points(ball, points, pc);
-  EXPECT_LT(r.pump.min_quality_before, 5) << "no sliver to start with";
-  EXPECT_GT(r.pump.slivers_before, 20);
-  EXPECT_GT(r.pump.pumped, 0);
-  EXPECT_GT(r.pump.min_quality_after, r.pump.min_quality_before);
-  EXPECT_LT(r.pump.slivers_after, r.pump.slivers_before);
+  const Meshed r = pump_points(ball, points, pc);
+  EXPECT_LT(r.pump->min_quality_before, 5) << "no sliver to start with";
+  EXPECT_GT(r.pump->slivers_before, 20);
+  EXPECT_GT(r.pump->pumped, 0);
+  EXPECT_GT(r.pump->min_quality_after, r.pump->min_quality_before);
+  EXPECT_LT(r.pump->slivers_after, r.pump->slivers_before);
   EXPECT_LE(r.mesh.points.size(), points.size());
   const MeshCheck check = check_mesh(r.mesh);
   EXPECT_EQ(check.inverted_tets, 0);
@@ -503,17 +542,17 @@ TEST(Pump, OneWeightRemovesAHandBuiltSliver) {
     PumpCriteria pc;
     pc.quality = quality;
     pc.target = quality == PumpQuality::MinDihedral ? 10 : 0.1;
-    const RefineResult plain = pump_points(everything, points, [&] { PumpCriteria off = pc; off.target = 1e-9; return off; }());
+    const Meshed plain{triangulate(everything, points).to_mesh(), {}, std::nullopt};
     ASSERT_TRUE(has_tet_on(plain.mesh, sliver)) << "the configuration has no sliver abcd";
     const TetQuality q = tet_quality(sliver[0], sliver[1], sliver[2], sliver[3]);
     EXPECT_LT(q.min_dihedral_deg, 10);
-    const RefineResult r = pump_points(everything, points, pc);
+    const Meshed r = pump_points(everything, points, pc);
     EXPECT_FALSE(has_tet_on(r.mesh, sliver)) << "the sliver survived pumping";
-    EXPECT_EQ(r.pump.pumped, 1) << "one weight suffices here";
-    EXPECT_EQ(r.pump.slivers_before, 1);
-    EXPECT_EQ(r.pump.slivers_after, 0);
-    EXPECT_EQ(r.pump.stopped_by, "target");
-    EXPECT_GT(r.pump.min_quality_after, pc.target);
+    EXPECT_EQ(r.pump->pumped, 1) << "one weight suffices here";
+    EXPECT_EQ(r.pump->slivers_before, 1);
+    EXPECT_EQ(r.pump->slivers_after, 0);
+    EXPECT_EQ(r.pump->stopped_by, PumpStop::Target);
+    EXPECT_GT(r.pump->min_quality_after, pc.target);
     EXPECT_EQ(sorted_points(r.mesh), sorted_points(plain.mesh)) << "a point moved, or was added or removed";
     const MeshCheck check = check_mesh(r.mesh);
     EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
@@ -554,13 +593,12 @@ std::int64_t boundary_slivers(const TetMesh& mesh, double angle_deg) {
 TEST(Refine, BoundarySliversAreRefinedAway) {
   const LabelOracle oracle = liver_oracle();
   RefineCriteria c = coarse_liver_criteria();
-  c.pump.enabled = true;
-  const RefineResult plain = refine(oracle, c);
+  const Meshed plain = mesh_with(oracle, c, PumpCriteria{});
   ASSERT_GT(boundary_slivers(plain.mesh, 10), 0) << "no boundary sliver to remove: the test proves nothing";
   c.boundary_sliver_angle_deg = 10;
-  const RefineResult r = refine(oracle, c);
+  const Meshed r = mesh_with(oracle, c, PumpCriteria{});
   EXPECT_EQ(boundary_slivers(r.mesh, 10), 0);
-  EXPECT_GT(r.insertions_boundary_sliver, 0);
+  EXPECT_GT(r.stats.insertions_boundary_sliver, 0);
   expect_valid_and_within_criteria(r, c);
   const MeshCheck before = check_mesh(plain.mesh), after = check_mesh(r.mesh);
   ASSERT_EQ(after.labels.size(), before.labels.size());
@@ -573,34 +611,89 @@ TEST(Refine, BoundarySliversAreRefinedAway) {
 }
 
 TEST(Pump, IsDeterministic) {
-  RefineCriteria c = criteria(1.5);
-  c.pump.enabled = true;
+  const RefineCriteria c = criteria(1.5);
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 8);
-  const RefineResult a = refine(sphere, c), b = refine(sphere, c);
+  const Meshed a = mesh_with(sphere, c, PumpCriteria{}), b = mesh_with(sphere, c, PumpCriteria{});
   ASSERT_EQ(a.mesh.tets.size(), b.mesh.tets.size());
   EXPECT_TRUE(a.mesh.points == b.mesh.points);
   for (std::size_t t = 0; t < a.mesh.tets.size(); ++t) EXPECT_EQ(a.mesh.tets[t].v, b.mesh.tets[t].v);
-  EXPECT_EQ(a.pump.pumped, b.pump.pumped);
+  EXPECT_EQ(a.pump->pumped, b.pump->pumped);
 }
 
 TEST(Pump, TimeLimitStopsAndSaysSo) {
-  RefineCriteria c = criteria(1.0);
-  c.pump.enabled = true;
-  c.pump.target = 40;           // out of reach: pumping would go on
-  c.pump.time_limit_s = 1e-9;   // stops at the first check
-  const RefineResult r = refine(make_sphere({0, 0, 0}, 8), c);
-  EXPECT_EQ(r.pump.stopped_by, "time limit");
+  PumpCriteria pc;
+  pc.target = 40;           // out of reach: pumping would go on
+  pc.time_limit_s = 1e-9;   // stops at the first check
+  const Meshed r = mesh_with(make_sphere({0, 0, 0}, 8), criteria(1.0), pc);
+  EXPECT_EQ(r.pump->stopped_by, PumpStop::TimeLimit);
   EXPECT_TRUE(check_mesh(r.mesh).ok());
 }
 
-TEST(Pump, BadParametersAreRefused) {
-  RefineCriteria c = criteria(2);
-  c.pump.enabled = true;
-  c.pump.weight_bound = 0.5;
-  EXPECT_THROW(refine(make_sphere({0, 0, 0}, 5), c), Error);
-  c.pump.weight_bound = 0.45;
-  c.pump.target = 80;
-  EXPECT_THROW(refine(make_sphere({0, 0, 0}, 5), c), Error);
+TEST(Pump, BadParametersAreRefusedNamingThem) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  Refinement refined = refine(sphere, criteria(2));
+  const auto refused = [&](const PumpCriteria& pc) {
+    try {
+      pump(refined.complex, pc);
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::InvalidArgument);
+      return e.parameter();
+    }
+    return std::string("accepted");
+  };
+  PumpCriteria pc;
+  pc.weight_bound = 0.5;
+  EXPECT_EQ(refused(pc), "weight_bound");
+  pc.weight_bound = 0.45;
+  pc.target = 80;
+  EXPECT_EQ(refused(pc), "target");
+  pc.target = 15;
+  pc.time_limit_s = -1;
+  EXPECT_EQ(refused(pc), "time_limit_s");
+}
+
+}  // namespace
+}  // namespace volmesh
+
+namespace volmesh {
+namespace {
+
+// The complex stays consistent through pumping: after refinement and after every single weight change
+// (triangulation valid and regular, ids, labels, orthocentres, surface balls).
+TEST(Pump, EveryMoveLeavesAValidComplex) {
+  const AnalyticOracle nested = make_nested_spheres({0, 0, 0}, 4, 7, 10);
+  Refinement refined = refine(nested, criteria(2));
+  std::string problem;
+  ASSERT_TRUE(refined.complex.is_valid(&problem)) << problem;
+  std::int64_t moves = 0;
+  const PumpResult r = pump(refined.complex, PumpCriteria{}, null_reporter(), [&](const MeshComplex& complex) {
+    ++moves;
+    std::string why;
+    EXPECT_TRUE(complex.is_valid(&why)) << "after move " << moves << ": " << why;
+  });
+  EXPECT_GT(moves, 0);
+  EXPECT_EQ(moves, r.pumped);
+  EXPECT_TRUE(check_mesh(refined.complex.to_mesh()).ok());
+}
+
+// The manifold repair runs in rounds; with none allowed, refinement stops where the repair would start, and
+// says so.
+TEST(Refine, ManifoldRepairRoundsAreCountedAndBounded) {
+  const LabelOracle oracle = liver_oracle();
+  RefineCriteria c = coarse_liver_criteria();
+  c.facet_distance_mm = 1;
+  const Meshed repaired = mesh_with(oracle, c);
+  ASSERT_GT(repaired.stats.manifold_rounds, 0) << "no repair needed: the test proves nothing";
+  EXPECT_GT(repaired.stats.insertions_manifold, 0);
+  EXPECT_FALSE(repaired.stats.hit_manifold_round_limit);
+  EXPECT_TRUE(check_mesh(repaired.mesh).ok());
+  c.max_manifold_rounds = 0;
+  const Meshed unrepaired = mesh_with(oracle, c);
+  EXPECT_TRUE(unrepaired.stats.hit_manifold_round_limit);
+  EXPECT_EQ(unrepaired.stats.manifold_rounds, 0);
+  EXPECT_EQ(unrepaired.stats.insertions_manifold, 0);
+  const MeshCheck check = check_mesh(unrepaired.mesh);
+  EXPECT_GT(check.nonmanifold_edges + check.pinched_vertices, 0) << "the limit was reported with nothing left to repair";
 }
 
 }  // namespace

@@ -242,8 +242,8 @@ std::vector<BatchCase> scan_folder(const fs::path& folder, const std::vector<std
 }
 
 BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& options, Reporter& reporter) {
-  if (options.jobs < 1) throw Error(ErrorCode::InvalidArgument, "--jobs " + std::to_string(options.jobs) + " must be >= 1");
-  if (!(options.timeout_s >= 0)) throw Error(ErrorCode::InvalidArgument, "--timeout must be >= 0 seconds");
+  if (options.jobs < 1) throw Error(ErrorCode::InvalidArgument, "jobs", std::to_string(options.jobs) + " must be >= 1");
+  if (!(options.timeout_s >= 0)) throw Error(ErrorCode::InvalidArgument, "timeout_s", "must be >= 0 seconds");
   if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "batch: no output name");
   std::set<std::string> ids;
   for (const BatchCase& c : cases)

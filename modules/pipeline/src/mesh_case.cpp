@@ -1,6 +1,5 @@
 #include "volmesh/pipeline/mesh_case.hpp"
 
-#include <nlohmann/json.hpp>
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -17,8 +16,10 @@
 #include "volmesh/image/io.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
+#include "volmesh/mesher/pump.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/grey_oracle.hpp"
+#include "volmesh/oracle/detail/trilinear.hpp"
 #include "volmesh/oracle/label_oracle.hpp"
 #include "volmesh/oracle_vdb/vdb_oracle.hpp"
 
@@ -35,6 +36,7 @@ struct SizeImage {
   ImageGeometry geometry;
   std::vector<float> sizes;
   double at(Vec3 world) const {
+    // Clamped to the outermost voxel centres: beyond them the border's size holds.
     const Vec3 u = geometry.world_to_index(world);
     std::int64_t i0[3];
     double t[3];
@@ -43,18 +45,13 @@ struct SizeImage {
       i0[a] = std::min<std::int64_t>(static_cast<std::int64_t>(clamped), std::max<std::int64_t>(geometry.size[a] - 2, 0));
       t[a] = geometry.size[a] > 1 ? clamped - static_cast<double>(i0[a]) : 0;
     }
-    double value = 0;
+    double g[8];
     for (int c = 0; c < 8; ++c) {
       std::int64_t at[3];
-      double w = 1;
-      for (int a = 0; a < 3; ++a) {
-        const int bit = (c >> a) & 1;
-        at[a] = std::min(i0[a] + bit, geometry.size[a] - 1);
-        w *= bit ? t[a] : 1 - t[a];
-      }
-      value += w * sizes[static_cast<std::size_t>(at[0] + geometry.size[0] * (at[1] + geometry.size[1] * at[2]))];
+      for (int a = 0; a < 3; ++a) at[a] = std::min(i0[a] + ((c >> a) & 1), geometry.size[a] - 1);
+      g[c] = sizes[static_cast<std::size_t>(at[0] + geometry.size[0] * (at[1] + geometry.size[1] * at[2]))];
     }
-    return value;
+    return detail::trilinear(g, t[0], t[1], t[2]);
   }
 };
 
@@ -125,7 +122,7 @@ PresetFactors preset_factors(const std::string& name) {
   if (name == "coarse") return {3, 0.5, 4, 1.0 / 75, 1.0 / 20, 2};
   if (name == "default") return {1.5, 0.25, 2, 1.0 / 150, 1.0 / 40, 1};
   if (name == "fine") return {0.75, 0.125, 1, 1.0 / 300, 1.0 / 80, 0.75};
-  throw Error(ErrorCode::InvalidArgument, "--preset " + name + ": expected coarse, default or fine");
+  throw Error(ErrorCode::InvalidArgument, "preset", name + ": expected coarse, default or fine");
 }
 
 // Each output's format: from its extension, unless a forced format has the same extension.
@@ -140,24 +137,14 @@ std::vector<MeshFormat> output_formats(const MeshOptions& options) {
         formats[k] = forced;
         used = true;
       }
-    if (!used) throw Error(ErrorCode::InvalidArgument, "--format " + name + ": no output ends in " + std::string(extension_of(forced)));
+    if (!used) throw Error(ErrorCode::InvalidArgument, "formats", name + ": no output ends in " + std::string(extension_of(forced)));
   }
   return formats;
 }
 
-}  // namespace
-
-std::string_view volmesh_version() noexcept { return VOLMESH_VERSION; }
-
-std::filesystem::path default_report_path(const MeshOptions& options) {
-  if (options.outputs.empty()) return {};
-  std::filesystem::path p = options.outputs.front();
-  return p.replace_extension().string() + ".report.json";
-}
-
-MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
-  if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "no output: give -o FILE (.vtu .msh .mesh .inp .stl .ply)");
-  // Refuse unknown extensions and missing folders before any work.
+// Refuses unknown extensions and missing folders before any work; returns each output's format.
+std::vector<MeshFormat> check_outputs(const MeshOptions& options) {
+  if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "no output: give an output mesh file (.vtu .msh .mesh .inp .stl .ply)");
   for (const auto& out : options.outputs) {
     mesh_format_for(out);
     const std::filesystem::path folder = out.parent_path().empty() ? "." : out.parent_path();
@@ -165,43 +152,35 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     if (!std::filesystem::is_directory(folder, ec))
       throw Error(ErrorCode::CannotCreateOutput, out.string() + ": cannot write, folder " + folder.string() + " does not exist");
   }
-  const std::vector<MeshFormat> formats = output_formats(options);
-  const PresetFactors preset = preset_factors(options.preset);
-  if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
-    throw Error(ErrorCode::InvalidArgument, "--sparse " + options.sparse + ": expected auto, on or off");
-  if (options.threads < 0) throw Error(ErrorCode::InvalidArgument, "--threads " + std::to_string(options.threads) + " must be >= 0");
-  MeshWriteOptions write_options;
-  std::vector<Label> labels = options.labels;
-  if (!options.tissues.empty()) {
-    for (const auto& [label, name] : read_tissues(options.tissues)) {
-      write_options.label_names[label] = name;
-      if (options.labels.empty()) labels.push_back(label);
-    }
-  }
-  // Option files before the input, which may be large: a bad one is refused before any work.
-  if (!options.size_field.empty() && !options.facet_size_field.empty())
-    throw Error(ErrorCode::InvalidArgument, "--facet-size-field and --size-field: give one of them");
-  std::shared_ptr<const SizeImage> size_field, facet_size_field;
-  if (!options.size_field.empty()) size_field = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field));
-  if (!options.facet_size_field.empty()) facet_size_field = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false));
-  MeshRunReport report;
-  report.input = input.string();
-  report.options = options;
-  const auto warn = [&](const std::string& message) {
-    report.warnings.push_back(message);
-    reporter.log(LogLevel::Warning, message);
-  };
+  return output_formats(options);
+}
 
+// The size field images, read before the input, which may be large: a bad one is refused before any work.
+struct SizeFields {
+  std::shared_ptr<const SizeImage> cells_and_facets, facets_only;
+};
+SizeFields read_size_fields(const MeshOptions& options) {
+  if (!options.size_field.empty() && !options.facet_size_field.empty())
+    throw Error(ErrorCode::InvalidArgument, "facet_size_field", "and a size field are both given: give one of them");
+  SizeFields fields;
+  if (!options.size_field.empty()) fields.cells_and_facets = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field));
+  if (!options.facet_size_field.empty()) fields.facets_only = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false));
+  return fields;
+}
+
+// Reads the input into its oracle, recording the input's hash, geometry, which oracle and the times.
+std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const MeshOptions& options, const std::vector<Label>& labels,
+                                    MeshRunReport& report, Reporter& reporter) {
   auto t = std::chrono::steady_clock::now();
   reporter.progress("read", 0);
   std::unique_ptr<Oracle> oracle;
   if (detail::is_vdb_file(input)) {
     // An OpenVDB file is already the sparse oracle's storage: read straight into it, no dense image.
-    if (options.sparse == "off") throw Error(ErrorCode::InvalidArgument, report.input + ": a .vdb input is sparse; --sparse off does not apply");
-    if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, report.input + ": --smooth is not available for .vdb inputs");
+    if (options.sparse == "off") throw Error(ErrorCode::InvalidArgument, "sparse", "off: " + report.input + " is a .vdb input, which is sparse");
+    if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, "smooth_sigma_mm", "is not available for .vdb inputs (" + report.input + ")");
     const bool grey_grid = vdb_grid_is_grey(input, "");
-    if (grey_grid && !options.iso) throw Error(ErrorCode::InvalidArgument, report.input + ": holds a float (grey-level) grid: give --iso");
-    if (!grey_grid && options.iso) throw Error(ErrorCode::InvalidArgument, report.input + ": holds a label grid: --iso does not apply");
+    if (grey_grid && !options.iso) throw Error(ErrorCode::InvalidArgument, "iso", "is needed: " + report.input + " holds a float (grey-level) grid");
+    if (!grey_grid && options.iso) throw Error(ErrorCode::InvalidArgument, "iso", "does not apply: " + report.input + " holds a label grid");
     GreyOracleOptions grey;
     grey.iso = options.iso.value_or(0);
     grey.inside_above = options.inside_above;
@@ -238,10 +217,13 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   }
   reporter.progress("oracle", 1);
   reporter.throw_if_cancelled("oracle");
-  const Vec3 spacing = report.geometry.spacing_mm;
+  return oracle;
+}
 
+// The refinement criteria: the options as given, unset sizes derived from the spacing and the object's size.
+RefineCriteria refine_criteria(const MeshOptions& options, const PresetFactors& preset, Vec3 spacing, const Oracle& oracle, const SizeFields& fields) {
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
-  const Box3 object = oracle->bounding_box();
+  const Box3 object = oracle.bounding_box();
   const double diagonal = norm(object.hi - object.lo);
   const double default_facet_size = std::max(preset.facet_size * largest, preset.facet_per_diagonal * diagonal);
   const double default_cell_size = std::max(preset.cell_size * largest, preset.cell_per_diagonal * diagonal);
@@ -262,11 +244,29 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     criteria.cell_size_per_label[label] = size;
     criteria.facet_size_per_label[label] = size;
   }
-  if (size_field) criteria.cell_size_field = criteria.facet_size_field = size_field_at(size_field, *oracle);
-  if (facet_size_field) criteria.facet_size_field = size_field_at(facet_size_field, *oracle);
-  criteria.pump.enabled = options.pump;
-  criteria.pump.target = options.pump_target_angle_deg;
-  criteria.pump.time_limit_s = options.pump_time_limit_s;
+  if (fields.cells_and_facets) criteria.cell_size_field = criteria.facet_size_field = size_field_at(fields.cells_and_facets, oracle);
+  if (fields.facets_only) criteria.facet_size_field = size_field_at(fields.facets_only, oracle);
+  return criteria;
+}
+
+// The mesher's parameter names are its own fields; a MeshOptions user knows the options'.
+std::string option_name(const std::string& parameter) {
+  if (parameter == "cell_size_per_label" || parameter == "facet_size_per_label") return "label_size_mm";
+  if (parameter == "target") return "pump_target_angle_deg";
+  if (parameter == "time_limit_s") return "pump_time_limit_s";
+  return parameter;
+}
+
+void validate(const RefineCriteria& criteria, const PumpCriteria& pump, bool pumping) {
+  try {
+    criteria.validate();
+    if (pumping) pump.validate();
+  } catch (const Error& e) {
+    throw e.renamed(option_name(e.parameter()));
+  }
+}
+
+void record_criteria(const RefineCriteria& criteria, const MeshOptions& options, MeshRunReport& report) {
   report.facet_angle_deg = criteria.facet_angle_deg;
   report.facet_size_mm = criteria.facet_size_mm;
   report.facet_distance_mm = criteria.facet_distance_mm;
@@ -276,30 +276,85 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.boundary_sliver_angle_deg = criteria.boundary_sliver_angle_deg;
   report.size_field = options.size_field.string();
   report.facet_size_field = options.facet_size_field.string();
+}
 
+void record_refinement(const RefineStats& stats, MeshRunReport& report) {
+  report.insertions_r1 = stats.insertions_r1;
+  report.insertions_r2 = stats.insertions_r2;
+  report.insertions_r31 = stats.insertions_r31;
+  report.insertions_r32 = stats.insertions_r32;
+  report.insertions_boundary_sliver = stats.insertions_boundary_sliver;
+  report.insertions_manifold = stats.insertions_manifold;
+  report.manifold_rounds = stats.manifold_rounds;
+  report.hit_manifold_round_limit = stats.hit_manifold_round_limit;
+  report.hit_max_vertices = stats.hit_max_vertices;
+  report.skipped_min_size = stats.skipped_min_size;
+}
+
+}  // namespace
+
+std::string_view volmesh_version() noexcept { return VOLMESH_VERSION; }
+
+std::filesystem::path default_report_path(const MeshOptions& options) {
+  if (options.outputs.empty()) return {};
+  std::filesystem::path p = options.outputs.front();
+  return p.replace_extension().string() + ".report.json";
+}
+
+MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
+  const std::vector<MeshFormat> formats = check_outputs(options);
+  const PresetFactors preset = preset_factors(options.preset);
+  if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
+    throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");
+  if (options.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads", std::to_string(options.threads) + " must be >= 0");
+  MeshWriteOptions write_options;
+  std::vector<Label> labels = options.labels;
+  if (!options.tissues.empty()) {
+    for (const auto& [label, name] : read_tissues(options.tissues)) {
+      write_options.label_names[label] = name;
+      if (options.labels.empty()) labels.push_back(label);
+    }
+  }
+  const SizeFields size_fields = read_size_fields(options);
+  MeshRunReport report;
+  report.input = input.string();
+  report.options = options;
+  const auto warn = [&](const std::string& message) {
+    report.warnings.push_back(message);
+    reporter.log(LogLevel::Warning, message);
+  };
+
+  const std::unique_ptr<Oracle> oracle = read_oracle(input, options, labels, report, reporter);
+  const RefineCriteria criteria = refine_criteria(options, preset, report.geometry.spacing_mm, *oracle, size_fields);
+  PumpCriteria pump_criteria;
+  pump_criteria.target = options.pump_target_angle_deg;
+  pump_criteria.time_limit_s = options.pump_time_limit_s;
+  validate(criteria, pump_criteria, options.pump);
+  record_criteria(criteria, options, report);
+  report.pump_target_angle_deg = pump_criteria.target;
+
+  auto t = std::chrono::steady_clock::now();
+  Refinement refined = refine(*oracle, criteria, reporter);
+  record_refinement(refined.stats, report);
+  report.refine_s = seconds_since(t);
+  if (options.pump) {
+    report.pump = pump(refined.complex, pump_criteria, reporter);
+    report.pump_s = report.pump->seconds;
+  }
   t = std::chrono::steady_clock::now();
-  const RefineResult refined = refine(*oracle, criteria, reporter);
-  report.pump = refined.pump;
-  report.pump_target_angle_deg = criteria.pump.target;
-  report.pump_s = refined.pump.seconds;
-  report.refine_s = seconds_since(t) - report.pump_s;
-  report.vertices = static_cast<std::int64_t>(refined.mesh.points.size());
-  report.tets = static_cast<std::int64_t>(refined.mesh.tets.size());
-  report.faces = static_cast<std::int64_t>(refined.mesh.faces.size());
-  report.insertions_r1 = refined.insertions_r1;
-  report.insertions_r2 = refined.insertions_r2;
-  report.insertions_r31 = refined.insertions_r31;
-  report.insertions_r32 = refined.insertions_r32;
-  report.insertions_boundary_sliver = refined.insertions_boundary_sliver;
-  report.insertions_manifold = refined.insertions_manifold;
-  report.hit_max_vertices = refined.hit_max_vertices;
-  report.skipped_min_size = refined.skipped_min_size;
-  if (refined.skipped_min_size > 0)
-    reporter.log(LogLevel::Info, std::to_string(refined.skipped_min_size) + " elements left unrefined below --min-size " + std::to_string(criteria.min_size_mm) + " mm");
-  if (refined.hit_max_vertices) warn("refinement stopped at --max-vertices " + std::to_string(criteria.max_vertices) + ": the criteria are not met everywhere");
-  if (refined.pump.ran && refined.pump.stopped_by == "time limit") warn("pumping stopped at --pump-time-limit; slivers may remain");
-  report.check = check_mesh(refined.mesh);
-  report.quality = quality_report(refined.mesh);
+  const TetMesh mesh = refined.complex.to_mesh();
+  report.refine_s += seconds_since(t);
+  report.vertices = static_cast<std::int64_t>(mesh.points.size());
+  report.tets = static_cast<std::int64_t>(mesh.tets.size());
+  report.faces = static_cast<std::int64_t>(mesh.faces.size());
+  if (report.skipped_min_size > 0)
+    reporter.log(LogLevel::Info, std::to_string(report.skipped_min_size) + " elements left unrefined below the minimum size of " + std::to_string(criteria.min_size_mm) + " mm");
+  if (report.hit_max_vertices) warn("refinement stopped at the limit of " + std::to_string(criteria.max_vertices) + " vertices: the criteria are not met everywhere");
+  if (report.hit_manifold_round_limit)
+    warn("the manifold repair stopped after " + std::to_string(report.manifold_rounds) + " rounds: a label's surface may be left pinched");
+  if (report.pump && report.pump->stopped_by == PumpStop::TimeLimit) warn("pumping stopped at its time limit; slivers may remain");
+  report.check = check_mesh(mesh);
+  report.quality = quality_report(mesh);
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
   for (const Label label : labels)
     if (!report.check.labels.count(label)) warn("label " + std::to_string(label) + " has no tetrahedron in the mesh");
@@ -307,142 +362,11 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   reporter.throw_if_cancelled("write");
   t = std::chrono::steady_clock::now();
   reporter.progress("write", 0);
-  for (std::size_t k = 0; k < options.outputs.size(); ++k) write_mesh(refined.mesh, options.outputs[k], formats[k], write_options);
+  for (std::size_t k = 0; k < options.outputs.size(); ++k) write_mesh(mesh, options.outputs[k], formats[k], write_options);
   report.write_s = seconds_since(t);
   reporter.progress("write", 1);
   report.peak_rss_mib = peak_rss_mib();
   return report;
 }
-
-namespace {
-
-// "2 mm", "none", or the field image (and the constant bound, if any, that also applies).
-std::string bound_text(double mm, const std::string& field) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.3g mm", mm);
-  if (field.empty()) return mm > 0 ? text : "none";
-  return mm > 0 ? field + " and " + text : field;
-}
-
-nlohmann::ordered_json bound_json(double mm) { return mm > 0 ? nlohmann::ordered_json(mm) : nlohmann::ordered_json(nullptr); }
-
-}  // namespace
-
-std::string to_text(const MeshRunReport& r) {
-  char line[1024];
-  const std::string facet_field = r.facet_size_field.empty() ? r.size_field : r.facet_size_field;
-  std::snprintf(line, sizeof line,
-                "criteria: facet angle %.3g deg, facet size %s, facet distance %s, cell size %s, radius-edge %.3g, min size %.3g mm, "
-                "boundary slivers below %.3g deg\n",
-                r.facet_angle_deg, bound_text(r.facet_size_mm, facet_field).c_str(), bound_text(r.facet_distance_mm, "").c_str(),
-                bound_text(r.cell_size_mm, r.size_field).c_str(), r.radius_edge, r.min_size_mm, r.boundary_sliver_angle_deg);
-  const std::string criteria = line;
-  std::snprintf(line, sizeof line,
-                "%s: %lld vertices, %lld tets, %lld boundary/interface triangles\n"
-                "%s"
-                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld, boundary slivers %lld%s\n"
-                "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
-                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, write %.2f s\n",
-                r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
-                criteria.c_str(), static_cast<long long>(r.insertions_r1),
-                static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
-                static_cast<long long>(r.insertions_manifold), static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at --max-vertices)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
-                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.write_s);
-  std::string text = line;
-  if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
-  if (r.pump.ran) {
-    std::snprintf(line, sizeof line, "pump: %lld weights changed; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
-                  static_cast<long long>(r.pump.pumped), r.pump_target_angle_deg, static_cast<long long>(r.pump.slivers_before),
-                  static_cast<long long>(r.pump.slivers_after), r.pump.min_quality_before, r.pump.min_quality_after, r.pump.stopped_by.c_str());
-    text += line;
-  }
-  for (const auto& [label, t] : r.check.labels) {
-    std::snprintf(line, sizeof line, "label %d: %lld tets, %d components, boundary Euler characteristic %lld, volume %.1f mm3\n", label,
-                  static_cast<long long>(t.tets), t.components, static_cast<long long>(t.euler_characteristic), t.volume_mm3);
-    text += line;
-  }
-  text += r.check.ok() ? "valid: yes\n" : "valid: no\n";
-  for (const std::string& w : r.warnings) text += "warning: " + w + "\n";
-  for (const std::string& f : r.check.findings) text += "finding: " + f + "\n";
-  return text;
-}
-
-std::string to_json(const MeshRunReport& r) {
-  nlohmann::ordered_json j;
-  j["volmesh_version"] = std::string(volmesh_version());
-  j["input"] = r.input;
-  j["input_sha256"] = r.input_sha256;
-  const ImageGeometry& g = r.geometry;
-  nlohmann::ordered_json direction = nlohmann::ordered_json::array();
-  for (const auto& row : g.direction.m) direction.push_back({row[0], row[1], row[2]});
-  j["input_geometry"] = {{"size", {g.size[0], g.size[1], g.size[2]}},
-                         {"spacing_mm", {g.spacing_mm.x, g.spacing_mm.y, g.spacing_mm.z}},
-                         {"origin_mm", {g.origin_mm.x, g.origin_mm.y, g.origin_mm.z}},
-                         {"direction", direction},
-                         {"frame", "LPS"}};
-  const MeshOptions& o = r.options;
-  nlohmann::ordered_json outputs = nlohmann::ordered_json::array(), label_sizes = nlohmann::ordered_json::object();
-  for (const auto& out : o.outputs) outputs.push_back(out.string());
-  for (const auto& [label, size] : o.label_size_mm) label_sizes[std::to_string(label)] = size;
-  const auto path_or_null = [](const std::filesystem::path& p) { return p.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(p.string()); };
-  j["parameters"] = {{"kind", o.iso ? "grey" : "labels"},
-                     {"iso", o.iso ? nlohmann::ordered_json(*o.iso) : nlohmann::ordered_json(nullptr)},
-                     {"inside", o.inside_above ? "above" : "below"},
-                     {"labels", o.labels},
-                     {"tissues", path_or_null(o.tissues)},
-                     {"series", o.dicom_series_uid},
-                     {"smooth_sigma_mm", o.smooth_sigma_mm},
-                     {"sparse", o.sparse},
-                     {"preset", o.preset},
-                     {"facet_angle_deg", o.facet_angle_deg},
-                     {"facet_size_mm", o.facet_size_mm},
-                     {"facet_distance_mm", o.facet_distance_mm},
-                     {"cell_size_mm", o.cell_size_mm},
-                     {"radius_edge", o.radius_edge},
-                     {"min_size_mm", o.min_size_mm},
-                     {"boundary_sliver_angle_deg", o.boundary_sliver_angle_deg},
-                     {"max_vertices", o.max_vertices},
-                     {"label_size_mm", label_sizes},
-                     {"size_field", path_or_null(o.size_field)},
-                     {"lipschitz", o.lipschitz_size_field},
-                     {"facet_size_field", path_or_null(o.facet_size_field)},
-                     {"no_facet_distance", o.no_facet_distance},
-                     {"no_cell_size", o.no_cell_size},
-                     {"pump", o.pump},
-                     {"pump_target_angle_deg", o.pump_target_angle_deg},
-                     {"pump_time_limit_s", o.pump_time_limit_s},
-                     {"threads", o.threads},
-                     {"outputs", outputs},
-                     {"formats", o.formats}};
-  j["oracle"] = r.sparse_oracle ? "sparse (OpenVDB)" : "dense";
-  j["criteria"] = {{"facet_angle_deg", r.facet_angle_deg},
-                   {"facet_size_mm", bound_json(r.facet_size_mm)},
-                   {"facet_distance_mm", bound_json(r.facet_distance_mm)},
-                   {"cell_size_mm", bound_json(r.cell_size_mm)},
-                   {"radius_edge", r.radius_edge},
-                   {"min_size_mm", r.min_size_mm},
-                   {"boundary_sliver_angle_deg", bound_json(r.boundary_sliver_angle_deg)},
-                   {"size_field", r.size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.size_field)},
-                   {"facet_size_field", r.facet_size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.facet_size_field)}};
-  j["skipped_min_size"] = r.skipped_min_size;
-  j["vertices"] = r.vertices;
-  j["tets"] = r.tets;
-  j["faces"] = r.faces;
-  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold},
-                       {"boundary_sliver", r.insertions_boundary_sliver}};
-  j["hit_max_vertices"] = r.hit_max_vertices;
-  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump.ran ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
-  if (r.pump.ran)
-    j["pump"] = {{"target_angle_deg", r.pump_target_angle_deg}, {"weights_changed", r.pump.pumped}, {"slivers_before", r.pump.slivers_before},
-                 {"slivers_after", r.pump.slivers_after}, {"min_dihedral_before_deg", r.pump.min_quality_before},
-                 {"min_dihedral_after_deg", r.pump.min_quality_after}, {"stopped_by", r.pump.stopped_by}};
-  j["peak_rss_mib"] = r.peak_rss_mib;
-  j["warnings"] = r.warnings;
-  const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));
-  for (auto it = quality.begin(); it != quality.end(); ++it) j[it.key()] = it.value();
-  return j.dump(2) + "\n";
-}
-
-void write_report(const MeshRunReport& report, const std::filesystem::path& path) { write_text_file(path, to_json(report)); }
 
 }  // namespace volmesh

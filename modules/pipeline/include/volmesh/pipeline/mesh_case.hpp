@@ -12,6 +12,7 @@
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesher/pump.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/oracle.hpp"
 
@@ -87,17 +88,21 @@ struct MeshRunReport {
   std::int64_t skipped_min_size = 0;
   std::int64_t vertices = 0, tets = 0, faces = 0;
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0, insertions_boundary_sliver = 0;
-  bool hit_max_vertices = false;
+  int manifold_rounds = 0;
+  bool hit_manifold_round_limit = false, hit_max_vertices = false;
+  // refine_s: refinement and reading the tets off the triangulation; pump_s: pumping (0 without).
   double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, write_s = 0;
   double pump_target_angle_deg = 0;
-  PumpResult pump;
+  std::optional<PumpResult> pump;  // none: not pumped
   MeshCheck check;
   QualityReport quality;
   double peak_rss_mib = 0;            // the process's peak resident memory at the end of the run
   std::vector<std::string> warnings;  // also logged through the Reporter
 };
 
-// Throws Error as the readers, oracles and writers do; writes every output atomically.
+// Throws Error as the readers, oracles and writers do; writes every output atomically. An error about an
+// option names it by its MeshOptions field (Error::parameter(), e.g. "facet_size_mm"), for the front end to
+// name its own way.
 MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter = null_reporter());
 
 std::string to_text(const MeshRunReport& report);

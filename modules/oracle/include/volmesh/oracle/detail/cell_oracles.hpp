@@ -10,6 +10,7 @@
 #include "volmesh/oracle/detail/dda.hpp"
 #include "volmesh/oracle/detail/padded_grid.hpp"
 #include "volmesh/oracle/detail/roots.hpp"
+#include "volmesh/oracle/detail/trilinear.hpp"
 
 namespace volmesh::detail {
 
@@ -22,12 +23,9 @@ double grey_g_at(const PaddedGrid& grid, const Nodes& node, double g_outside, Ve
   std::int64_t cell[3];
   if (!grid.locate(p, cell, u)) return g_outside;
   const std::int64_t i = cell[0], j = cell[1], k = cell[2];
-  const double x = u[0], y = u[1], z = u[2];
-  const double c00 = node(i, j, k) * (1 - x) + node(i + 1, j, k) * x;
-  const double c10 = node(i, j + 1, k) * (1 - x) + node(i + 1, j + 1, k) * x;
-  const double c01 = node(i, j, k + 1) * (1 - x) + node(i + 1, j, k + 1) * x;
-  const double c11 = node(i, j + 1, k + 1) * (1 - x) + node(i + 1, j + 1, k + 1) * x;
-  return (c00 * (1 - y) + c10 * y) * (1 - z) + (c01 * (1 - y) + c11 * y) * z;
+  const double g[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
+                       node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
+  return trilinear(g, u[0], u[1], u[2]);
 }
 
 // Appends the label changes (0 <-> label) along [a, b]: the exact roots of the cubic restriction of the

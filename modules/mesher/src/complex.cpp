@@ -1,0 +1,201 @@
+#include "complex.hpp"
+
+#include "volmesh/mesher/refine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <set>
+#include <tuple>
+
+namespace volmesh::mesher {
+
+void Complex::insert_far_corners() {
+  const Box3 box = oracle_.bounding_box();
+  const Vec3 center = 0.5 * (box.lo + box.hi);
+  const double half = 2 * norm(box.hi - box.lo) + 1;
+  for (int c = 0; c < 8; ++c) {
+    const Vec3 corner = center + Vec3{c & 1 ? half : -half, c & 2 ? half : -half, c & 4 ? half : -half};
+    const Vertex v = rt_.insert(WeightedPoint(point(corner), 0));
+    v->info().far = true;
+    v->info().index = next_vertex_index_++;
+  }
+}
+
+void Complex::insert_sample(Vec3 p, bool on_surface, Scratch& scratch) {
+  const Vertex v = rt_.insert(WeightedPoint(point(p), 0), scratch.hint);
+  if (on_surface) v->info().on_surface = true;
+  // A point given twice is one vertex, numbered once.
+  if (v->info().index == 0) v->info().index = next_vertex_index_++;
+  scratch.hint = v->cell();
+}
+
+bool Complex::insert(Vec3 p, bool on_surface, Cell hint, Scratch& scratch) {
+  Rt::Locate_type type;
+  int li, lj;
+  const WeightedPoint wp(point(p), 0);
+  const Cell located = rt_.locate(wp, type, li, lj, hint);
+  if (type == Rt::VERTEX) return false;
+  if (!rt_.is_infinite(located))
+    for (int k = 0; k < 4; ++k)
+      if (norm(position(located->vertex(k)) - p) < coincidence_mm_) return false;
+  const Vertex v = rt_.insert(wp, type, located, li, lj);
+  if (v == Vertex()) return false;
+  v->info().on_surface = on_surface;
+  v->info().index = next_vertex_index_++;
+  scratch.hint = v->cell();
+  scratch.new_cells.clear();
+  rt_.incident_cells(v, std::back_inserter(scratch.new_cells));
+  scratch.first_new_id = next_id_;
+  for (const Cell& c : scratch.new_cells) born(c);
+  return true;
+}
+
+Point Complex::orthocenter(Cell c) const {
+  return rt_.geom_traits().construct_weighted_circumcenter_3_object()(c->vertex(0)->point(), c->vertex(1)->point(), c->vertex(2)->point(),
+                                                                     c->vertex(3)->point());
+}
+
+namespace {
+
+bool finite(Vec3 p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+
+// The point a cell stands for: its orthocentre, or for a flat cell (four exactly coplanar and cocircular
+// points of a symmetric input, e.g. the tanglecube at 128^3), whose orthocentre is not finite, its
+// centroid, so its label and its facets' dual edges stay defined.
+Vec3 cell_center(const Complex& complex, Cell c) {
+  const Vec3 center = vec(complex.orthocenter(c));
+  if (finite(center)) return center;
+  const std::array<Vec3, 4> p = corners(c);
+  return 0.25 * (p[0] + p[1] + p[2] + p[3]);
+}
+
+}  // namespace
+
+void Complex::born(Cell c, std::optional<Label> inherited) {
+  CellInfo& info = c->info();
+  info.id = next_id_++;
+  info.label = 0;
+  if (rt_.is_infinite(c)) return;
+  info.circumcenter = cell_center(*this, c);
+  info.label = inherited ? *inherited : oracle_.subdomain_at(info.circumcenter);
+}
+
+void Complex::compute_facet_ball(Cell c, int i, Scratch& scratch) {
+  FacetBall ball;
+  bool restricted = false;
+  const Cell n = c->neighbor(i);
+  if (!rt_.is_infinite(c) && !rt_.is_infinite(n)) {
+    // The dual edge in a fixed direction (lexicographic order of its ends), so that the oracle's answer,
+    // exact only up to rounding, does not depend on which of the two cells asks.
+    Vec3 from = c->info().circumcenter, to = n->info().circumcenter;
+    if (std::tie(to.x, to.y, to.z) < std::tie(from.x, from.y, from.z)) std::swap(from, to);
+    scratch.crossings.clear();
+    oracle_.crossings(from, to, scratch.crossings);
+    const Vec3 v0 = position(c->vertex((i + 1) & 3));
+    for (const Crossing& x : scratch.crossings) {
+      const double r = norm(x.point - v0);
+      if (!restricted || r > ball.radius) ball = {x.point, r, std::min(x.before, x.after), std::max(x.before, x.after)};
+      restricted = true;
+    }
+  }
+  c->info().facets.set(i, restricted ? &ball : nullptr);
+  if (!rt_.is_infinite(n)) n->info().facets.set(n->index(c), restricted ? &ball : nullptr);
+}
+
+bool Complex::all_on_surface(Cell c) {
+  for (int k = 0; k < 4; ++k)
+    if (!c->vertex(k)->info().on_surface) return false;
+  return true;
+}
+
+bool Complex::all_on_surface(Cell c, int facet) {
+  for (int k = 1; k < 4; ++k)
+    if (!c->vertex((facet + k) & 3)->info().on_surface) return false;
+  return true;
+}
+
+TetMesh Complex::to_mesh() const {
+  // CGAL's cells are positive in the grid frame (exact predicates); a reflecting grid-to-world map turns
+  // all of them inside out. Decided once from the map, not per tet in rounded world coordinates, where a
+  // near-flat sliver's sign is noise. The flip swaps local vertices 2 and 3.
+  const Vec3 o = oracle_.grid_to_world({0, 0, 0});
+  const bool flip = orientation(o, oracle_.grid_to_world({1, 0, 0}), oracle_.grid_to_world({0, 1, 0}), oracle_.grid_to_world({0, 0, 1})) < 0;
+  constexpr int kFlipped[4] = {0, 1, 3, 2};
+  TetMesh mesh;
+  std::size_t labelled = 0;
+  for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) labelled += c->info().label != 0;
+  mesh.tets.reserve(labelled);
+  constexpr VertexId kUnset = ~VertexId(0);
+  std::vector<VertexId> index(next_vertex_index_, kUnset);  // by insertion index
+  for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) {
+    const Label label = c->info().label;
+    if (label == 0) continue;
+    Tet t;
+    for (int k = 0; k < 4; ++k) {
+      const Vertex v = c->vertex(flip ? kFlipped[k] : k);
+      VertexId& id = index[v->info().index];
+      if (id == kUnset) {
+        id = static_cast<VertexId>(mesh.points.size());
+        mesh.points.push_back(oracle_.grid_to_world(position(v)));
+      }
+      t.v[k] = id;
+    }
+    t.label = label;
+    mesh.tets.push_back(t);
+    // A boundary face once, from its labelled side; an interface once, from the smaller label.
+    for (int i = 0; i < 4; ++i) {
+      const Label other = label_of(c->neighbor(i));
+      if (other != label && (other == 0 || label < other)) mesh.faces.push_back(outward_face(t, flip ? kFlipped[i] : i, other));
+    }
+  }
+  sort_faces(mesh.faces);
+  return mesh;
+}
+
+std::string Complex::problem() const {
+  if (!rt_.is_valid()) return "the triangulation is not a valid regular triangulation";
+  std::set<std::uint64_t> ids, indices;
+  for (auto v = rt_.finite_vertices_begin(); v != rt_.finite_vertices_end(); ++v)
+    if (v->info().index == 0 || v->info().index >= next_vertex_index_ || !indices.insert(v->info().index).second)
+      return "vertex index " + std::to_string(v->info().index) + " is unset or used twice";
+  for (auto c = rt_.all_cells_begin(); c != rt_.all_cells_end(); ++c) {
+    const CellInfo& info = c->info();
+    if (info.id >= next_id_ || (info.id != 0 && !ids.insert(info.id).second)) return "cell id " + std::to_string(info.id) + " is used twice";
+    if (rt_.is_infinite(c)) {
+      if (info.label != 0) return "an infinite cell has label " + std::to_string(info.label);
+      continue;
+    }
+    if (info.id == 0) return "a finite cell was never born";
+    if (!(info.circumcenter == cell_center(*this, c))) return "cell " + std::to_string(info.id) + " has a stale orthocentre";
+    for (int i = 0; i < 4; ++i) {
+      const Cell n = c->neighbor(i);
+      const FacetBall* mine = info.facets.get(i);
+      const FacetBall* theirs = rt_.is_infinite(n) ? nullptr : n->info().facets.get(n->index(c));
+      if (mine && theirs && !(mine->center == theirs->center && mine->radius == theirs->radius))
+        return "cell " + std::to_string(info.id) + " and its neighbour hold different balls for their common facet";
+    }
+  }
+  return {};
+}
+
+}  // namespace volmesh::mesher
+
+namespace volmesh {
+
+MeshComplex::MeshComplex(std::unique_ptr<mesher::Complex> impl) : impl_(std::move(impl)) {}
+MeshComplex::MeshComplex(MeshComplex&&) noexcept = default;
+MeshComplex& MeshComplex::operator=(MeshComplex&&) noexcept = default;
+MeshComplex::~MeshComplex() = default;
+
+TetMesh MeshComplex::to_mesh() const { return impl_->to_mesh(); }
+
+std::int64_t MeshComplex::vertices() const { return static_cast<std::int64_t>(impl_->triangulation().number_of_vertices()); }
+
+bool MeshComplex::is_valid(std::string* problem) const {
+  std::string found = impl_->problem();
+  if (problem) *problem = found;
+  return found.empty();
+}
+
+}  // namespace volmesh

@@ -1,0 +1,97 @@
+// The refinement levels, stacked as in the paper's rule order (and CGAL Mesh_3's mesher levels): the
+// facet level (rules R1, R2) goes first, the cell level (R3) only when the facet level has nothing to do,
+// and R3.2 asks the facet level whether a cell's refinement point would encroach on a surface ball.
+// Each level keeps a queue of its bad elements; the refiner (refiner.cpp) drives them.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <queue>
+#include <vector>
+
+#include "complex.hpp"
+#include "criteria_eval.hpp"
+#include "volmesh/mesher/refine.hpp"
+
+namespace volmesh::mesher {
+
+// A queued bad element: a facet (cell, facet index) or a cell (facet -1), with the id its cell had when
+// queued. Larger rank first, then larger priority; ties go to the older cell.
+struct QueueEntry {
+  int rank;  // facets: 2 for R1, 1 for R2 (every R1 facet before any R2 one); cells: 0
+  double priority;
+  std::uint64_t id;
+  Cell cell;
+  int facet;
+  bool operator<(const QueueEntry& o) const {
+    if (rank != o.rank) return rank < o.rank;
+    return priority != o.priority ? priority < o.priority : id > o.id;
+  }
+};
+using BadQueue = std::priority_queue<QueueEntry>;
+
+// The one way a level adds a point: the refiner's insert, which queues what the new cells break at every
+// level. False if nothing was inserted (the point coincides with a vertex).
+class Inserter {
+ public:
+  virtual bool insert(Vec3 p, bool on_surface, Cell hint) = 0;
+
+ protected:
+  ~Inserter() = default;
+};
+
+// Rules R1 and R2 on the restricted facets D|dO(P), and the surface balls R3.2 looks up.
+class FacetLevel {
+ public:
+  FacetLevel(Complex& complex, const RefineCriteria& criteria) : complex_(complex), criteria_(criteria) {}
+
+  // Computes the balls of c's facets, except those shared with a cell born in the same insertion before c
+  // (id in [first_new_id, c's id): already computed from that side), and queues those breaking R1 or R2.
+  void enqueue(Cell c, std::uint64_t first_new_id, Scratch& scratch);
+  // Pops until a live bad facet's ball centre is inserted (true) or the queue is empty (false).
+  bool refine_one(Inserter& inserter, RefineStats& stats);
+  FacetVerdict judge(Cell c, int i, MinSize min_size) const;
+
+  // Rule R3.2: the largest surface ball containing p among the facets of the cells in conflict with p
+  // (a ball that contains p lies in its facet's Delaunay balls, so its facet belongs to the conflict zone).
+  std::optional<FacetBall> encroached_ball(Vec3 p, Cell start, Scratch& scratch) const;
+
+  std::size_t queued() const { return queue_.size(); }
+  std::uint64_t popped() const { return popped_; }
+  void clear() { queue_ = {}; }
+
+ private:
+  Complex& complex_;
+  const RefineCriteria& criteria_;
+  BadQueue queue_;
+  std::uint64_t popped_ = 0;
+};
+
+// Rule R3 on the cells of D|O(P) (R3.2 through the facet level), and the boundary slivers.
+class CellLevel {
+ public:
+  CellLevel(Complex& complex, const RefineCriteria& criteria, const FacetLevel& facets) : complex_(complex), criteria_(criteria), facets_(facets) {}
+
+  void enqueue(Cell c);
+  // Pops until a live bad cell is refined (true) or the queue is empty (false).
+  bool refine_one(Inserter& inserter, Scratch& scratch, RefineStats& stats);
+  CellVerdict judge(Cell c, MinSize min_size) const;
+
+  std::size_t queued() const { return queue_.size(); }
+  std::uint64_t popped() const { return popped_; }
+  void clear() { queue_ = {}; }
+
+ private:
+  Complex& complex_;
+  const RefineCriteria& criteria_;
+  const FacetLevel& facets_;
+  BadQueue queue_;
+  std::uint64_t popped_ = 0;
+};
+
+// Where a label's surface is pinched, the centre of the largest surface ball around each pinched vertex or
+// edge end, in a fixed order, each once: the points the manifold repair inserts. Empty when every label's
+// surface is a manifold, or the balls left there are under the minimum size.
+std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria);
+
+}  // namespace volmesh::mesher

@@ -1,0 +1,154 @@
+// The refinement driver (paper, section 3): the initial sample, then the levels in the rules' order until
+// no element breaks a criterion, with the manifold repair between rounds; progress, cancellation and the
+// safety limits. Only the cells an insertion creates are examined; queue entries of dead cells are
+// recognised by a cell id that is never reused.
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "initial_sample.hpp"
+#include "levels.hpp"
+#include "volmesh/mesher/refine.hpp"
+
+namespace volmesh {
+
+namespace mesher {
+namespace {
+
+class Refiner final : public Inserter {
+ public:
+  Refiner(Complex& complex, const RefineCriteria& criteria, Reporter& reporter)
+      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria), cells_(complex, criteria, facets_) {}
+
+  RefineStats run() {
+    const auto start = std::chrono::steady_clock::now();
+    initialize();
+    RefineStats stats;
+    // Each round refines until the queues are empty; then the manifold repair inserts points where a
+    // surface is pinched and the next round refines around them.
+    while (true) {
+      drain(stats);
+      if (stats.hit_max_vertices) break;
+      const std::vector<Vec3> repair = manifold_repair_points(complex_, criteria_);
+      if (repair.empty()) break;
+      if (stats.manifold_rounds == criteria_.max_manifold_rounds) {
+        stats.hit_manifold_round_limit = true;
+        break;
+      }
+      std::int64_t inserted = 0;
+      for (const Vec3& p : repair) inserted += insert(p, true, scratch_.hint);
+      if (inserted == 0) break;
+      stats.insertions_manifold += inserted;
+      ++stats.manifold_rounds;
+    }
+    const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
+    reporter_.progress("refine", 1, std::to_string(vertices) + " vertices");
+    if (criteria_.min_size_mm > 0) stats.skipped_min_size = count_left_by_min_size();
+    stats.vertices = vertices;
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return stats;
+  }
+
+  bool insert(Vec3 p, bool on_surface, Cell hint) override {
+    if (!complex_.insert(p, on_surface, hint, scratch_)) return false;
+    for (const Cell& c : scratch_.new_cells) enqueue(c, scratch_.first_new_id);
+    return true;
+  }
+
+ private:
+  void initialize() {
+    complex_.insert_far_corners();
+    for (const Vec3& p : initial_sample(complex_.oracle(), criteria_)) complex_.insert_sample(p, true, scratch_);
+    const std::uint64_t first_new_id = complex_.next_id();
+    const Rt& rt = complex_.triangulation();
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) complex_.born(c);
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) enqueue(c, first_new_id);
+  }
+
+  void enqueue(Cell c, std::uint64_t first_new_id) {
+    facets_.enqueue(c, first_new_id, scratch_);
+    cells_.enqueue(c);
+  }
+
+  // Refines until no queued element breaks a criterion, or the vertex limit.
+  void drain(RefineStats& stats) {
+    while (true) {
+      if (++step_ % 1024 == 0) {
+        reporter_.throw_if_cancelled("refine");
+        report_progress();
+      }
+      if (static_cast<std::int64_t>(complex_.triangulation().number_of_vertices()) >= criteria_.max_vertices) {
+        stats.hit_max_vertices = true;
+        return;
+      }
+      // Rules in the paper's order: facets (R1, R2) before cells (R3).
+      if (facets_.refine_one(*this, stats)) continue;
+      if (cells_.refine_one(*this, scratch_, stats)) continue;
+      return;
+    }
+  }
+
+  // The total work is not known in advance. Each popped queue entry is work done and each queued one work
+  // to do, so done / (done + queued) rises towards 1 as the queues drain; it is kept non-decreasing.
+  void report_progress() {
+    const double done = static_cast<double>(facets_.popped() + cells_.popped()), queued = static_cast<double>(facets_.queued() + cells_.queued());
+    progress_ = std::max(progress_, done / std::max(1.0, done + queued));
+    reporter_.progress("refine", progress_,
+                       std::to_string(complex_.triangulation().number_of_vertices()) + " vertices, " + std::to_string(facets_.queued()) +
+                           " facets and " + std::to_string(cells_.queued()) + " cells queued");
+  }
+
+  // Restricted facets and cells that still break a criterion: only the minimum size can have left them.
+  std::int64_t count_left_by_min_size() const {
+    std::int64_t left = 0;
+    const Rt& rt = complex_.triangulation();
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
+      left += cells_.judge(c, MinSize::Ignore).rule != CellRule::None;
+      for (int i = 0; i < 4; ++i) {
+        const Cell n = c->neighbor(i);
+        // Each facet once: from the cell with the smaller id (or the finite one).
+        if (rt.is_infinite(n) || c->info().id < n->info().id) left += facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None;
+      }
+    }
+    return left;
+  }
+
+  Complex& complex_;
+  const RefineCriteria& criteria_;
+  Reporter& reporter_;
+  FacetLevel facets_;
+  CellLevel cells_;
+  Scratch scratch_;
+  std::uint64_t step_ = 0;
+  double progress_ = 0;
+};
+
+// Points closer than this to a vertex are that vertex (Complex::insert): a thousandth of the minimum size,
+// or with none, of a millionth of the domain's diagonal.
+double coincidence_mm(const Oracle& oracle, const RefineCriteria& criteria) {
+  const Box3 box = oracle.bounding_box();
+  return 1e-3 * (criteria.min_size_mm > 0 ? criteria.min_size_mm : 1e-6 * norm(box.hi - box.lo));
+}
+
+}  // namespace
+}  // namespace mesher
+
+Refinement refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter) {
+  criteria.validate();
+  auto complex = std::make_unique<mesher::Complex>(oracle, mesher::coincidence_mm(oracle, criteria));
+  const RefineStats stats = mesher::Refiner(*complex, criteria, reporter).run();
+  return {MeshComplex(std::move(complex)), stats};
+}
+
+MeshComplex triangulate(const Oracle& oracle, const std::vector<Vec3>& points) {
+  auto complex = std::make_unique<mesher::Complex>(oracle, mesher::coincidence_mm(oracle, RefineCriteria{}));
+  mesher::Scratch scratch;
+  complex->insert_far_corners();
+  for (const Vec3& p : points) complex->insert_sample(p, false, scratch);
+  const mesher::Rt& rt = complex->triangulation();
+  for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) complex->born(c);
+  return MeshComplex(std::move(complex));
+}
+
+}  // namespace volmesh

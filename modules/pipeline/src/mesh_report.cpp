@@ -1,0 +1,145 @@
+// The text and JSON forms of a `volmesh mesh` run's report.
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+
+#include "volmesh/mesh_io/report.hpp"
+#include "volmesh/pipeline/mesh_case.hpp"
+
+namespace volmesh {
+
+namespace {
+
+// "2 mm", "none", or the field image (and the constant bound, if any, that also applies).
+std::string bound_text(double mm, const std::string& field) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.3g mm", mm);
+  if (field.empty()) return mm > 0 ? text : "none";
+  return mm > 0 ? field + " and " + text : field;
+}
+
+nlohmann::ordered_json bound_json(double mm) { return mm > 0 ? nlohmann::ordered_json(mm) : nlohmann::ordered_json(nullptr); }
+
+}  // namespace
+
+std::string to_text(const MeshRunReport& r) {
+  char line[1024];
+  const std::string facet_field = r.facet_size_field.empty() ? r.size_field : r.facet_size_field;
+  std::snprintf(line, sizeof line,
+                "criteria: facet angle %.3g deg, facet size %s, facet distance %s, cell size %s, radius-edge %.3g, min size %.3g mm, "
+                "boundary slivers below %.3g deg\n",
+                r.facet_angle_deg, bound_text(r.facet_size_mm, facet_field).c_str(), bound_text(r.facet_distance_mm, "").c_str(),
+                bound_text(r.cell_size_mm, r.size_field).c_str(), r.radius_edge, r.min_size_mm, r.boundary_sliver_angle_deg);
+  const std::string criteria = line;
+  std::snprintf(line, sizeof line,
+                "%s: %lld vertices, %lld tets, %lld boundary/interface triangles\n"
+                "%s"
+                "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld (%d rounds), boundary slivers %lld%s\n"
+                "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
+                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, write %.2f s\n",
+                r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
+                criteria.c_str(), static_cast<long long>(r.insertions_r1),
+                static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
+                static_cast<long long>(r.insertions_manifold), r.manifold_rounds, static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at the vertex limit)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
+                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.write_s);
+  std::string text = line;
+  if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
+  if (r.pump) {
+    std::snprintf(line, sizeof line, "pump: %lld weights changed; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
+                  static_cast<long long>(r.pump->pumped), r.pump_target_angle_deg, static_cast<long long>(r.pump->slivers_before),
+                  static_cast<long long>(r.pump->slivers_after), r.pump->min_quality_before, r.pump->min_quality_after,
+                  std::string(to_string(r.pump->stopped_by)).c_str());
+    text += line;
+  }
+  for (const auto& [label, t] : r.check.labels) {
+    std::snprintf(line, sizeof line, "label %d: %lld tets, %d components, boundary Euler characteristic %lld, volume %.1f mm3\n", label,
+                  static_cast<long long>(t.tets), t.components, static_cast<long long>(t.euler_characteristic), t.volume_mm3);
+    text += line;
+  }
+  text += r.check.ok() ? "valid: yes\n" : "valid: no\n";
+  for (const std::string& w : r.warnings) text += "warning: " + w + "\n";
+  for (const std::string& f : r.check.findings) text += "finding: " + f + "\n";
+  return text;
+}
+
+std::string to_json(const MeshRunReport& r) {
+  nlohmann::ordered_json j;
+  j["volmesh_version"] = std::string(volmesh_version());
+  j["input"] = r.input;
+  j["input_sha256"] = r.input_sha256;
+  const ImageGeometry& g = r.geometry;
+  nlohmann::ordered_json direction = nlohmann::ordered_json::array();
+  for (const auto& row : g.direction.m) direction.push_back({row[0], row[1], row[2]});
+  j["input_geometry"] = {{"size", {g.size[0], g.size[1], g.size[2]}},
+                         {"spacing_mm", {g.spacing_mm.x, g.spacing_mm.y, g.spacing_mm.z}},
+                         {"origin_mm", {g.origin_mm.x, g.origin_mm.y, g.origin_mm.z}},
+                         {"direction", direction},
+                         {"frame", "LPS"}};
+  const MeshOptions& o = r.options;
+  nlohmann::ordered_json outputs = nlohmann::ordered_json::array(), label_sizes = nlohmann::ordered_json::object();
+  for (const auto& out : o.outputs) outputs.push_back(out.string());
+  for (const auto& [label, size] : o.label_size_mm) label_sizes[std::to_string(label)] = size;
+  const auto path_or_null = [](const std::filesystem::path& p) { return p.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(p.string()); };
+  j["parameters"] = {{"kind", o.iso ? "grey" : "labels"},
+                     {"iso", o.iso ? nlohmann::ordered_json(*o.iso) : nlohmann::ordered_json(nullptr)},
+                     {"inside", o.inside_above ? "above" : "below"},
+                     {"labels", o.labels},
+                     {"tissues", path_or_null(o.tissues)},
+                     {"series", o.dicom_series_uid},
+                     {"smooth_sigma_mm", o.smooth_sigma_mm},
+                     {"sparse", o.sparse},
+                     {"preset", o.preset},
+                     {"facet_angle_deg", o.facet_angle_deg},
+                     {"facet_size_mm", o.facet_size_mm},
+                     {"facet_distance_mm", o.facet_distance_mm},
+                     {"cell_size_mm", o.cell_size_mm},
+                     {"radius_edge", o.radius_edge},
+                     {"min_size_mm", o.min_size_mm},
+                     {"boundary_sliver_angle_deg", o.boundary_sliver_angle_deg},
+                     {"max_vertices", o.max_vertices},
+                     {"label_size_mm", label_sizes},
+                     {"size_field", path_or_null(o.size_field)},
+                     {"lipschitz", o.lipschitz_size_field},
+                     {"facet_size_field", path_or_null(o.facet_size_field)},
+                     {"no_facet_distance", o.no_facet_distance},
+                     {"no_cell_size", o.no_cell_size},
+                     {"pump", o.pump},
+                     {"pump_target_angle_deg", o.pump_target_angle_deg},
+                     {"pump_time_limit_s", o.pump_time_limit_s},
+                     {"threads", o.threads},
+                     {"outputs", outputs},
+                     {"formats", o.formats}};
+  j["oracle"] = r.sparse_oracle ? "sparse (OpenVDB)" : "dense";
+  j["criteria"] = {{"facet_angle_deg", r.facet_angle_deg},
+                   {"facet_size_mm", bound_json(r.facet_size_mm)},
+                   {"facet_distance_mm", bound_json(r.facet_distance_mm)},
+                   {"cell_size_mm", bound_json(r.cell_size_mm)},
+                   {"radius_edge", r.radius_edge},
+                   {"min_size_mm", r.min_size_mm},
+                   {"boundary_sliver_angle_deg", bound_json(r.boundary_sliver_angle_deg)},
+                   {"size_field", r.size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.size_field)},
+                   {"facet_size_field", r.facet_size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.facet_size_field)}};
+  j["skipped_min_size"] = r.skipped_min_size;
+  j["vertices"] = r.vertices;
+  j["tets"] = r.tets;
+  j["faces"] = r.faces;
+  j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold},
+                       {"boundary_sliver", r.insertions_boundary_sliver}};
+  j["manifold_rounds"] = r.manifold_rounds;
+  j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;
+  j["hit_max_vertices"] = r.hit_max_vertices;
+  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
+  if (r.pump)
+    j["pump"] = {{"target_angle_deg", r.pump_target_angle_deg}, {"weights_changed", r.pump->pumped}, {"slivers_before", r.pump->slivers_before},
+                 {"slivers_after", r.pump->slivers_after}, {"min_dihedral_before_deg", r.pump->min_quality_before},
+                 {"min_dihedral_after_deg", r.pump->min_quality_after}, {"stopped_by", to_string(r.pump->stopped_by)}};
+  j["peak_rss_mib"] = r.peak_rss_mib;
+  j["warnings"] = r.warnings;
+  const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));
+  for (auto it = quality.begin(); it != quality.end(); ++it) j[it.key()] = it.value();
+  return j.dump(2) + "\n";
+}
+
+void write_report(const MeshRunReport& report, const std::filesystem::path& path) { write_text_file(path, to_json(report)); }
+
+}  // namespace volmesh
