@@ -35,6 +35,16 @@ out=$("$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --c
 [ $rc -eq 0 ] || fail "liver: exit $rc"
 python3 -c 'import json,sys; r=json.load(sys.stdin); assert sorted(r["check"]["labels"]) == ["127", "255"], r["check"]["labels"]' <<<"$out" \
   || fail "liver: labels"
+python3 -c '
+import json, sys
+r = json.load(sys.stdin)
+m = r["manifold_fix"]
+assert m["nonmanifold_edges_left"] == 0 and m["pinched_vertices_left"] == 0 and not m["hit_round_limit"], m
+assert r["check"]["ok"] and r["parameters"]["manifold_fix"], r["check"]' <<<"$out" || fail "liver: manifold fix report"
+out=$("$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --cell-size 8 --radius-edge 3 --labels 127,255 \
+  --no-manifold-fix --no-pump -o "$work/liver-raw.mesh" --json) || fail "liver --no-manifold-fix: exit $?"
+python3 -c 'import json,sys; r=json.load(sys.stdin); assert "manifold_fix" not in r and not r["parameters"]["manifold_fix"], r.keys()' <<<"$out" \
+  || fail "liver --no-manifold-fix: report"
 
 # Sizing: a field image of 3 mm over the skull gives more tets than the 7.9 mm default cell size.
 make_field() {  # make_field FILE VALUE: a 2x2x2 NRRD of VALUE covering the skull (0 .. 250 mm)

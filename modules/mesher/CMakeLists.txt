@@ -5,7 +5,8 @@ find_package(CGAL 5.5 REQUIRED)
 volmesh_module(mesher
   SOURCES
     src/criteria.cpp src/criteria_eval.cpp src/initial_sample.cpp src/lipschitz.cpp
-    src/complex.cpp src/facet_level.cpp src/cell_level.cpp src/manifold_repair.cpp src/refiner.cpp
+    src/complex.cpp src/label_surfaces.cpp src/facet_level.cpp src/cell_level.cpp src/manifold_repair.cpp src/refiner.cpp
+    src/manifold_fix.cpp
     src/pump_star.cpp src/pump.cpp
   DEPS volmesh::core volmesh::oracle volmesh::mesh
   PRIVATE_DEPS CGAL::CGAL)

@@ -7,6 +7,7 @@
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesher/manifold.hpp"
 #include "volmesh/mesher/pump.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/analytic.hpp"
@@ -694,6 +695,87 @@ TEST(Refine, ManifoldRepairRoundsAreCountedAndBounded) {
   EXPECT_EQ(unrepaired.stats.insertions_manifold, 0);
   const MeshCheck check = check_mesh(unrepaired.mesh);
   EXPECT_GT(check.nonmanifold_edges + check.pinched_vertices, 0) << "the limit was reported with nothing left to repair";
+}
+
+}  // namespace
+}  // namespace volmesh
+
+namespace volmesh {
+namespace {
+
+// Two labels in a checkerboard of four blocks: label 1's blocks touch label 1's only along the voxel edge
+// where all four meet, and label 2's likewise. The interpolated labels tie along that edge, so both
+// interfaces are pinched there below any sampling: only the manifold fix can decide them.
+Volume crossing_blocks() {
+  ImageGeometry g;
+  g.size = {20, 20, 16};
+  g.spacing_mm = {1, 1, 1.2};
+  g.direction = rotation({1, 2, 3}, 0.4);
+  g.origin_mm = {3, -7, 11};
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
+  for (std::int64_t k = 4; k < 12; ++k)
+    for (std::int64_t j = 4; j < 16; ++j)
+      for (std::int64_t i = 4; i < 16; ++i) v[static_cast<std::size_t>(i + 20 * (j + 20 * k))] = (i < 10) == (j < 10) ? 1 : 2;
+  return Volume(g, std::move(v));
+}
+
+TEST(ManifoldFix, LabelsCrossingAtAVoxelEdgeComeOutManifold) {
+  const Volume image = crossing_blocks();
+  const LabelOracle oracle(image, {}, "crossing");
+  RefineCriteria c;
+  c.facet_size_mm = 1.5;
+  c.facet_distance_mm = 1;
+  c.cell_size_mm = 2;
+  c.min_size_mm = 0.1;
+  Refinement refined = refine(oracle, c);
+  const MeshCheck before = check_mesh(refined.complex.to_mesh());
+  ASSERT_GT(before.nonmanifold_edges + before.pinched_vertices, 0) << "the crossing came out manifold: the test proves nothing";
+  const ManifoldFixResult fix = fix_manifold(refined.complex);
+  EXPECT_GT(fix.tets_relabelled, 0);
+  EXPECT_FALSE(fix.hit_round_limit);
+  EXPECT_EQ(fix.nonmanifold_edges_left + fix.pinched_vertices_left, 0);
+  const MeshCheck after = check_mesh(refined.complex.to_mesh());
+  EXPECT_TRUE(after.ok()) << (after.findings.empty() ? "" : after.findings.front());
+  EXPECT_EQ(after.nonmanifold_edges + after.pinched_vertices, 0);
+  // Each label keeps its volume: the fix moves under 1% of it, and its own account of what moved matches
+  // the volumes. (Against the voxels, two blocks of 6 x 6 x 8 voxels of 1.2 mm^3, the interpolated labels
+  // round the blocks' edges off: about 6% less.)
+  ASSERT_EQ(after.labels.size(), 2u);
+  for (const Label l : {1, 2}) {
+    const double voxels = 2 * 6 * 6 * 8 * 1.2, refined_volume = before.labels.at(l).volume_mm3;
+    EXPECT_NEAR(after.labels.at(l).volume_mm3, voxels, 0.1 * voxels) << "label " << l;
+    const LabelChange moved = fix.changes.count(l) ? fix.changes.at(l) : LabelChange{};
+    EXPECT_NEAR(after.labels.at(l).volume_mm3 - refined_volume, moved.volume_gained_mm3 - moved.volume_lost_mm3, 1e-6) << "label " << l;
+    EXPECT_LT(moved.volume_gained_mm3 + moved.volume_lost_mm3, 0.01 * refined_volume) << "label " << l;
+  }
+  // Pumping after it keeps the fixed surfaces.
+  pump(refined.complex, PumpCriteria{});
+  EXPECT_TRUE(check_mesh(refined.complex.to_mesh()).ok());
+}
+
+TEST(ManifoldFix, LeavesAManifoldMeshAlone) {
+  const AnalyticOracle nested = make_nested_spheres({0, 0, 0}, 4, 7, 10);
+  Refinement refined = refine(nested, criteria(2));
+  const TetMesh before = refined.complex.to_mesh();
+  const ManifoldFixResult fix = fix_manifold(refined.complex);
+  EXPECT_EQ(fix.tets_relabelled, 0);
+  EXPECT_EQ(fix.rounds, 0);
+  EXPECT_TRUE(fix.changes.empty());
+  const TetMesh after = refined.complex.to_mesh();
+  ASSERT_EQ(after.tets.size(), before.tets.size());
+  for (std::size_t t = 0; t < after.tets.size(); ++t) EXPECT_EQ(after.tets[t].label, before.tets[t].label);
+}
+
+TEST(ManifoldFix, BadCriteriaAreRefused) {
+  Refinement refined = refine(make_sphere({0, 0, 0}, 5), criteria(2));
+  ManifoldFixCriteria bad;
+  bad.max_rounds = -1;
+  try {
+    fix_manifold(refined.complex, bad);
+    FAIL() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.parameter(), "max_rounds");
+  }
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include "criteria_eval.hpp"
 #include "initial_sample.hpp"
 #include "levels.hpp"
+#include "volmesh/mesher/manifold.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
 #include "volmesh/oracle/analytic.hpp"
@@ -245,6 +246,30 @@ TEST(ManifoldRepair, LeavesAManifoldSurfaceAlone) {
   RefineCriteria criteria;
   criteria.facet_size_mm = 1;
   EXPECT_TRUE(manifold_repair_points(complex, criteria).empty());
+}
+
+}  // namespace
+}  // namespace volmesh::mesher
+
+namespace volmesh::mesher {
+namespace {
+
+// The manifold fix on the hand-made pinch: the double cone's two nappes touch at the apex, and no point can
+// be inserted there (a true pinch), so the fix relabels tets until the surface is a 2-manifold.
+TEST(ManifoldFix, UnpinchesTheHandMadeDoubleCone) {
+  const AnalyticOracle cone = double_cone();
+  auto complex = std::make_unique<Complex>(cone, 1e-6);
+  Scratch scratch;
+  build_cone_complex(*complex, scratch);
+  MeshComplex handle(std::move(complex));
+  const MeshCheck before = check_mesh(handle.to_mesh());
+  ASSERT_GT(before.pinched_vertices + before.nonmanifold_edges, 0);
+  const ManifoldFixResult fix = fix_manifold(handle);
+  EXPECT_GT(fix.tets_relabelled, 0);
+  EXPECT_EQ(fix.nonmanifold_edges_left + fix.pinched_vertices_left, 0);
+  const MeshCheck after = check_mesh(handle.to_mesh());
+  EXPECT_EQ(after.pinched_vertices + after.nonmanifold_edges, 0) << (after.findings.empty() ? "" : after.findings.front());
+  EXPECT_TRUE(handle.is_valid());
 }
 
 }  // namespace

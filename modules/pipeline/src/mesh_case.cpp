@@ -291,6 +291,25 @@ void record_refinement(const RefineStats& stats, MeshRunReport& report) {
   report.skipped_min_size = stats.skipped_min_size;
 }
 
+// Refinement and the stages after it on one complex; the complex (the triangulation, larger than the mesh)
+// is gone when this returns, before the mesh is checked and written.
+TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const PumpCriteria& pump_criteria, const MeshOptions& options,
+                  MeshRunReport& report, Reporter& reporter) {
+  auto t = std::chrono::steady_clock::now();
+  Refinement refined = refine(oracle, criteria, reporter);
+  record_refinement(refined.stats, report);
+  if (options.manifold_fix) report.manifold_fix = fix_manifold(refined.complex, {}, reporter);
+  report.refine_s = seconds_since(t);
+  if (options.pump) {
+    report.pump = pump(refined.complex, pump_criteria, reporter);
+    report.pump_s = report.pump->seconds;
+  }
+  t = std::chrono::steady_clock::now();
+  TetMesh mesh = refined.complex.to_mesh();
+  report.refine_s += seconds_since(t);
+  return mesh;
+}
+
 }  // namespace
 
 std::string_view volmesh_version() noexcept { return VOLMESH_VERSION; }
@@ -333,17 +352,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   record_criteria(criteria, options, report);
   report.pump_target_angle_deg = pump_criteria.target;
 
-  auto t = std::chrono::steady_clock::now();
-  Refinement refined = refine(*oracle, criteria, reporter);
-  record_refinement(refined.stats, report);
-  report.refine_s = seconds_since(t);
-  if (options.pump) {
-    report.pump = pump(refined.complex, pump_criteria, reporter);
-    report.pump_s = report.pump->seconds;
-  }
-  t = std::chrono::steady_clock::now();
-  const TetMesh mesh = refined.complex.to_mesh();
-  report.refine_s += seconds_since(t);
+  const TetMesh mesh = make_mesh(*oracle, criteria, pump_criteria, options, report, reporter);
   report.vertices = static_cast<std::int64_t>(mesh.points.size());
   report.tets = static_cast<std::int64_t>(mesh.tets.size());
   report.faces = static_cast<std::int64_t>(mesh.faces.size());
@@ -352,6 +361,10 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (report.hit_max_vertices) warn("refinement stopped at the limit of " + std::to_string(criteria.max_vertices) + " vertices: the criteria are not met everywhere");
   if (report.hit_manifold_round_limit)
     warn("the manifold repair stopped after " + std::to_string(report.manifold_rounds) + " rounds: a label's surface may be left pinched");
+  if (report.manifold_fix && report.manifold_fix->tets_relabelled > 0)
+    reporter.log(LogLevel::Info, std::to_string(report.manifold_fix->tets_relabelled) + " tets relabelled where a label's surface was pinched");
+  if (report.manifold_fix && report.manifold_fix->hit_round_limit)
+    warn("the manifold fix stopped after " + std::to_string(report.manifold_fix->rounds) + " rounds with defects left");
   if (report.pump && report.pump->stopped_by == PumpStop::TimeLimit) warn("pumping stopped at its time limit; slivers may remain");
   report.check = check_mesh(mesh);
   report.quality = quality_report(mesh);
@@ -360,7 +373,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     if (!report.check.labels.count(label)) warn("label " + std::to_string(label) + " has no tetrahedron in the mesh");
 
   reporter.throw_if_cancelled("write");
-  t = std::chrono::steady_clock::now();
+  const auto t = std::chrono::steady_clock::now();
   reporter.progress("write", 0);
   for (std::size_t k = 0; k < options.outputs.size(); ++k) write_mesh(mesh, options.outputs[k], formats[k], write_options);
   report.write_s = seconds_since(t);

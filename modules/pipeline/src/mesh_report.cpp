@@ -43,6 +43,13 @@ std::string to_text(const MeshRunReport& r) {
                 static_cast<long long>(r.insertions_manifold), r.manifold_rounds, static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at the vertex limit)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
                 static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.write_s);
   std::string text = line;
+  if (r.manifold_fix && r.manifold_fix->tets_relabelled > 0) {
+    std::snprintf(line, sizeof line, "manifold fix: %lld tets relabelled at %lld edges and %lld vertices in %d rounds; %lld non-manifold edges and %lld pinched vertices left\n",
+                  static_cast<long long>(r.manifold_fix->tets_relabelled), static_cast<long long>(r.manifold_fix->edges_fixed),
+                  static_cast<long long>(r.manifold_fix->vertices_fixed), r.manifold_fix->rounds, static_cast<long long>(r.manifold_fix->nonmanifold_edges_left),
+                  static_cast<long long>(r.manifold_fix->pinched_vertices_left));
+    text += line;
+  }
   if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
   if (r.pump) {
     std::snprintf(line, sizeof line, "pump: %lld weights changed; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
@@ -103,6 +110,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"facet_size_field", path_or_null(o.facet_size_field)},
                      {"no_facet_distance", o.no_facet_distance},
                      {"no_cell_size", o.no_cell_size},
+                     {"manifold_fix", o.manifold_fix},
                      {"pump", o.pump},
                      {"pump_target_angle_deg", o.pump_target_angle_deg},
                      {"pump_time_limit_s", o.pump_time_limit_s},
@@ -129,6 +137,21 @@ std::string to_json(const MeshRunReport& r) {
   j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;
   j["hit_max_vertices"] = r.hit_max_vertices;
   j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
+  if (r.manifold_fix) {
+    nlohmann::ordered_json per_label = nlohmann::ordered_json::object();
+    for (const auto& [label, c] : r.manifold_fix->changes)
+      per_label[std::to_string(label)] = {{"tets_gained", c.tets_gained}, {"tets_lost", c.tets_lost}, {"volume_gained_mm3", c.volume_gained_mm3},
+                                          {"volume_lost_mm3", c.volume_lost_mm3}};
+    j["manifold_fix"] = {{"rounds", r.manifold_fix->rounds},
+                         {"hit_round_limit", r.manifold_fix->hit_round_limit},
+                         {"edges_fixed", r.manifold_fix->edges_fixed},
+                         {"vertices_fixed", r.manifold_fix->vertices_fixed},
+                         {"escalations", r.manifold_fix->escalations},
+                         {"tets_relabelled", r.manifold_fix->tets_relabelled},
+                         {"nonmanifold_edges_left", r.manifold_fix->nonmanifold_edges_left},
+                         {"pinched_vertices_left", r.manifold_fix->pinched_vertices_left},
+                         {"per_label", per_label}};
+  }
   if (r.pump)
     j["pump"] = {{"target_angle_deg", r.pump_target_angle_deg}, {"weights_changed", r.pump->pumped}, {"slivers_before", r.pump->slivers_before},
                  {"slivers_after", r.pump->slivers_after}, {"min_dihedral_before_deg", r.pump->min_quality_before},

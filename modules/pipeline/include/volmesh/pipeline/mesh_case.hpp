@@ -12,6 +12,7 @@
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesher/manifold.hpp"
 #include "volmesh/mesher/pump.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/oracle.hpp"
@@ -61,6 +62,9 @@ struct MeshOptions {
   // Drop a bound altogether instead of deriving it: no facet distance (the paper has none), no cell size
   // (section 6.1's variant: tets refined by radius-edge ratio only, grading as fast as B allows).
   bool no_facet_distance = false, no_cell_size = false;
+  // After refinement, relabel the fewest tets where a label's surface is still pinched (manifold.hpp):
+  // on unless `manifold_fix` is false.
+  bool manifold_fix = true;
   // Sliver pumping after refinement (section 6.2): on unless `pump` is false.
   bool pump = true;
   double pump_target_angle_deg = 15, pump_time_limit_s = 0;
@@ -90,9 +94,11 @@ struct MeshRunReport {
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0, insertions_boundary_sliver = 0;
   int manifold_rounds = 0;
   bool hit_manifold_round_limit = false, hit_max_vertices = false;
-  // refine_s: refinement and reading the tets off the triangulation; pump_s: pumping (0 without).
+  // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping (0
+  // without).
   double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, write_s = 0;
   double pump_target_angle_deg = 0;
+  std::optional<ManifoldFixResult> manifold_fix;  // none: not asked for
   std::optional<PumpResult> pump;  // none: not pumped
   MeshCheck check;
   QualityReport quality;
