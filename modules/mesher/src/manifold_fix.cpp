@@ -59,17 +59,24 @@ class Relabeller {
  public:
   Relabeller(Complex& complex, ManifoldFixResult& result) : complex_(complex), result_(result) {}
 
-  // The volume the moves relabel, or kNever if one of them would remove a connected component of a
-  // label from the mesh (every cell of it relabelled): joining or separating must not lose a tissue.
+  // What the moves cost: the volume of the relabelled cells whose centroid the oracle puts in another label
+  // than the new one, then (a thousandth as much) the volume relabelled; kNever if one of them would remove
+  // a connected component of a label from the mesh (every cell of it relabelled): joining or separating must
+  // not lose a tissue. A cell's label is the oracle's at its circumcentre, which can lie far outside a flat
+  // cell; its centroid says better which side the cell is on, so where two sheets were sampled too coarsely
+  // to be told apart, the cells spanning the gap go to the gap and the sheets stay apart.
   double cost(const std::vector<Move>& moves) const {
     std::vector<Cell> all;
-    double total = 0;
+    double total = 0, disagreeing = 0;
     for (const Move& m : moves)
       for (const Cell& c : m.cells) {
         all.push_back(c);
-        total += volume(c);
+        const double v = volume(c);
+        total += v;
+        const std::array<Vec3, 4> p = mesher::corners(c);
+        if (complex_.oracle().subdomain_at(0.25 * (p[0] + p[1] + p[2] + p[3])) != m.to) disagreeing += v;
       }
-    return removes_a_component(all) ? kNever : total;
+    return removes_a_component(all) ? kNever : disagreeing + 1e-3 * total;
   }
 
   void apply(const std::vector<Move>& moves) {

@@ -222,6 +222,12 @@ TEST(ManifoldRepair, InsertsSurfaceBallCentresAtAHandMadePinch) {
   // Each point once, in a fixed order.
   for (std::size_t k = 1; k < points.size(); ++k)
     EXPECT_TRUE(std::make_tuple(points[k - 1].x, points[k - 1].y, points[k - 1].z) < std::make_tuple(points[k].x, points[k].y, points[k].z));
+  // With a minimum size, the apex is probed: the cone itself is pinched there, at any scale, so no point
+  // is inserted near it (the manifold fix decides it); the coarse cap is still refined.
+  criteria.min_size_mm = 0.05;
+  const std::vector<Vec3> probed = manifold_repair_points(complex, criteria);
+  EXPECT_FALSE(probed.empty());
+  for (const Vec3& p : probed) EXPECT_GT(norm(p), 1.5) << to_string(p);
   // Balls under the minimum size are left alone: nothing to insert then.
   criteria.min_size_mm = 100;
   EXPECT_TRUE(manifold_repair_points(complex, criteria).empty());
