@@ -219,7 +219,7 @@ void unite(std::vector<std::uint32_t>& parent, std::uint32_t a, std::uint32_t b)
 // also (j-1, k-1), (j+1, k-1) for 26-connectivity, where runs touch when their x ranges overlap
 // or (26) meet at a corner. Work and memory go with the number of runs, not voxels: label maps have few.
 template <typename T>
-Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool full) {
+Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool full, bool with_ids) {
   const auto& size = volume.geometry().size;
   const std::int64_t nx = size[0], ny = size[1], nz = size[2];
   struct Run {
@@ -267,7 +267,18 @@ Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool f
   // Components numbered 1..N in scan order of their first voxel.
   std::vector<std::uint32_t> number(runs.size(), 0);
   std::uint32_t next = 0;
-  Components result{Volume(volume.geometry(), ScalarType::UInt32), {}};
+  Components result;
+  if (!with_ids) {
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
+      if (number[root] == 0) {
+        number[root] = 1;
+        if (runs[r].value != 0) ++result.count_per_value[static_cast<std::int64_t>(runs[r].value)];
+      }
+    }
+    return result;
+  }
+  result.ids = Volume(volume.geometry(), ScalarType::UInt32);
   auto& ids = std::get<std::vector<std::uint32_t>>(result.ids.storage());
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
@@ -284,9 +295,7 @@ Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool f
   return result;
 }
 
-}  // namespace
-
-Components connected_components(const Volume& volume, bool full) {
+Components components_of(const Volume& volume, bool full, bool with_ids) {
   if (!is_integer(volume.type()))
     throw Error(ErrorCode::InvalidArgument, "connected components need an integer (label) image, not " + std::string(to_string(volume.type())));
   return volume.visit([&](const auto& voxels) -> Components {
@@ -294,9 +303,15 @@ Components connected_components(const Volume& volume, bool full) {
     if constexpr (std::is_floating_point_v<T>) {
       throw Error(ErrorCode::Internal, "unreachable");
     } else {
-      return label_runs(volume, voxels, full);
+      return label_runs(volume, voxels, full, with_ids);
     }
   });
 }
+
+}  // namespace
+
+Components connected_components(const Volume& volume, bool full) { return components_of(volume, full, true); }
+
+std::map<std::int64_t, int> component_counts(const Volume& volume, bool full) { return components_of(volume, full, false).count_per_value; }
 
 }  // namespace volmesh

@@ -55,6 +55,9 @@ class Complex {
   // boundary). Infinite cells get an id too, so a recycled slot cannot pass for the cell queued before.
   void born(Cell c, std::optional<Label> inherited = std::nullopt);
 
+  // The cell containing p (an infinite one outside the hull), starting the walk at `hint`.
+  Cell locate(Vec3 p, Cell hint) const { return rt_.locate(WeightedPoint(point(p), 0), hint); }
+
   // The weighted circumcentre of c's four vertices; not finite for a flat cell.
   Point orthocenter(Cell c) const;
 

@@ -94,4 +94,17 @@ class CellLevel {
 // surface is a manifold, or the balls left there are under the minimum size.
 std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria);
 
+// Whether a small component of a label is in the mesh: one of its grid points lies in a cell of its label.
+bool component_present(const Complex& complex, const LabelComponent& component, Cell& hint);
+
+// Surface points of a component missing from the mesh: from up to 8 of its grid points, the first crossing
+// of the boundary along each of 14 directions (the 6 axes and the 8 diagonals), within 1.5 grid spacings.
+// Their Delaunay cells have circumcentres inside the component, so refinement takes it from there.
+// `extent_mm`: the farthest of them from the grid point it was found from.
+struct ComponentSurface {
+  std::vector<Vec3> points;
+  double extent_mm = 0;
+};
+ComponentSurface component_surface(const Oracle& oracle, const LabelComponent& component);
+
 }  // namespace volmesh::mesher

@@ -23,6 +23,9 @@ class Refiner final : public Inserter {
 
   RefineStats run() {
     const auto start = std::chrono::steady_clock::now();
+    // Asked for first, while the triangulation is small: the oracle's component search holds a copy of
+    // its grid.
+    if (criteria_.small_component_points > 0) components_ = complex_.oracle().small_components(criteria_.small_component_points);
     initialize();
     RefineStats stats;
     // Each round refines until the queues are empty; then the manifold repair inserts points where a
@@ -42,6 +45,7 @@ class Refiner final : public Inserter {
       stats.insertions_manifold += inserted;
       ++stats.manifold_rounds;
     }
+    guard_components(stats);
     const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
     reporter_.progress("refine", 1, std::to_string(vertices) + " vertices");
     if (criteria_.min_size_mm > 0) stats.skipped_min_size = count_left_by_min_size();
@@ -89,6 +93,38 @@ class Refiner final : public Inserter {
     }
   }
 
+  // Small components missing from the mesh get surface points of their own and are refined into it (a
+  // second round for those the first did not bring in).
+  void guard_components(RefineStats& stats) {
+    if (components_.empty() || stats.hit_max_vertices) return;
+    stats.components_checked = static_cast<std::int64_t>(components_.size());
+    std::vector<const LabelComponent*> missing;
+    Cell hint = scratch_.hint;
+    for (const LabelComponent& c : components_)
+      if (!component_present(complex_, c, hint)) missing.push_back(&c);
+    // A component smaller than the minimum size (a grey level barely above the isovalue at one voxel makes
+    // a blob of 1e-5 mm) cannot be meshed at that resolution: it is counted apart.
+    std::vector<const LabelComponent*> meshable;
+    for (const LabelComponent* c : missing) {
+      if (component_surface(complex_.oracle(), *c).extent_mm >= criteria_.min_size_mm) meshable.push_back(c);
+      else ++stats.components_below_min_size;
+    }
+    missing = meshable;
+    const std::size_t first_missing = missing.size();
+    for (int round = 0; round < 2 && !missing.empty() && !stats.hit_max_vertices; ++round) {
+      for (const LabelComponent* c : missing)
+        for (const Vec3& p : component_surface(complex_.oracle(), *c).points) insert(p, true, scratch_.hint);
+      drain(stats);
+      std::vector<const LabelComponent*> still;
+      hint = scratch_.hint;
+      for (const LabelComponent* c : missing)
+        if (!component_present(complex_, *c, hint)) still.push_back(c);
+      missing = still;
+    }
+    stats.components_missing = static_cast<std::int64_t>(missing.size());
+    stats.components_restored = static_cast<std::int64_t>(first_missing - missing.size());
+  }
+
   // The total work is not known in advance. Each popped queue entry is work done and each queued one work
   // to do, so done / (done + queued) rises towards 1 as the queues drain; it is kept non-decreasing.
   void report_progress() {
@@ -120,6 +156,7 @@ class Refiner final : public Inserter {
   FacetLevel facets_;
   CellLevel cells_;
   Scratch scratch_;
+  std::vector<LabelComponent> components_;  // the small components to check once refinement is done
   std::uint64_t step_ = 0;
   double progress_ = 0;
 };

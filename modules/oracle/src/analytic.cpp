@@ -72,10 +72,9 @@ void AnalyticOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const
   }
 }
 
-std::vector<SurfaceSeed> AnalyticOracle::seeds() const {
+Volume AnalyticOracle::node_classes(Vec3& spacing) const {
   ImageGeometry grid;
   grid.size = {seed_resolution_, seed_resolution_, seed_resolution_};
-  Vec3 spacing;
   for (int axis = 0; axis < 3; ++axis) spacing[axis] = (box_.hi[axis] - box_.lo[axis]) / (seed_resolution_ - 1);
   Volume classes(grid, ScalarType::UInt16);
   std::map<Label, std::uint16_t> class_of;
@@ -89,7 +88,19 @@ std::vector<SurfaceSeed> AnalyticOracle::seeds() const {
                                       box_.lo.z + static_cast<double>(k) * spacing.z});
         c[n] = l == 0 ? 0 : class_of.at(l);
       }
+  return classes;
+}
+
+std::vector<SurfaceSeed> AnalyticOracle::seeds() const {
+  Vec3 spacing;
+  const Volume classes = node_classes(spacing);
   return detail::grid_seeds(*this, classes, box_.lo, spacing);
+}
+
+std::vector<LabelComponent> AnalyticOracle::small_components(std::size_t max_points) const {
+  Vec3 spacing;
+  const Volume classes = node_classes(spacing);
+  return detail::grid_small_components(*this, classes, box_.lo, spacing, max_points);
 }
 
 namespace {

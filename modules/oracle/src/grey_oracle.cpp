@@ -49,7 +49,7 @@ void GreyLevelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) cons
                          sign_ * (outside_value_ - iso_), label_, a, b, out);
 }
 
-std::vector<SurfaceSeed> GreyLevelOracle::seeds() const {
+std::pair<Volume, Vec3> GreyLevelOracle::node_classes() const {
   // Node classes around the object (the padding layer is outside): 1 inside, 0 outside. Only the nodes
   // of the object's box matter, which for a mostly empty image is a small part of the grid.
   const auto [lo, hi] = grid_.node_range(box_);
@@ -62,7 +62,17 @@ std::vector<SurfaceSeed> GreyLevelOracle::seeds() const {
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
       for (std::int64_t i = lo[0]; i <= hi[0]; ++i, ++n) c[n] = node(i, j, k) > 0;
   const Vec3 origin = grid_.first_node() + Vec3{lo[0] * grid_.spacing().x, lo[1] * grid_.spacing().y, lo[2] * grid_.spacing().z};
+  return {std::move(classes), origin};
+}
+
+std::vector<SurfaceSeed> GreyLevelOracle::seeds() const {
+  const auto [classes, origin] = node_classes();
   return detail::grid_seeds(*this, classes, origin, grid_.spacing());
+}
+
+std::vector<LabelComponent> GreyLevelOracle::small_components(std::size_t max_points) const {
+  const auto [classes, origin] = node_classes();
+  return detail::grid_small_components(*this, classes, origin, grid_.spacing(), max_points);
 }
 
 }  // namespace volmesh

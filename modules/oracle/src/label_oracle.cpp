@@ -142,7 +142,7 @@ void LabelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
     detail::label_crossings(grid_, nodes, label_of_class_, a, b, out, smoothed_indicators());
 }
 
-std::vector<SurfaceSeed> LabelOracle::seeds() const {
+std::pair<Volume, Vec3> LabelOracle::node_classes() const {
   // Only the nodes of the labels' box (grown by one node) can hold a boundary.
   const auto [lo, hi] = grid_.node_range(box_);
   ImageGeometry nodes;
@@ -153,7 +153,17 @@ std::vector<SurfaceSeed> LabelOracle::seeds() const {
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
       for (std::int64_t i = lo[0]; i <= hi[0]; ++i, ++n) classes[n] = node(i, j, k);
   const Vec3 origin = grid_.first_node() + Vec3{lo[0] * grid_.spacing().x, lo[1] * grid_.spacing().y, lo[2] * grid_.spacing().z};
-  return detail::grid_seeds(*this, Volume(nodes, std::move(classes)), origin, grid_.spacing());
+  return {Volume(nodes, std::move(classes)), origin};
+}
+
+std::vector<SurfaceSeed> LabelOracle::seeds() const {
+  const auto [classes, origin] = node_classes();
+  return detail::grid_seeds(*this, classes, origin, grid_.spacing());
+}
+
+std::vector<LabelComponent> LabelOracle::small_components(std::size_t max_points) const {
+  const auto [classes, origin] = node_classes();
+  return detail::grid_small_components(*this, classes, origin, grid_.spacing(), max_points);
 }
 
 }  // namespace volmesh

@@ -13,6 +13,7 @@
 #include "image_oracle.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/sha256.hpp"
+#include "volmesh/image/filters.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
@@ -199,6 +200,10 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     auto volume = std::make_unique<const Volume>(read_volume(input, read));
     report.input_sha256 = sha256_of_path(input);
     report.geometry = volume->geometry();
+    if (!options.iso && is_integer(volume->type())) {
+      for (const auto& [value, count] : component_counts(*volume, false)) report.image_components[static_cast<Label>(value)].face_connected = count;
+      for (const auto& [value, count] : component_counts(*volume, true)) report.image_components[static_cast<Label>(value)].any_connected = count;
+    }
     report.read_s = seconds_since(t);
     reporter.progress("read", 1);
     reporter.throw_if_cancelled("read");
@@ -288,6 +293,10 @@ void record_refinement(const RefineStats& stats, MeshRunReport& report) {
   report.manifold_rounds = stats.manifold_rounds;
   report.hit_manifold_round_limit = stats.hit_manifold_round_limit;
   report.hit_max_vertices = stats.hit_max_vertices;
+  report.components_checked = stats.components_checked;
+  report.components_restored = stats.components_restored;
+  report.components_missing = stats.components_missing;
+  report.components_below_min_size = stats.components_below_min_size;
   report.skipped_min_size = stats.skipped_min_size;
 }
 
@@ -371,6 +380,18 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
   for (const Label label : labels)
     if (!report.check.labels.count(label)) warn("label " + std::to_string(label) + " has no tetrahedron in the mesh");
+  if (report.components_missing > 0) warn(std::to_string(report.components_missing) + " small components of the image are not in the mesh");
+  if (report.components_below_min_size > 0)
+    reporter.log(LogLevel::Info, std::to_string(report.components_below_min_size) + " components smaller than the minimum size of " +
+                                     std::to_string(criteria.min_size_mm) + " mm are not meshed");
+  for (const auto& [label, image] : report.image_components) {
+    const auto it = report.check.labels.find(label);
+    if (it == report.check.labels.end()) continue;  // an unselected label, or one warned about above
+    const int mesh_components = it->second.components;
+    if (mesh_components < image.any_connected || mesh_components > image.face_connected)
+      warn("label " + std::to_string(label) + ": " + std::to_string(mesh_components) + " components in the mesh, " + std::to_string(image.face_connected) +
+           " face-connected and " + std::to_string(image.any_connected) + " corner-connected ones in the image");
+  }
 
   reporter.throw_if_cancelled("write");
   const auto t = std::chrono::steady_clock::now();

@@ -50,6 +50,9 @@ std::string to_text(const MeshRunReport& r) {
                   static_cast<long long>(r.manifold_fix->pinched_vertices_left));
     text += line;
   }
+  if (r.components_restored > 0 || r.components_missing > 0 || r.components_below_min_size > 0)
+    text += "small components: " + std::to_string(r.components_checked) + " checked, " + std::to_string(r.components_restored) + " refined into the mesh, " +
+            std::to_string(r.components_missing) + " missing, " + std::to_string(r.components_below_min_size) + " smaller than the minimum size\n";
   if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
   if (r.pump) {
     std::snprintf(line, sizeof line, "pump: %lld weights changed; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
@@ -133,6 +136,16 @@ std::string to_json(const MeshRunReport& r) {
   j["faces"] = r.faces;
   j["insertions"] = {{"R1", r.insertions_r1}, {"R2", r.insertions_r2}, {"R3.1", r.insertions_r31}, {"R3.2", r.insertions_r32}, {"manifold", r.insertions_manifold},
                        {"boundary_sliver", r.insertions_boundary_sliver}};
+  nlohmann::ordered_json per_label = nlohmann::ordered_json::object();
+  for (const auto& [label, image] : r.image_components) {
+    const auto it = r.check.labels.find(label);
+    per_label[std::to_string(label)] = {{"image_face_connected", image.face_connected},
+                                        {"image_any_connected", image.any_connected},
+                                        {"mesh", it == r.check.labels.end() ? 0 : it->second.components}};
+  }
+  j["components"] = {{"small_checked", r.components_checked}, {"small_restored", r.components_restored}, {"small_missing", r.components_missing},
+                     {"small_below_min_size", r.components_below_min_size},
+                     {"per_label", per_label}};
   j["manifold_rounds"] = r.manifold_rounds;
   j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;
   j["hit_max_vertices"] = r.hit_max_vertices;

@@ -53,4 +53,7 @@ struct Components {
 // otherwise).
 Components connected_components(const Volume& volume, bool full = false);
 
+// The same counts (count_per_value) without the id volume: memory goes with the runs, not the voxels.
+std::map<std::int64_t, int> component_counts(const Volume& volume, bool full = false);
+
 }  // namespace volmesh

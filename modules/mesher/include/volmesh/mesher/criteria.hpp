@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -36,6 +37,10 @@ struct RefineCriteria {
   // Safety: the manifold repair inserts points, then refinement resumes; after this many rounds it stops
   // (reported: RefineStats::hit_manifold_round_limit).
   int max_manifold_rounds = 100;
+  // Components of a label with at most this many points of the oracle's grid (a label map's voxels) are
+  // checked to be in the mesh once refinement is done, and refined into it where they are not
+  // (Oracle::small_components; larger ones always are). 0: no check.
+  std::size_t small_component_points = 64;
 
   // Throws Error(InvalidArgument) naming the field (Error::parameter(), e.g. "facet_size_mm") for
   // negative or non-finite values, or for no surface criterion at all (the refiner would have nothing to

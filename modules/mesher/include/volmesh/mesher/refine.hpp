@@ -61,6 +61,10 @@ struct RefineStats {
   std::int64_t insertions_boundary_sliver = 0;  // circumcentres or R3.2 ball centres of boundary slivers
   int manifold_rounds = 0;  // manifold repairs that inserted points (refinement resumed after each)
   bool hit_manifold_round_limit = false;  // RefineCriteria::max_manifold_rounds reached
+  // Small components (RefineCriteria::small_component_points): checked, found missing after refinement and
+  // refined into the mesh, still missing at the end, and left out because they are smaller than the
+  // minimum size.
+  std::int64_t components_checked = 0, components_restored = 0, components_missing = 0, components_below_min_size = 0;
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   bool hit_max_vertices = false;
   double seconds = 0;

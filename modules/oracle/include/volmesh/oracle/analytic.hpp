@@ -28,12 +28,16 @@ class AnalyticOracle final : public Oracle {
   Box3 bounding_box() const override { return box_; }
   // Sign changes of the labels along the edges of a seed_resolution^3 grid over the box, refined exactly.
   std::vector<SurfaceSeed> seeds() const override;
+  // Components of at most `max_points` points of the same seed grid.
+  std::vector<LabelComponent> small_components(std::size_t max_points) const override;
   std::vector<Label> labels() const override { return labels_; }
 
   // f_0 at p: for one-level shapes, a signed function (negative inside) to sample into an image.
   double level(Vec3 p, std::size_t i = 0) const { return levels_[i].f(p); }
 
  private:
+  // The labels' classes on the seed grid over the box (1 + the label's index; 0 outside), and its spacing.
+  Volume node_classes(Vec3& spacing) const;
   std::vector<LevelFunction> levels_;
   std::function<Label(const std::vector<bool>&)> label_of_;
   Box3 box_;

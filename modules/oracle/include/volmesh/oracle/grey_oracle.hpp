@@ -8,6 +8,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "volmesh/image/volume.hpp"
@@ -38,6 +39,7 @@ class GreyLevelOracle final : public Oracle {
   void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override;
   Box3 bounding_box() const override { return box_; }
   std::vector<SurfaceSeed> seeds() const override;
+  std::vector<LabelComponent> small_components(std::size_t max_points) const override;
   std::vector<Label> labels() const override { return {label_}; }
   Vec3 grid_to_world(Vec3 p) const override;
 
@@ -46,6 +48,9 @@ class GreyLevelOracle final : public Oracle {
   double iso() const { return iso_; }
 
  private:
+  // The node classes (1 inside) over the object's box grown by one node, and the grid point of its first
+  // node.
+  std::pair<Volume, Vec3> node_classes() const;
   // g = (f - iso) on the object side, positive inside; at padded node (i, j, k).
   double node(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return sign_ * (static_cast<double>(values_[grid_.index(i, j, k)]) - iso_);

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "volmesh/image/volume.hpp"
@@ -42,6 +43,7 @@ class LabelOracle final : public Oracle {
   void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override;
   Box3 bounding_box() const override { return box_; }
   std::vector<SurfaceSeed> seeds() const override;
+  std::vector<LabelComponent> small_components(std::size_t max_points) const override;
   std::vector<Label> labels() const override { return {label_of_class_.begin() + 1, label_of_class_.end()}; }
   Vec3 grid_to_world(Vec3 p) const override;
 
@@ -49,6 +51,8 @@ class LabelOracle final : public Oracle {
   std::size_t stored_indicator_values() const;
 
  private:
+  // The node classes over the labels' box grown by one node, and the grid point of its first node.
+  std::pair<Volume, Vec3> node_classes() const;
   std::uint16_t node(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return classes_[grid_.index(i, j, k)];
   }

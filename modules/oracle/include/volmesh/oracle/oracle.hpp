@@ -41,6 +41,14 @@ struct SurfaceSeed {
   Label outside = 0;  // the label on the other side
 };
 
+// A connected component of one label in the oracle's sampling grid (face-connected grid points of the
+// label), given by its grid points: the mesher checks that every small one is in the mesh.
+struct LabelComponent {
+  Label label = 0;
+  std::vector<Vec3> points;  // grid frame, mm: points where the oracle answers `label`
+  double spacing_mm = 0;     // the largest spacing of the grid they are on
+};
+
 class Oracle {
  public:
   virtual ~Oracle() = default;
@@ -59,6 +67,13 @@ class Oracle {
   // At least one point on every connected component of every boundary/interface surface, in a
   // deterministic order.
   virtual std::vector<SurfaceSeed> seeds() const = 0;
+
+  // The components of non-zero labels with at most `max_points` grid points, in a deterministic order.
+  // An oracle without a sampling grid returns none (nothing to check).
+  virtual std::vector<LabelComponent> small_components(std::size_t max_points) const {
+    (void)max_points;
+    return {};
+  }
 
   // The non-zero labels this oracle can return, increasing.
   virtual std::vector<Label> labels() const = 0;

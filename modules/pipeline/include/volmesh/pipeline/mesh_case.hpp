@@ -92,6 +92,16 @@ struct MeshRunReport {
   std::int64_t skipped_min_size = 0;
   std::int64_t vertices = 0, tets = 0, faces = 0;
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0, insertions_boundary_sliver = 0;
+  // Small components checked to be in the mesh, restored into it, still missing, smaller than the minimum
+  // size (RefineStats).
+  std::int64_t components_checked = 0, components_restored = 0, components_missing = 0, components_below_min_size = 0;
+  // Label maps: each label's connected components in the image, face-connected and face-, edge- or
+  // corner-connected (voxels touching at an edge or corner may join or not in the mesh: its count should
+  // lie between the two). Empty for grey levels and .vdb inputs.
+  struct ImageComponents {
+    int face_connected = 0, any_connected = 0;
+  };
+  std::map<Label, ImageComponents> image_components;
   int manifold_rounds = 0;
   bool hit_manifold_round_limit = false, hit_max_vertices = false;
   // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping (0
