@@ -84,6 +84,37 @@ mean = {l: v["volume_mm3"] / v["tets"] for l, v in labels.items()}
 assert mean["127"] < 0.5 * mean["255"], mean
 PY
 
+# Fragments: a ball of label 1 holding a 4^3 block of label 2 and five single voxels of label 2. With
+# --min-component-voxels 4 the five take label 1, and the report says so.
+python3 - "$work/fragments.nrrd" <<'PY'
+import math, sys
+n = 24
+data = bytearray()
+singles = {(6, 11, 11), (16, 11, 11), (11, 6, 11), (11, 16, 11), (11, 11, 17)}
+for k in range(n):
+    for j in range(n):
+        for i in range(n):
+            inside = math.dist((i, j, k), (11.5, 11.5, 11.5)) < 10
+            block = 9 <= i < 13 and 9 <= j < 13 and 9 <= k < 13
+            data.append(2 if inside and (block or (i, j, k) in singles) else 1 if inside else 0)
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 24 24 24\n"
+            b"space directions: (1,0,0) (0,1,0) (0,0,1)\nspace origin: (0,0,0)\nencoding: raw\n\n")
+    f.write(bytes(data))
+PY
+"$volmesh" mesh "$work/fragments.nrrd" --min-component-voxels 4 -o "$work/fragments.vtu" --report "$work/fragments.json" >/dev/null \
+  || fail "fragments: exit $?"
+python3 - "$work/fragments.json" <<'PY' || fail "fragments: report"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["dropped_components"] == {"2": {"components": 5, "voxels": 5}}, r["dropped_components"]
+assert r["check"]["ok"] and r["check"]["labels"]["2"]["components"] == 1, r["check"]["labels"]
+assert r["components"]["per_label"]["2"]["image_face_connected"] == 1, r["components"]
+PY
+"$volmesh" mesh "$work/fragments.nrrd" -o "$work/fragments-all.vtu" --report "$work/fragments-all.json" >/dev/null || fail "fragments kept: exit $?"
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["check"]["labels"]["2"]["components"] == 6 and r["dropped_components"] == {}, r["check"]["labels"]' \
+  "$work/fragments-all.json" || fail "fragments kept: every single voxel of label 2 in the mesh"
+
 mkdir "$work/refused"
 expect_refused no-output 64 "output" -- mesh "$data/skull_2.9.inr" --iso 2.9
 expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/refused/x.obj"
@@ -91,6 +122,8 @@ expect_refused iso-range 64 "isovalue 99 is outside" -- mesh "$data/skull_2.9.in
 expect_refused float-as-labels 64 "not a label map" -- mesh "$data/skull_2.9.inr" -o "$work/refused/x.vtu"
 expect_refused bad-angle 64 "facet-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --facet-angle 45 -o "$work/refused/x.vtu"
 expect_refused bad-sliver-angle 64 "boundary-sliver-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --boundary-sliver-angle 80 -o "$work/refused/x.vtu"
+expect_refused min-component-grey 64 "min-component-voxels" -- mesh "$data/skull_2.9.inr" --iso 2.9 --min-component-voxels 3 -o "$work/refused/x.vtu"
+expect_refused min-component-negative 64 "min-component-voxels" -- mesh "$work/fragments.nrrd" --min-component-voxels -2 -o "$work/refused/x.vtu"
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
 make_field "$work/negative.nrrd" -1
 expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"

@@ -40,6 +40,7 @@ std::string flag_of(const std::string& parameter) {
       {"formats", "--format"},
       {"iso", "--iso"},
       {"smooth_sigma_mm", "--smooth"},
+      {"min_component_voxels", "--min-component-voxels"},
       {"jobs", "--jobs"},
       {"timeout_s", "--timeout"},
   };
@@ -108,6 +109,8 @@ int main(int argc, char** argv) {
   mesh->add_option("--labels", label_list, "Label maps: the labels to mesh (default: all non-zero)")->delimiter(',');
   mesh->add_option("--series", mesh_options.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
   mesh->add_option("--smooth", mesh_options.smooth_sigma_mm, "Label maps: Gaussian smoothing of the labels, sigma in mm (0: none)");
+  mesh->add_option("--min-component-voxels", mesh_options.min_component_voxels,
+                   "Label maps: fragments of fewer voxels take their neighbours' label before meshing (default 0: keep all)");
   mesh->add_option("--facet-angle", mesh_options.facet_angle_deg, "Smallest boundary triangle angle, degrees (default 30)");
   mesh->add_option("--facet-size", mesh_options.facet_size_mm, "Largest surface Delaunay ball radius, mm (default 1.5 x spacing)");
   mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.25 x spacing)");

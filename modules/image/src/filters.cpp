@@ -314,4 +314,60 @@ Components connected_components(const Volume& volume, bool full) { return compon
 
 std::map<std::int64_t, int> component_counts(const Volume& volume, bool full) { return components_of(volume, full, false).count_per_value; }
 
+std::map<std::int64_t, DroppedComponents> drop_small_components(Volume& volume, std::int64_t min_voxels) {
+  std::map<std::int64_t, DroppedComponents> dropped;
+  if (min_voxels <= 1) return dropped;
+  const Components components = connected_components(volume);
+  const auto& ids = std::get<std::vector<std::uint32_t>>(components.ids.storage());
+  std::vector<std::int64_t> size;
+  for (const std::uint32_t id : ids) {
+    if (id >= size.size()) size.resize(id + 1, 0);
+    ++size[id];
+  }
+  const auto& dims = volume.geometry().size;
+  const std::int64_t stride[3] = {1, dims[0], dims[0] * dims[1]};
+  std::visit(
+      [&](auto& voxels) {
+        using T = typename std::decay_t<decltype(voxels)>::value_type;
+        // Votes of each small component's outside face neighbours, from the original values.
+        std::map<std::uint32_t, std::map<T, std::int64_t>> votes;
+        std::map<std::uint32_t, T> value_of;
+        for (std::int64_t k = 0; k < dims[2]; ++k)
+          for (std::int64_t j = 0; j < dims[1]; ++j)
+            for (std::int64_t i = 0; i < dims[0]; ++i) {
+              const std::int64_t n = volume.linear_index(i, j, k);
+              const std::uint32_t id = ids[static_cast<std::size_t>(n)];
+              if (voxels[static_cast<std::size_t>(n)] == 0 || size[id] >= min_voxels) continue;
+              value_of[id] = voxels[static_cast<std::size_t>(n)];
+              const std::int64_t at[3] = {i, j, k};
+              for (int a = 0; a < 3; ++a)
+                for (const int step : {-1, 1}) {
+                  if (at[a] + step < 0 || at[a] + step >= dims[a]) continue;
+                  const std::int64_t m = n + step * stride[a];
+                  if (ids[static_cast<std::size_t>(m)] != id) ++votes[id][voxels[static_cast<std::size_t>(m)]];
+                }
+            }
+        std::vector<T> new_value(size.size(), 0);
+        std::vector<bool> dropping(size.size(), false);
+        for (const auto& [id, value] : value_of) {
+          T best = 0;
+          std::int64_t most = -1;
+          for (const auto& [v, count] : votes[id])  // increasing values: ties keep the smaller
+            if (count > most) {
+              most = count;
+              best = v;
+            }
+          new_value[id] = best;
+          dropping[id] = true;
+          DroppedComponents& d = dropped[static_cast<std::int64_t>(value)];
+          ++d.components;
+          d.voxels += size[id];
+        }
+        for (std::size_t n = 0; n < voxels.size(); ++n)
+          if (dropping[ids[n]]) voxels[n] = new_value[ids[n]];
+      },
+      volume.storage());
+  return dropped;
+}
+
 }  // namespace volmesh

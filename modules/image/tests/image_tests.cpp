@@ -429,6 +429,54 @@ TEST(Filters, ConnectedComponentsPerLabel) {
   EXPECT_EQ(full.count_per_value.at(9), 1);
 }
 
+TEST(Filters, ComponentCountsWithoutIdsAreTheSame) {
+  ImageGeometry g;
+  g.size = {13, 11, 9};
+  std::mt19937 random(3);
+  std::vector<std::uint8_t> labels(static_cast<std::size_t>(g.voxel_count()));
+  for (auto& l : labels) l = static_cast<std::uint8_t>(random() % 100 < 60 ? 0 : 1 + random() % 3);
+  const Volume v(g, labels);
+  for (const bool full : {false, true}) EXPECT_EQ(component_counts(v, full), connected_components(v, full).count_per_value);
+}
+
+// A label map with fragments of 1 to 3 voxels inside two large blocks: the fragments take their
+// surroundings' label, the blocks and a large third component stay, and what went is counted per label.
+TEST(Filters, SmallComponentsTakeTheirNeighboursLabel) {
+  ImageGeometry g;
+  g.size = {20, 10, 10};
+  Volume v(g, ScalarType::UInt16);
+  auto& voxels = std::get<std::vector<std::uint16_t>>(v.storage());
+  const auto at = [&](int i, int j, int k) -> std::uint16_t& { return voxels[static_cast<std::size_t>(v.linear_index(i, j, k))]; };
+  for (int k = 1; k < 9; ++k)
+    for (int j = 1; j < 9; ++j)
+      for (int i = 1; i < 19; ++i) at(i, j, k) = i < 10 ? 1 : 2;
+  at(4, 4, 4) = 5;                    // one voxel of 5 in block 1
+  at(14, 4, 4) = at(15, 4, 4) = 5;    // two voxels of 5 in block 2
+  at(4, 6, 6) = 2;                    // one voxel of 2 in block 1
+  at(12, 2, 2) = at(12, 3, 2) = at(12, 2, 3) = 1;  // three voxels of 1 in block 2
+  for (int k = 6; k < 9; ++k)
+    for (int j = 6; j < 9; ++j) at(17, j, k) = 7;  // nine voxels of 7: large enough
+  const Volume original = v;
+  const auto dropped = drop_small_components(v, 4);
+  EXPECT_EQ(at(4, 4, 4), 1);
+  EXPECT_EQ(at(14, 4, 4), 2);
+  EXPECT_EQ(at(15, 4, 4), 2);
+  EXPECT_EQ(at(4, 6, 6), 1);
+  EXPECT_EQ(at(12, 3, 2), 2);
+  EXPECT_EQ(at(17, 7, 7), 7);
+  ASSERT_EQ(dropped.size(), 3u);
+  EXPECT_EQ(dropped.at(5).components, 2);
+  EXPECT_EQ(dropped.at(5).voxels, 3);
+  EXPECT_EQ(dropped.at(2).components, 1);
+  EXPECT_EQ(dropped.at(1).components, 1);
+  EXPECT_EQ(dropped.at(1).voxels, 3);
+  EXPECT_EQ(component_counts(v), (std::map<std::int64_t, int>{{1, 1}, {2, 1}, {7, 1}}));
+  // Nothing under the bound, nothing dropped; 0 and 1 drop nothing either.
+  Volume same = original;
+  EXPECT_TRUE(drop_small_components(same, 1).empty());
+  EXPECT_EQ(std::get<std::vector<std::uint16_t>>(same.storage()), std::get<std::vector<std::uint16_t>>(original.storage()));
+}
+
 // Against a flood fill that visits the 6 or 26 neighbours: the same partition of the voxels, numbered in
 // scan order of the first voxel. Random labels make runs that touch in every way, corners included.
 TEST(Filters, ConnectedComponentsMatchAFloodFill) {

@@ -179,6 +179,8 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     // An OpenVDB file is already the sparse oracle's storage: read straight into it, no dense image.
     if (options.sparse == "off") throw Error(ErrorCode::InvalidArgument, "sparse", "off: " + report.input + " is a .vdb input, which is sparse");
     if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, "smooth_sigma_mm", "is not available for .vdb inputs (" + report.input + ")");
+    if (options.min_component_voxels > 0)
+      throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "is not available for .vdb inputs (" + report.input + ")");
     const bool grey_grid = vdb_grid_is_grey(input, "");
     if (grey_grid && !options.iso) throw Error(ErrorCode::InvalidArgument, "iso", "is needed: " + report.input + " holds a float (grey-level) grid");
     if (!grey_grid && options.iso) throw Error(ErrorCode::InvalidArgument, "iso", "does not apply: " + report.input + " holds a label grid");
@@ -197,9 +199,13 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     ReadOptions read;
     read.dicom_series_uid = options.dicom_series_uid;
     // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
-    auto volume = std::make_unique<const Volume>(read_volume(input, read));
+    auto volume = std::make_unique<Volume>(read_volume(input, read));
     report.input_sha256 = sha256_of_path(input);
     report.geometry = volume->geometry();
+    if (options.min_component_voxels > 0) {
+      if (!is_integer(volume->type())) throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps: " + report.input + " holds floating-point values");
+      for (const auto& [value, d] : drop_small_components(*volume, options.min_component_voxels)) report.dropped_components[static_cast<Label>(value)] = d;
+    }
     if (!options.iso && is_integer(volume->type())) {
       for (const auto& [value, count] : component_counts(*volume, false)) report.image_components[static_cast<Label>(value)].face_connected = count;
       for (const auto& [value, count] : component_counts(*volume, true)) report.image_components[static_cast<Label>(value)].any_connected = count;
@@ -335,6 +341,10 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
     throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");
   if (options.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads", std::to_string(options.threads) + " must be >= 0");
+  if (options.min_component_voxels < 0)
+    throw Error(ErrorCode::InvalidArgument, "min_component_voxels", std::to_string(options.min_component_voxels) + " must be >= 0");
+  if (options.min_component_voxels > 0 && options.iso)
+    throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps, not with an isovalue");
   MeshWriteOptions write_options;
   std::vector<Label> labels = options.labels;
   if (!options.tissues.empty()) {
@@ -380,6 +390,15 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
   for (const Label label : labels)
     if (!report.check.labels.count(label)) warn("label " + std::to_string(label) + " has no tetrahedron in the mesh");
+  if (!report.dropped_components.empty()) {
+    std::int64_t components = 0, voxels = 0;
+    for (const auto& [label, d] : report.dropped_components) {
+      components += d.components;
+      voxels += d.voxels;
+    }
+    reporter.log(LogLevel::Info, std::to_string(components) + " fragments (" + std::to_string(voxels) + " voxels) under " +
+                                     std::to_string(options.min_component_voxels) + " voxels took their neighbours' labels");
+  }
   if (report.components_missing > 0) warn(std::to_string(report.components_missing) + " small components of the image are not in the mesh");
   if (report.components_below_min_size > 0)
     reporter.log(LogLevel::Info, std::to_string(report.components_below_min_size) + " components smaller than the minimum size of " +

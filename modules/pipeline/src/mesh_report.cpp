@@ -50,6 +50,15 @@ std::string to_text(const MeshRunReport& r) {
                   static_cast<long long>(r.manifold_fix->pinched_vertices_left));
     text += line;
   }
+  if (!r.dropped_components.empty()) {
+    std::int64_t components = 0, voxels = 0;
+    for (const auto& [label, d] : r.dropped_components) {
+      components += d.components;
+      voxels += d.voxels;
+    }
+    text += "dropped fragments: " + std::to_string(components) + " components, " + std::to_string(voxels) + " voxels, in " +
+            std::to_string(r.dropped_components.size()) + " labels\n";
+  }
   if (r.components_restored > 0 || r.components_missing > 0 || r.components_below_min_size > 0)
     text += "small components: " + std::to_string(r.components_checked) + " checked, " + std::to_string(r.components_restored) + " refined into the mesh, " +
             std::to_string(r.components_missing) + " missing, " + std::to_string(r.components_below_min_size) + " smaller than the minimum size\n";
@@ -97,6 +106,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"tissues", path_or_null(o.tissues)},
                      {"series", o.dicom_series_uid},
                      {"smooth_sigma_mm", o.smooth_sigma_mm},
+                     {"min_component_voxels", o.min_component_voxels},
                      {"sparse", o.sparse},
                      {"preset", o.preset},
                      {"facet_angle_deg", o.facet_angle_deg},
@@ -143,6 +153,9 @@ std::string to_json(const MeshRunReport& r) {
                                         {"image_any_connected", image.any_connected},
                                         {"mesh", it == r.check.labels.end() ? 0 : it->second.components}};
   }
+  nlohmann::ordered_json dropped = nlohmann::ordered_json::object();
+  for (const auto& [label, d] : r.dropped_components) dropped[std::to_string(label)] = {{"components", d.components}, {"voxels", d.voxels}};
+  j["dropped_components"] = dropped;
   j["components"] = {{"small_checked", r.components_checked}, {"small_restored", r.components_restored}, {"small_missing", r.components_missing},
                      {"small_below_min_size", r.components_below_min_size},
                      {"per_label", per_label}};

@@ -56,4 +56,15 @@ Components connected_components(const Volume& volume, bool full = false);
 // The same counts (count_per_value) without the id volume: memory goes with the runs, not the voxels.
 std::map<std::int64_t, int> component_counts(const Volume& volume, bool full = false);
 
+// What drop_small_components removed of one label.
+struct DroppedComponents {
+  int components = 0;
+  std::int64_t voxels = 0;
+};
+
+// Noisy segmentations: every face-connected component of a non-zero value with fewer than `min_voxels`
+// voxels takes the value most of its face neighbours outside it have (ties: the smaller value), as if the
+// fragment had not been segmented. Integer volumes only. Returns per value what was dropped.
+std::map<std::int64_t, DroppedComponents> drop_small_components(Volume& volume, std::int64_t min_voxels);
+
 }  // namespace volmesh

@@ -10,6 +10,7 @@
 
 #include "volmesh/core/geometry.hpp"
 #include "volmesh/core/reporter.hpp"
+#include "volmesh/image/filters.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
 #include "volmesh/mesher/manifold.hpp"
@@ -32,6 +33,9 @@ struct MeshOptions {
   // outputs (physical groups, element sets, surfaces).
   std::filesystem::path tissues;
   double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
+  // Label maps: fragments (face-connected components) of fewer voxels than this take their neighbours'
+  // label before meshing, as noisy automatic segmentations need (0: keep every component).
+  std::int64_t min_component_voxels = 0;
   // The oracle's storage: "on" an OpenVDB sparse grid (memory follows the object, answers are the same),
   // "off" the dense image, "auto" sparse for images of 2^26 voxels or more that are under a tenth object.
   std::string sparse = "auto";
@@ -102,6 +106,8 @@ struct MeshRunReport {
     int face_connected = 0, any_connected = 0;
   };
   std::map<Label, ImageComponents> image_components;
+  // What --min-component-voxels dropped, per label: components and voxels.
+  std::map<Label, DroppedComponents> dropped_components;
   int manifold_rounds = 0;
   bool hit_manifold_round_limit = false, hit_max_vertices = false;
   // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping (0
