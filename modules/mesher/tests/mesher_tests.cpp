@@ -860,3 +860,89 @@ TEST(Components, FiftyTinyBallsAreAllInTheMesh) {
 
 }  // namespace
 }  // namespace volmesh
+
+namespace volmesh {
+namespace {
+
+// A ball of radius 8 cut by the planes x = 0 and y = 0 into four labelled quarters (1-4), inside a shell
+// (label 5) out to radius 10: four labels meet along the z axis, three along the quarter circles where the
+// planes cut the inner sphere, five at the axis' two ends.
+AnalyticOracle quartered_ball() {
+  return AnalyticOracle({{[](Vec3 p) { return dot(p, p) - 64; }, 2}, {[](Vec3 p) { return p.x; }, 1}, {[](Vec3 p) { return p.y; }, 1},
+                         {[](Vec3 p) { return dot(p, p) - 100; }, 2}},
+                        [](const std::vector<bool>& in) {
+                          if (in[0]) return in[1] ? (in[2] ? 1 : 2) : (in[2] ? 3 : 4);
+                          return in[3] ? 5 : 0;
+                        },
+                        {{-11, -11, -11}, {11, 11, 11}}, {1, 2, 3, 4, 5});
+}
+
+TEST(Junctions, FourLabelsMeetingAlongCurvesComeOutManifold) {
+  const AnalyticOracle oracle = quartered_ball();
+  RefineCriteria c = criteria(1.5);
+  c.boundary_sliver_angle_deg = 10;
+  c.min_size_mm = 0.05;
+  Refinement refined = refine(oracle, c);
+  fix_manifold(refined.complex);
+  pump(refined.complex, PumpCriteria{});
+  const TetMesh mesh = refined.complex.to_mesh();
+  const MeshCheck check = check_mesh(mesh);
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+  ASSERT_EQ(check.labels.size(), 5u);
+  for (const Label l : {1, 2, 3, 4}) {
+    EXPECT_EQ(check.labels.at(l).components, 1) << "label " << l;
+    EXPECT_EQ(check.labels.at(l).euler_characteristic, 2) << "label " << l;
+    const double quarter = kPi * 512 / 3;
+    EXPECT_NEAR(check.labels.at(l).volume_mm3, quarter, 0.03 * quarter) << "label " << l;
+  }
+  EXPECT_EQ(check.labels.at(5).components, 1);
+  EXPECT_EQ(check.labels.at(5).euler_characteristic, 4);  // the shell: two spheres
+  const double shell = 4 * kPi * (1000 - 512) / 3;
+  EXPECT_NEAR(check.labels.at(5).volume_mm3, shell, 0.03 * shell);
+}
+
+}  // namespace
+}  // namespace volmesh
+
+namespace volmesh {
+namespace {
+
+// Thin and cut structures of a label map at sizes like the command's defaults (facet size 1.5 voxels,
+// distance 1): a spherical shell two voxels thick stays one shell (no hole punched through: Euler
+// characteristic 4, two spheres), and a block cut by the image's border is closed by the background
+// around the image (one sphere-like surface).
+TEST(ThinStructures, AShellTwoVoxelsThickAndABlockAtTheBorderKeepTheirTopology) {
+  ImageGeometry g;
+  g.size = {40, 40, 40};
+  g.spacing_mm = {0.9, 0.9, 1.1};
+  g.direction = rotation({1, 1, 0}, 0.3);
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
+  for (std::int64_t k = 0; k < 40; ++k)
+    for (std::int64_t j = 0; j < 40; ++j)
+      for (std::int64_t i = 0; i < 40; ++i) {
+        const double r = norm(Vec3{double(i) - 24, double(j) - 19.5, double(k) - 19.5});
+        std::uint8_t& voxel = v[static_cast<std::size_t>(i + 40 * (j + 40 * k))];
+        if (r >= 10 && r < 12) voxel = 1;
+        if (i < 6 && j >= 10 && j < 30 && k >= 10 && k < 30) voxel = 2;  // touches the border i = 0
+      }
+  const LabelOracle oracle(Volume(g, std::move(v)), {}, "thin");
+  RefineCriteria c;
+  c.facet_size_mm = 1.5;
+  c.facet_distance_mm = 1.1;
+  c.cell_size_mm = 2.2;
+  c.min_size_mm = 0.09;
+  c.boundary_sliver_angle_deg = 10;
+  Refinement refined = refine(oracle, c);
+  fix_manifold(refined.complex);
+  pump(refined.complex, PumpCriteria{});
+  const MeshCheck check = check_mesh(refined.complex.to_mesh());
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+  ASSERT_EQ(check.labels.size(), 2u);
+  EXPECT_EQ(check.labels.at(1).components, 1);
+  EXPECT_EQ(check.labels.at(1).euler_characteristic, 4);
+  EXPECT_EQ(check.labels.at(2).components, 1);
+  EXPECT_EQ(check.labels.at(2).euler_characteristic, 2);
+}
+
+}  // namespace
+}  // namespace volmesh
