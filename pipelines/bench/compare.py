@@ -7,7 +7,7 @@ ratios (this machine is noisy). Peak RSS is the whole process's (os.wait4). The 
 are measured by the same `volmesh stats --image` (quality, validity, distance to the image's surface).
 Prints a Markdown report and writes it, with every raw figure as JSON, to --out.
 
-    python3 pipelines/bench/compare.py --build build-bench --out bench-results
+    python3 pipelines/bench/compare.py --build build-bench --out bench-results [--data ../shared/data]
 """
 import argparse
 import json
@@ -23,6 +23,33 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # The paper's published counts (Oudot, Rineau, Yvinec, figures 1 and 2).
 PAPER = {"paper-skull": (89245, 442542), "tanglecube": (57293, 226010)}
+
+
+def anatomy_cases(data, work, bin_dir):
+    """The development images of real anatomy in `data` (the atlases and the MRI), at volmesh's defaults.
+
+    CGAL gets the criteria volmesh derives (read off a volmesh run's report) and the image as INR, the one
+    format its Image_3 reads (written by `volmesh convert`); its mesh is in the INR's frame, so its
+    distance to the surface is not measured (volmesh's is, in the patient frame)."""
+    wanted = [("brodmann", "brodmann.nii.gz", None), ("jhu", "JHU-WhiteMatter-labels-1mm.nii.gz", None),
+              ("inia19-iso80", "inia19-t1-brain.nii.gz", 80.0), ("liver-default", None, None), ("liver-fine", None, None)]
+    found = []
+    for name, file, iso in wanted:
+        image = ROOT / "testdata/liver.inr.gz" if file is None else Path(data) / file
+        if not image.exists():
+            print(f"  {name}: {image} not found, skipped", file=sys.stderr)
+            continue
+        extra = ["--preset", "fine"] if name == "liver-fine" else []
+        inr = image if image.name.endswith((".inr", ".inr.gz")) else work / f"{name}.inr"
+        if inr != image and not inr.exists():
+            run_measured([bin_dir / "volmesh", "convert", image, inr])
+        probe = work / f"{name}-criteria.vtu"
+        command = [bin_dir / "volmesh", "mesh", image] + (["--iso", iso] if iso is not None else []) + extra
+        out, _, _ = run_measured(command + ["--no-pump", "--max-vertices", "9", "-o", probe, "--json"])
+        c = json.loads(out)["criteria"]
+        numbers = [str(c["facet_size_mm"]), str(c["facet_distance_mm"]), str(c["cell_size_mm"]), str(c["radius_edge"])]
+        found.append(dict(name=name, image=image, cgal_image=inr, iso=iso, volmesh=extra, cgal=numbers, exude=True, cgal_distance=False))
+    return found
 
 
 def cases(images):
@@ -76,7 +103,8 @@ def mesh_volmesh(bin_dir, case, output):
 
 
 def mesh_cgal(bin_dir, case, output, parallel):
-    mode = ["grey", case["image"], case["iso"]] if case["iso"] is not None else ["labels", case["image"]]
+    image = case.get("cgal_image", case["image"])
+    mode = ["grey", image, case["iso"]] if case["iso"] is not None else ["labels", image]
     extra = (["--exude"] if case.get("exude") else []) + (["--parallel"] if parallel else [])
     out, wall, rss = run_measured([bin_dir / "cgal_mesh3"] + mode + case["cgal"] + extra + ["-o", output])
     report = json.loads(out)
@@ -84,10 +112,10 @@ def mesh_cgal(bin_dir, case, output, parallel):
                 vertices=report["refine"]["vertices"], tets=report["refine"]["tets"])
 
 
-def stats(bin_dir, case, mesh):
-    command = [bin_dir / "volmesh", "stats", mesh, "--json", "--image", case["image"]]
-    if case["iso"] is not None:
-        command += ["--iso", case["iso"]]
+def stats(bin_dir, case, mesh, distance=True):
+    command = [bin_dir / "volmesh", "stats", mesh, "--json"]
+    if distance:
+        command += ["--image", case["image"]] + (["--iso", case["iso"]] if case["iso"] is not None else [])
     out, _, _ = run_measured(command)
     return json.loads(out)
 
@@ -116,14 +144,15 @@ def measure(bin_dir, case, repeat, work, with_parallel):
                 rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool == "cgal-parallel"))
     result = {"case": case["name"], "size": case.get("size"), "rounds": rounds, "tools": {}}
     for tool in tools:
-        s = stats(bin_dir, case, outputs[tool])
+        s = stats(bin_dir, case, outputs[tool], tool == "volmesh" or case.get("cgal_distance", True))
         q, check = s["quality"], s["check"]
+        distance = s.get("surface_distance", {"max_mm": None, "mean_mm": None})
         result["tools"][tool] = dict(
             refine=median([x["refine"] for x in rounds[tool]]), pump=median([x["pump"] for x in rounds[tool]]),
             total=median([x["total"] for x in rounds[tool]]), rss=median([x["rss"] for x in rounds[tool]]),
             vertices=s["points"], tets=s["tets"], min_dihedral=q["min_dihedral_deg"], max_dihedral=q["max_dihedral_deg"],
             below_10=q["tets_below_10_deg"], valid=check["ok"], findings=check.get("findings", []),
-            distance_max=s["surface_distance"]["max_mm"], distance_mean=s["surface_distance"]["mean_mm"],
+            distance_max=distance["max_mm"], distance_mean=distance["mean_mm"],
             radius_ratio=q["histograms"]["radius_ratio"]["counts"])
     for tool in tools[1:]:
         result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "pump", "total")}
@@ -166,7 +195,7 @@ def markdown(results, scaling, repeat, commit):
             lines.append(f"| {r['case']} | {name} | {fmt(t['refine'])} | {fmt(t['pump'])} | {fmt(t['total'])} | {fmt(ratios.get('refine'))} | "
                          f"{fmt(ratios.get('pump'))} | {fmt(ratios.get('total'))} | {t['rss']:.0f} | {t['vertices']:,} | {t['tets']:,} | "
                          f"{t['min_dihedral']:.2f} / {t['max_dihedral']:.2f} | {t['below_10']:,} | "
-                         f"{t['distance_max']:.3f} / {t['distance_mean']:.3f} | {'yes' if t['valid'] else 'no: ' + '; '.join(t['findings'])} |")
+                         f"{fmt(t['distance_max'], 3)} / {fmt(t['distance_mean'], 3)} | {'yes' if t['valid'] else 'no: ' + '; '.join(t['findings'])} |")
     lines += ["", "Scaling (sphere of radius 40 mm, facet size = cell size, facet distance a quarter of it, B = 2; sequential):", "",
               "| size mm | volmesh tets | volmesh refine s | volmesh tets/s | CGAL tets | CGAL refine s | CGAL tets/s | refine ratio |",
               "|---|---|---|---|---|---|---|---|"]
@@ -208,12 +237,16 @@ def main():
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--cases", default="all", help="comma-separated case names, 'scaling', or 'all'")
     parser.add_argument("--no-parallel", action="store_true", help="skip CGAL's Parallel_tag runs")
+    parser.add_argument("--data", help="folder with the anatomy images (brodmann.nii.gz, JHU-WhiteMatter-labels-1mm.nii.gz, "
+                        "inia19-t1-brain.nii.gz): adds them, and the liver at the defaults and --preset fine, as cases")
     args = parser.parse_args()
     bin_dir, work = Path(args.build) / "bin", Path(args.out)
     work.mkdir(parents=True, exist_ok=True)
     images = work / "images"
     run_measured([bin_dir / "bench_images", images])
     main_cases, scaling_cases = cases(images)
+    if args.data:
+        main_cases += anatomy_cases(args.data, work, bin_dir)
     wanted = None if args.cases == "all" else set(args.cases.split(","))
     results = [measure(bin_dir, c, args.repeat, work, not args.no_parallel) for c in main_cases if wanted is None or c["name"] in wanted]
     scaling = [measure(bin_dir, c, args.repeat, work, False) for c in scaling_cases] if wanted is None or "scaling" in wanted else []
