@@ -128,9 +128,10 @@ int main(int argc, char** argv) {
   mesh->add_option("--boundary-sliver-angle", mesh_options.boundary_sliver_angle_deg,
                    "Refine tets whose four vertices lie on the surface and whose smallest dihedral angle is below this, deg; "
                    "pumping cannot remove them without changing the boundary (default 10, 0 = off)");
-  bool no_manifold_fix = false;
+  bool no_manifold_fix = false, no_perturb = false;
   mesh->add_flag("--no-manifold-fix", no_manifold_fix, "Keep the refined labels where a surface is pinched (no relabelling of tets)");
   mesh->add_flag("--no-pump", no_pump, "Skip sliver pumping (weights that remove slivers; the boundary is kept)");
+  mesh->add_flag("--no-perturb", no_perturb, "Skip vertex perturbation after pumping (moves vertices of tets still under the target angle; surface vertices stay on the surface)");
   mesh->add_option("--pump-target-angle", mesh_options.pump_target_angle_deg, "Pump tets whose smallest dihedral angle is below this, deg (default 15)");
   mesh->add_option("--pump-time-limit", mesh_options.pump_time_limit_s, "Stop pumping after this many seconds (default: no limit)");
   mesh->add_option("--max-vertices", mesh_options.max_vertices, "Stop refining at this many vertices");
@@ -205,6 +206,7 @@ int main(int argc, char** argv) {
       }
       mesh_options.inside_above = inside == "above";
       mesh_options.pump = !no_pump;
+      mesh_options.perturb = !no_perturb;
       mesh_options.manifold_fix = !no_manifold_fix;
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());

@@ -151,6 +151,13 @@ std::string module_xml() {
       <description><![CDATA[Leave the refined mesh as it is (faster; slivers remain).]]></description>
       <default>false</default>
     </boolean>
+    <boolean>
+      <name>skipPerturbation</name>
+      <longflag>skipPerturbation</longflag>
+      <label>Skip vertex perturbation</label>
+      <description><![CDATA[Do not move the vertices of the tets that pumping left below 15 degrees (surface vertices move along the true surface; junctions stay).]]></description>
+      <default>false</default>
+    </boolean>
   </parameters>
   <parameters>
     <label>Results</label>
@@ -193,7 +200,8 @@ class SlicerReporter : public volmesh::Reporter {
  public:
   void progress(std::string_view stage, double fraction, std::string_view) override {
     static const std::map<std::string_view, std::pair<double, double>> kSpan = {
-        {"read", {0.0, 0.05}}, {"oracle", {0.05, 0.1}}, {"refine", {0.1, 0.7}}, {"pump", {0.7, 0.95}}, {"write", {0.95, 1.0}}};
+        {"read", {0.0, 0.05}}, {"oracle", {0.05, 0.1}}, {"refine", {0.1, 0.7}}, {"pump", {0.7, 0.9}}, {"perturb", {0.9, 0.95}},
+        {"write", {0.95, 1.0}}};
     const auto it = kSpan.find(stage);
     if (it == kSpan.end()) return;
     const double overall = it->second.first + (it->second.second - it->second.first) * std::clamp(fraction, 0.0, 1.0);
@@ -308,6 +316,7 @@ int run(int argc, char** argv) {
   options.facet_angle_deg = number(line, "facetAngle", 30);
   options.smooth_sigma_mm = number(line, "smooth", 0);
   options.pump = !flag(line, "skipPumping");
+  options.perturb = !flag(line, "skipPerturbation");
   options.outputs = {line.positional.front()};
 
   std::printf("<filter-start><filter-name>%s</filter-name><filter-comment>meshing %s</filter-comment></filter-start>\n", kName,
@@ -323,7 +332,7 @@ int run(int argc, char** argv) {
         << "\nmaxDihedral = " << report.quality.max_dihedral_deg << "\n";
     volmesh::write_text_file(params, out.str());
   }
-  const double seconds = report.read_s + report.oracle_s + report.refine_s + report.pump_s + report.write_s;
+  const double seconds = report.read_s + report.oracle_s + report.refine_s + report.pump_s + report.perturb_s + report.write_s;
   std::printf("<filter-progress>1</filter-progress>\n<filter-end><filter-name>%s</filter-name><filter-time>%.2f</filter-time></filter-end>\n",
               kName, seconds);
   std::fflush(stdout);

@@ -322,6 +322,13 @@ TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const Pu
   t = std::chrono::steady_clock::now();
   TetMesh mesh = refined.complex.to_mesh();
   report.refine_s += seconds_since(t);
+  if (options.perturb) {
+    PerturbCriteria perturb_criteria;
+    perturb_criteria.target_deg = pump_criteria.target;
+    perturb_criteria.facet_distance_mm = criteria.facet_distance_mm;
+    report.perturb = perturb(mesh, oracle, perturb_criteria, reporter);
+    report.perturb_s = report.perturb->seconds;
+  }
   return mesh;
 }
 

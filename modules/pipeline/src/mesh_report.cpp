@@ -36,12 +36,12 @@ std::string to_text(const MeshRunReport& r) {
                 "%s"
                 "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld (%d rounds), boundary slivers %lld%s\n"
                 "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
-                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, write %.2f s\n",
+                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, perturb %.2f s, write %.2f s\n",
                 r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
                 criteria.c_str(), static_cast<long long>(r.insertions_r1),
                 static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
                 static_cast<long long>(r.insertions_manifold), r.manifold_rounds, static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at the vertex limit)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
-                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.write_s);
+                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.perturb_s, r.write_s);
   std::string text = line;
   if (r.manifold_fix && r.manifold_fix->tets_relabelled > 0) {
     std::snprintf(line, sizeof line, "manifold fix: %lld tets relabelled at %lld edges and %lld vertices in %d rounds; %lld non-manifold edges and %lld pinched vertices left\n",
@@ -68,6 +68,13 @@ std::string to_text(const MeshRunReport& r) {
                   static_cast<long long>(r.pump->pumped), r.pump_target_angle_deg, static_cast<long long>(r.pump->slivers_before),
                   static_cast<long long>(r.pump->slivers_after), r.pump->min_quality_before, r.pump->min_quality_after,
                   std::string(to_string(r.pump->stopped_by)).c_str());
+    text += line;
+  }
+  if (r.perturb) {
+    std::snprintf(line, sizeof line, "perturb: %lld short edges contracted, %lld vertices moved (%lld on a surface, at most %.3g mm); tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
+                  static_cast<long long>(r.perturb->edges_contracted), static_cast<long long>(r.perturb->vertices_moved), static_cast<long long>(r.perturb->surface_vertices_moved), r.perturb->max_displacement_mm,
+                  r.pump_target_angle_deg, static_cast<long long>(r.perturb->slivers_before), static_cast<long long>(r.perturb->slivers_after),
+                  r.perturb->min_dihedral_before_deg, r.perturb->min_dihedral_after_deg, std::string(to_string(r.perturb->stopped_by)).c_str());
     text += line;
   }
   for (const auto& [label, t] : r.check.labels) {
@@ -125,6 +132,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"no_cell_size", o.no_cell_size},
                      {"manifold_fix", o.manifold_fix},
                      {"pump", o.pump},
+                     {"perturb", o.perturb},
                      {"pump_target_angle_deg", o.pump_target_angle_deg},
                      {"pump_time_limit_s", o.pump_time_limit_s},
                      {"threads", o.threads},
@@ -162,7 +170,8 @@ std::string to_json(const MeshRunReport& r) {
   j["manifold_rounds"] = r.manifold_rounds;
   j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;
   j["hit_max_vertices"] = r.hit_max_vertices;
-  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
+  j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)},
+                  {"perturb", r.perturb ? nlohmann::ordered_json(r.perturb_s) : nlohmann::ordered_json(nullptr)}, {"write", r.write_s}};
   if (r.manifold_fix) {
     nlohmann::ordered_json per_label = nlohmann::ordered_json::object();
     for (const auto& [label, c] : r.manifold_fix->changes)
@@ -182,6 +191,20 @@ std::string to_json(const MeshRunReport& r) {
     j["pump"] = {{"target_angle_deg", r.pump_target_angle_deg}, {"weights_changed", r.pump->pumped}, {"slivers_before", r.pump->slivers_before},
                  {"slivers_after", r.pump->slivers_after}, {"min_dihedral_before_deg", r.pump->min_quality_before},
                  {"min_dihedral_after_deg", r.pump->min_quality_after}, {"stopped_by", to_string(r.pump->stopped_by)}};
+  if (r.perturb)
+    j["perturb"] = {{"target_angle_deg", r.pump_target_angle_deg},
+                    {"passes", r.perturb->passes},
+                    {"edges_contracted", r.perturb->edges_contracted},
+                    {"moves", r.perturb->moves},
+                    {"vertices_moved", r.perturb->vertices_moved},
+                    {"surface_vertices_moved", r.perturb->surface_vertices_moved},
+                    {"fixed_vertices", r.perturb->fixed_vertices},
+                    {"max_displacement_mm", r.perturb->max_displacement_mm},
+                    {"slivers_before", r.perturb->slivers_before},
+                    {"slivers_after", r.perturb->slivers_after},
+                    {"min_dihedral_before_deg", r.perturb->min_dihedral_before_deg},
+                    {"min_dihedral_after_deg", r.perturb->min_dihedral_after_deg},
+                    {"stopped_by", to_string(r.perturb->stopped_by)}};
   j["peak_rss_mib"] = r.peak_rss_mib;
   j["warnings"] = r.warnings;
   const nlohmann::ordered_json quality = nlohmann::ordered_json::parse(quality_json(r.quality, r.check));

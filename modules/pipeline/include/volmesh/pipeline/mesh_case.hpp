@@ -14,6 +14,7 @@
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
 #include "volmesh/mesher/manifold.hpp"
+#include "volmesh/mesher/perturb.hpp"
 #include "volmesh/mesher/pump.hpp"
 #include "volmesh/mesher/refine.hpp"
 #include "volmesh/oracle/oracle.hpp"
@@ -72,6 +73,9 @@ struct MeshOptions {
   // Sliver pumping after refinement (section 6.2): on unless `pump` is false.
   bool pump = true;
   double pump_target_angle_deg = 15, pump_time_limit_s = 0;
+  // Vertex perturbation after pumping (perturb.hpp): vertices of tets still below the pump's target angle
+  // move, surface vertices along the true surface; on unless `perturb` is false.
+  bool perturb = true;
   int threads = 0;  // 0: all cores. Recorded in the report; refinement and pumping are sequential today.
   std::vector<std::filesystem::path> outputs;  // format from each extension
   // Forced formats (parse_mesh_format names: msh22, msh41-binary, ...), each applied to the outputs with
@@ -110,12 +114,13 @@ struct MeshRunReport {
   std::map<Label, DroppedComponents> dropped_components;
   int manifold_rounds = 0;
   bool hit_manifold_round_limit = false, hit_max_vertices = false;
-  // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping (0
-  // without).
-  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, write_s = 0;
+  // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping,
+  // perturb_s: perturbation (0 without).
+  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, perturb_s = 0, write_s = 0;
   double pump_target_angle_deg = 0;
   std::optional<ManifoldFixResult> manifold_fix;  // none: not asked for
   std::optional<PumpResult> pump;  // none: not pumped
+  std::optional<PerturbResult> perturb;  // none: not asked for
   MeshCheck check;
   QualityReport quality;
   double peak_rss_mib = 0;            // the process's peak resident memory at the end of the run
