@@ -99,7 +99,9 @@ def mesh_volmesh(bin_dir, case, output):
     out, wall, rss = run_measured(command + case["volmesh"] + ["-o", output, "--json"])
     report = json.loads(out)
     s = report["seconds"]
-    return dict(refine=s["refine"], pump=s.get("pump"), total=wall, rss=rss, vertices=report["vertices"], tets=report["tets"])
+    # The post-process: pumping then perturbation (either may be off).
+    post = None if s.get("pump") is None and s.get("perturb") is None else (s.get("pump") or 0) + (s.get("perturb") or 0)
+    return dict(refine=s["refine"], pump=post, total=wall, rss=rss, vertices=report["vertices"], tets=report["tets"])
 
 
 def mesh_cgal(bin_dir, case, output, parallel):
@@ -157,17 +159,20 @@ def measure(bin_dir, case, repeat, work, with_parallel):
     for tool in tools[1:]:
         result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "pump", "total")}
     if case.get("exude"):
-        # The meshes before sliver removal: volmesh without pumping, CGAL without exude (both refiners are
-        # deterministic, so these are the meshes that pumping and exude started from).
-        for tool in ("volmesh", "cgal"):
-            before = work / f"{case['name'].replace(' ', '_')}-{tool}-before.vtu"
-            if tool == "volmesh":
-                mesh_volmesh(bin_dir, dict(case, volmesh=case["volmesh"] + ["--no-pump"]), before)
-            else:
-                mesh_cgal(bin_dir, dict(case, exude=False), before, False)
-            q = stats(bin_dir, case, before)["quality"]
-            result["tools"][tool]["before"] = dict(min_dihedral=q["min_dihedral_deg"], max_dihedral=q["max_dihedral_deg"],
-                                                   below_10=q["tets_below_10_deg"], radius_ratio=q["histograms"]["radius_ratio"]["counts"])
+        # The meshes before sliver removal: volmesh without pumping and perturbation, and pumped only; CGAL
+        # without exude (both refiners are deterministic, so these are the meshes the post-processes started
+        # from): each stage's share.
+        def quality_of(mesh):
+            q = stats(bin_dir, case, mesh)["quality"]
+            return dict(min_dihedral=q["min_dihedral_deg"], max_dihedral=q["max_dihedral_deg"], below_10=q["tets_below_10_deg"],
+                        radius_ratio=q["histograms"]["radius_ratio"]["counts"])
+        stem = work / case["name"].replace(" ", "_")
+        mesh_volmesh(bin_dir, dict(case, volmesh=case["volmesh"] + ["--no-pump", "--no-perturb"]), f"{stem}-volmesh-before.vtu")
+        result["tools"]["volmesh"]["before"] = quality_of(f"{stem}-volmesh-before.vtu")
+        mesh_volmesh(bin_dir, dict(case, volmesh=case["volmesh"] + ["--no-perturb"]), f"{stem}-volmesh-pumped.vtu")
+        result["tools"]["volmesh"]["pumped"] = quality_of(f"{stem}-volmesh-pumped.vtu")
+        mesh_cgal(bin_dir, dict(case, exude=False), f"{stem}-cgal-before.vtu", False)
+        result["tools"]["cgal"]["before"] = quality_of(f"{stem}-cgal-before.vtu")
     return result
 
 
@@ -185,7 +190,7 @@ def markdown(results, scaling, repeat, commit):
     lines = [f"volmesh {commit} against CGAL Mesh_3 5.5.1, {time.strftime('%Y-%m-%d')}, {platform.node()}: {os.cpu_count()} cores, "
              f"{platform.processor() or platform.machine()}; medians of {repeat} alternating rounds. Ratios are volmesh / CGAL "
              "(median of the per-round ratios; below 1: volmesh faster). Total = the whole process: read, mesh, write.", ""]
-    lines.append("| case | tool | refine s | pump/exude s | total s | refine ratio | pump/exude ratio | total ratio | peak RSS MiB | vertices | tets | "
+    lines.append("| case | tool | refine s | post-process s | total s | refine ratio | post-process ratio | total ratio | peak RSS MiB | vertices | tets | "
                  "min / max dihedral | tets < 10° | surface distance max / mean mm | valid |")
     lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
@@ -216,15 +221,17 @@ def markdown(results, scaling, repeat, commit):
                          + " ".join(f"{p:.1f}" for p in tenths(t["radius_ratio"])) + " |")
     removal = [r for r in results if "before" in r["tools"]["volmesh"]]
     if removal:
-        lines += ["", "Sliver removal: the refined mesh before and after volmesh's pumping / CGAL's exude_mesh_3 (sliver_bound 0, "
-                  "time_limit 0); radius-radius ratio histograms normalized to [0, 1] (3 r/R), percent of tets in tenths:", "",
+        lines += ["", "Sliver removal: the refined mesh before and after volmesh's pumping and perturbation / CGAL's exude_mesh_3 "
+                  "(sliver_bound 0, time_limit 0); radius-radius ratio histograms normalized to [0, 1] (3 r/R), percent of tets in tenths:", "",
                   "| case | tool | stage | min / max dihedral | tets < 10° | radius-radius histogram (0-0.1 … 0.9-1) |",
                   "|---|---|---|---|---|---|"]
         for r in removal:
             for tool in ("volmesh", "cgal"):
                 t = r["tools"][tool]
                 name = "volmesh" if tool == "volmesh" else "CGAL seq"
-                for stage, figures in (("refined", t["before"]), ("pumped" if tool == "volmesh" else "exuded", t)):
+                stages = (("refined", t["before"]), ("pumped", t["pumped"]), ("pumped + perturbed", t)) if tool == "volmesh" else \
+                    (("refined", t["before"]), ("exuded", t))
+                for stage, figures in stages:
                     lines.append(f"| {r['case']} | {name} | {stage} | {figures['min_dihedral']:.2f} / {figures['max_dihedral']:.2f} | "
                                  f"{figures['below_10']:,} | " + " ".join(f"{p:.2f}" for p in tenths(figures["radius_ratio"])) + " |")
     return "\n".join(lines) + "\n"
