@@ -180,11 +180,15 @@ class Contractor {
       bool has_w = false;
       for (VertexId x : tet.v) {
         if (x == v) continue;
-        if (x == w) has_w = true;
-        else if (n < 3) rest[n++] = x;
+        if (x == w)
+          has_w = true;
+        else if (n < 3)
+          rest[n++] = x;
       }
-      if (w == kGhost) l.add_triangle(rest[0], rest[1], rest[2]);
-      else if (has_w) l.add_edge(rest[0], rest[1]);
+      if (w == kGhost)
+        l.add_triangle(rest[0], rest[1], rest[2]);
+      else if (has_w)
+        l.add_edge(rest[0], rest[1]);
     }
     for (const Triangle& tri : boundary_triangles(v, label)) {
       std::array<VertexId, 2> rest{};
@@ -192,11 +196,15 @@ class Contractor {
       bool has_w = false;
       for (VertexId x : tri) {
         if (x == v) continue;
-        if (x == w) has_w = true;
-        else if (n < 2) rest[n++] = x;
+        if (x == w)
+          has_w = true;
+        else if (n < 2)
+          rest[n++] = x;
       }
-      if (w == kGhost) l.add_triangle(kGhost, rest[0], rest[1]);
-      else if (has_w) l.add_edge(kGhost, rest[0]);
+      if (w == kGhost)
+        l.add_triangle(kGhost, rest[0], rest[1]);
+      else if (has_w)
+        l.add_edge(kGhost, rest[0]);
     }
     l.finish();
     return l;

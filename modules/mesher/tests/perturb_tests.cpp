@@ -100,7 +100,12 @@ TEST(Perturb, SphereLosesSliversAndKeepsItsSurface) {
   const AnalyticOracle sphere = make_sphere({1, 2, 3}, 10);
   const RefineCriteria c = criteria(1.5);
   const TetMesh mesh = refined_and_pumped(sphere, c);
-  const PerturbResult r = expect_perturbation_keeps_the_mesh(mesh, sphere, [](Vec3 p) { return std::abs(norm(p - Vec3{1, 2, 3}) - 10); }, c.facet_distance_mm);
+  const PerturbResult r = expect_perturbation_keeps_the_mesh(
+      mesh, sphere,
+      [](Vec3 p) {
+        return std::abs(norm(p - Vec3{1, 2, 3}) - 10);
+      },
+      c.facet_distance_mm);
   EXPECT_GT(r.slivers_before, 0);
   EXPECT_LT(r.slivers_after, r.slivers_before);
   EXPECT_GT(r.surface_vertices_moved, 0);
@@ -186,7 +191,8 @@ TEST(Perturb, MovesTheInteriorVertexOfAHandBuiltSliver) {
   const MeshCheck check = check_mesh(mesh);
   ASSERT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
   ASSERT_LT(quality_report(mesh).min_dihedral_deg, 1);
-  const PerturbResult r = expect_perturbation_keeps_the_mesh(mesh, sphere, [](Vec3 p) { return std::abs(norm(p) - std::sqrt(3.0)); }, 0);
+  const PerturbResult r = expect_perturbation_keeps_the_mesh(
+      mesh, sphere, [](Vec3 p) { return std::abs(norm(p) - std::sqrt(3.0)); }, 0);
   EXPECT_GE(r.vertices_moved, 1);
   EXPECT_GT(r.min_dihedral_after_deg, 15);
   EXPECT_EQ(r.stopped_by, PerturbStop::Target);

@@ -61,9 +61,9 @@ struct PerturbResult {
   std::int64_t edges_contracted = 0;                   // each removes a vertex and the tets around the edge
   std::int64_t moves = 0;                              // accepted moves
   std::int64_t vertices_moved = 0, surface_vertices_moved = 0;
-  std::int64_t fixed_vertices = 0;  // at junctions of three or more labels or on the image box: never moved
+  std::int64_t fixed_vertices = 0;                                 // at junctions of three or more labels or on the image box: never moved
   double min_dihedral_before_deg = 0, min_dihedral_after_deg = 0;  // 180 for a mesh without tets
-  double max_displacement_mm = 0;  // of a vertex, from where the mesher put it to where it ends
+  double max_displacement_mm = 0;                                  // of a vertex, from where the mesher put it to where it ends
 };
 
 // Moves vertices of `mesh` (world coordinates, as MeshComplex::to_mesh returns it) in place; `oracle` is the
