@@ -139,6 +139,38 @@ TEST(Perturb, LiverKeepsItsInterfaces) {
   EXPECT_GT(r.min_dihedral_after_deg, r.min_dihedral_before_deg);
 }
 
+// An image rotated, anisotropic and offset (the oracle's grid frame is not the world): two labels, a
+// ball in a box; moved surface vertices must still be on the surface, found through the image geometry.
+TEST(Perturb, RotatedAnisotropicImageKeepsItsSurfaces) {
+  ImageGeometry g;
+  g.size = {30, 26, 22};
+  g.spacing_mm = {0.8, 1.0, 1.3};
+  g.origin_mm = {10, -5, 3};
+  g.direction = rotation({1, 2, 3}, 0.4);
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < g.size[2]; ++k)
+    for (std::int64_t j = 0; j < g.size[1]; ++j)
+      for (std::int64_t i = 0; i < g.size[0]; ++i, ++n) {
+        const Vec3 x{0.8 * (i - 15.0), 1.0 * (j - 13.0), 1.3 * (k - 11.0)};
+        if (norm(x) < 6) v[n] = 2;
+        else if (std::abs(x.x) < 10 && std::abs(x.y) < 9 && std::abs(x.z) < 11) v[n] = 1;
+      }
+  const LabelOracle oracle(Volume(g, std::move(v)), {}, "rotated");
+  RefineCriteria c = criteria(2);
+  c.min_size_mm = 0.1;
+  const auto off_surface = [&](Vec3 world) {
+    const Vec3 index = g.world_to_index(world);
+    const Vec3 p{index.x * 0.8, index.y * 1.0, index.z * 1.3};
+    for (const Vec3 d : {Vec3{1e-7, 0, 0}, Vec3{0, 1e-7, 0}, Vec3{0, 0, 1e-7}, Vec3{1e-7, 1e-7, 1e-7}})
+      if (oracle.subdomain_at(p + d) != oracle.subdomain_at(p - 1.0 * d)) return 0.0;
+    return 1.0;
+  };
+  const PerturbResult r = expect_perturbation_keeps_the_mesh(refined_and_pumped(oracle, c), oracle, off_surface, c.facet_distance_mm);
+  EXPECT_GT(r.surface_vertices_moved, 0);
+  EXPECT_GT(r.min_dihedral_after_deg, r.min_dihedral_before_deg);
+}
+
 TEST(Perturb, JunctionVerticesStayWhereTheyAre) {
   // A ball cut by the planes x = 0 and y = 0 into four labels: three or four labels meet along the z axis
   // and the quarter circles.
