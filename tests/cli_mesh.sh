@@ -115,6 +115,24 @@ PY
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["check"]["labels"]["2"]["components"] == 6 and r["dropped_components"] == {}, r["check"]["labels"]' \
   "$work/fragments-all.json" || fail "fragments kept: every single voxel of label 2 in the mesh"
 
+# A label the mesh cannot hold (one voxel, below --min-size) is not silently dropped: the report warns.
+python3 - "$work/lost.nrrd" <<'PY'
+import math, sys
+n = 24
+data = bytearray(n ** 3)
+for k in range(n):
+    for j in range(n):
+        for i in range(n):
+            if math.dist((i, j, k), (10, 11.5, 11.5)) < 7:
+                data[i + n * (j + n * k)] = 1
+data[20 + n * (20 + n * 20)] = 3
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 24 24 24\nspacings: 1 1 1\nencoding: raw\n\n" + bytes(data))
+PY
+"$volmesh" mesh "$work/lost.nrrd" --min-size 1.5 -o "$work/lost.vtu" --report "$work/lost.json" >/dev/null 2>&1 || fail "lost label: exit $?"
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert "3" not in r["check"]["labels"] and any(w.startswith("label 3: not in the mesh") for w in r["warnings"]), r["warnings"]' \
+  "$work/lost.json" || fail "lost label: no warning for a label missing from the mesh"
+
 mkdir "$work/refused"
 expect_refused no-output 64 "output" -- mesh "$data/skull_2.9.inr" --iso 2.9
 expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/refused/x.obj"

@@ -2,7 +2,10 @@
 // no element breaks a criterion, with the manifold repair between rounds; progress, cancellation and the
 // safety limits. Only the cells an insertion creates are examined; queue entries of dead cells are
 // recognised by a cell id that is never reused.
+#include <array>
 #include <chrono>
+#include <cmath>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -48,7 +51,7 @@ class Refiner final : public Inserter {
     guard_components(stats);
     const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
     reporter_.progress("refine", 1, std::to_string(vertices) + " vertices");
-    if (criteria_.min_size_mm > 0) stats.skipped_min_size = count_left_by_min_size();
+    if (criteria_.min_size_mm > 0) stats.skipped_min_size = left_by_min_size(stats.min_size_spots);
     stats.vertices = vertices;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
@@ -136,19 +139,41 @@ class Refiner final : public Inserter {
   }
 
   // Restricted facets and cells that still break a criterion: only the minimum size can have left them.
-  std::int64_t count_left_by_min_size() const {
+  // The elements left breaking a criterion because of the minimum size, counted, and where: grouped by the
+  // cell of a grid of kSpotSize_mm they fall in (a cell circumcentre, a facet's centroid), the fullest
+  // groups first (ties by position), at most kMaxSpots.
+  std::int64_t left_by_min_size(std::vector<MinSizeSpot>& spots) const {
+    std::map<std::array<std::int64_t, 3>, MinSizeSpot> groups;
     std::int64_t left = 0;
+    const auto add = [&](Vec3 p) {
+      ++left;
+      MinSizeSpot& spot = groups[{static_cast<std::int64_t>(std::floor(p.x / kSpotSize_mm)), static_cast<std::int64_t>(std::floor(p.y / kSpotSize_mm)),
+                                  static_cast<std::int64_t>(std::floor(p.z / kSpotSize_mm))}];
+      spot.point = spot.point + p;
+      ++spot.elements;
+    };
     const Rt& rt = complex_.triangulation();
     for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-      left += cells_.judge(c, MinSize::Ignore).rule != CellRule::None;
+      if (cells_.judge(c, MinSize::Ignore).rule != CellRule::None) add(c->info().circumcenter);
       for (int i = 0; i < 4; ++i) {
         const Cell n = c->neighbor(i);
         // Each facet once: from the cell with the smaller id (or the finite one).
-        if (rt.is_infinite(n) || c->info().id < n->info().id) left += facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None;
+        if ((rt.is_infinite(n) || c->info().id < n->info().id) && facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None)
+          add((1.0 / 3) * (position(c->vertex((i + 1) % 4)) + position(c->vertex((i + 2) % 4)) + position(c->vertex((i + 3) % 4))));
       }
     }
+    spots.clear();
+    for (auto& [key, spot] : groups) {
+      spot.point = (1.0 / static_cast<double>(spot.elements)) * spot.point;
+      spots.push_back(spot);
+    }
+    std::stable_sort(spots.begin(), spots.end(), [](const MinSizeSpot& a, const MinSizeSpot& b) { return a.elements > b.elements; });
+    if (spots.size() > kMaxSpots) spots.resize(kMaxSpots);
     return left;
   }
+
+  static constexpr double kSpotSize_mm = 5;
+  static constexpr std::size_t kMaxSpots = 20;
 
   Complex& complex_;
   const RefineCriteria& criteria_;

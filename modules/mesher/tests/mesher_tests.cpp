@@ -291,6 +291,20 @@ TEST(Refine, MinimumSizeLeavesElementsAndSaysHowMany) {
   const Meshed r = mesh_with(sphere, c);
   EXPECT_GT(r.stats.skipped_min_size, 0);
   EXPECT_FALSE(r.stats.hit_max_vertices);
+  // And where: groups of 5 mm, fullest first, inside the sphere's reach, adding up to the count at most.
+  ASSERT_FALSE(r.stats.min_size_spots.empty());
+  EXPECT_LE(r.stats.min_size_spots.size(), 20u);
+  std::int64_t total = 0;
+  for (std::size_t i = 0; i < r.stats.min_size_spots.size(); ++i) {
+    const MinSizeSpot& spot = r.stats.min_size_spots[i];
+    EXPECT_GT(spot.elements, 0);
+    if (i > 0) {
+      EXPECT_LE(spot.elements, r.stats.min_size_spots[i - 1].elements);
+    }
+    EXPECT_LT(norm(spot.point), 5 + 1.0) << to_string(spot.point);
+    total += spot.elements;
+  }
+  EXPECT_LE(total, r.stats.skipped_min_size);
 }
 
 // The bundled images: closed manifold boundaries, and the same topology when the criteria move a little.
@@ -611,8 +625,9 @@ TEST(Refine, BoundarySliversAreRefinedAway) {
     EXPECT_EQ(t.euler_characteristic, before.labels.at(label).euler_characteristic) << "label " << label;
     // Labels of 1,000 voxels or more keep their volume; a two-voxel inclusion (label 84) is meshed by a
     // handful of surface points either way.
-    if (before.labels.at(label).volume_mm3 >= 1000 * voxel_mm3)
+    if (before.labels.at(label).volume_mm3 >= 1000 * voxel_mm3) {
       EXPECT_NEAR(t.volume_mm3, before.labels.at(label).volume_mm3, 0.02 * before.labels.at(label).volume_mm3) << "label " << label;
+    }
   }
   EXPECT_LT(r.mesh.points.size(), plain.mesh.points.size() * 11 / 10) << "more than 10% more vertices";
   // Fewer tets below 10 degrees in all. (The single worst one need not improve: after pumping it is an

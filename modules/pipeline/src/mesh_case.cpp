@@ -289,7 +289,7 @@ void record_criteria(const RefineCriteria& criteria, const MeshOptions& options,
   report.facet_size_field = options.facet_size_field.string();
 }
 
-void record_refinement(const RefineStats& stats, MeshRunReport& report) {
+void record_refinement(const RefineStats& stats, const Oracle& oracle, MeshRunReport& report) {
   report.insertions_r1 = stats.insertions_r1;
   report.insertions_r2 = stats.insertions_r2;
   report.insertions_r31 = stats.insertions_r31;
@@ -304,6 +304,7 @@ void record_refinement(const RefineStats& stats, MeshRunReport& report) {
   report.components_missing = stats.components_missing;
   report.components_below_min_size = stats.components_below_min_size;
   report.skipped_min_size = stats.skipped_min_size;
+  for (const MinSizeSpot& spot : stats.min_size_spots) report.min_size_spots.push_back({oracle.grid_to_world(spot.point), spot.elements});
 }
 
 // Refinement and the stages after it on one complex; the complex (the triangulation, larger than the mesh)
@@ -312,7 +313,7 @@ TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const Pu
                   MeshRunReport& report, Reporter& reporter) {
   auto t = std::chrono::steady_clock::now();
   Refinement refined = refine(oracle, criteria, reporter);
-  record_refinement(refined.stats, report);
+  record_refinement(refined.stats, oracle, report);
   if (options.manifold_fix) report.manifold_fix = fix_manifold(refined.complex, {}, reporter);
   report.refine_s = seconds_since(t);
   if (options.pump) {
@@ -410,9 +411,14 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (report.components_below_min_size > 0)
     reporter.log(LogLevel::Info, std::to_string(report.components_below_min_size) + " components smaller than the minimum size of " +
                                      std::to_string(criteria.min_size_mm) + " mm are not meshed");
+  const std::vector<Label> meshed = oracle->labels();
   for (const auto& [label, image] : report.image_components) {
+    if (label == 0 || std::find(meshed.begin(), meshed.end(), label) == meshed.end()) continue;  // not selected
     const auto it = report.check.labels.find(label);
-    if (it == report.check.labels.end()) continue;  // an unselected label, or one warned about above
+    if (it == report.check.labels.end()) {
+      warn("label " + std::to_string(label) + ": not in the mesh, " + std::to_string(image.face_connected) + " components in the image");
+      continue;
+    }
     const int mesh_components = it->second.components;
     if (mesh_components < image.any_connected || mesh_components > image.face_connected)
       warn("label " + std::to_string(label) + ": " + std::to_string(mesh_components) + " components in the mesh, " + std::to_string(image.face_connected) +

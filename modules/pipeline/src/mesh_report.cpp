@@ -62,7 +62,17 @@ std::string to_text(const MeshRunReport& r) {
   if (r.components_restored > 0 || r.components_missing > 0 || r.components_below_min_size > 0)
     text += "small components: " + std::to_string(r.components_checked) + " checked, " + std::to_string(r.components_restored) + " refined into the mesh, " +
             std::to_string(r.components_missing) + " missing, " + std::to_string(r.components_below_min_size) + " smaller than the minimum size\n";
-  if (r.skipped_min_size > 0) text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it\n";
+  if (r.skipped_min_size > 0) {
+    text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it";
+    // The three places with most of them (the report has up to 20), in world coordinates.
+    for (std::size_t i = 0; i < r.min_size_spots.size() && i < 3; ++i) {
+      const MinSizeSpot& spot = r.min_size_spots[i];
+      std::snprintf(line, sizeof line, "%s(%.1f, %.1f, %.1f) mm: %lld", i == 0 ? "; most near " : ", ", spot.point.x, spot.point.y, spot.point.z,
+                    static_cast<long long>(spot.elements));
+      text += line;
+    }
+    text += "\n";
+  }
   if (r.pump) {
     std::snprintf(line, sizeof line, "pump: %lld weights changed; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
                   static_cast<long long>(r.pump->pumped), r.pump_target_angle_deg, static_cast<long long>(r.pump->slivers_before),
@@ -149,6 +159,9 @@ std::string to_json(const MeshRunReport& r) {
                    {"size_field", r.size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.size_field)},
                    {"facet_size_field", r.facet_size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.facet_size_field)}};
   j["skipped_min_size"] = r.skipped_min_size;
+  nlohmann::ordered_json spots = nlohmann::ordered_json::array();
+  for (const MinSizeSpot& spot : r.min_size_spots) spots.push_back({{"point_mm", {spot.point.x, spot.point.y, spot.point.z}}, {"elements", spot.elements}});
+  j["min_size_spots"] = spots;
   j["vertices"] = r.vertices;
   j["tets"] = r.tets;
   j["faces"] = r.faces;

@@ -54,6 +54,13 @@ class MeshComplex {
   std::unique_ptr<mesher::Complex> impl_;
 };
 
+// Where the minimum size left elements breaking a criterion: the mean position (grid frame, mm) of those
+// in one 5 mm cell of space, and how many.
+struct MinSizeSpot {
+  Vec3 point;
+  std::int64_t elements = 0;
+};
+
 struct RefineStats {
   std::int64_t vertices = 0;  // in the triangulation, including the 8 far box corners
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0;
@@ -66,6 +73,7 @@ struct RefineStats {
   // minimum size.
   std::int64_t components_checked = 0, components_restored = 0, components_missing = 0, components_below_min_size = 0;
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
+  std::vector<MinSizeSpot> min_size_spots;  // where, the 20 fullest 5 mm cells, fullest first
   bool hit_max_vertices = false;
   double seconds = 0;
 };

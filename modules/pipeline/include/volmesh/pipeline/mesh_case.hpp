@@ -98,6 +98,7 @@ struct MeshRunReport {
   double boundary_sliver_angle_deg = 0;
   std::string size_field, facet_size_field;
   std::int64_t skipped_min_size = 0;
+  std::vector<MinSizeSpot> min_size_spots;  // where (world, mm): RefineStats::min_size_spots
   std::int64_t vertices = 0, tets = 0, faces = 0;
   std::int64_t insertions_r1 = 0, insertions_r2 = 0, insertions_r31 = 0, insertions_r32 = 0, insertions_manifold = 0, insertions_boundary_sliver = 0;
   // Small components checked to be in the mesh, restored into it, still missing, smaller than the minimum
