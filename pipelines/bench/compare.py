@@ -249,6 +249,9 @@ def main():
     args = parser.parse_args()
     bin_dir, work = Path(args.build) / "bin", Path(args.out)
     work.mkdir(parents=True, exist_ok=True)
+    # The commit when the run starts (the binaries should be built from it; a commit made during a long run
+    # would otherwise be named).
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     images = work / "images"
     run_measured([bin_dir / "bench_images", images])
     main_cases, scaling_cases = cases(images)
@@ -257,7 +260,6 @@ def main():
     wanted = None if args.cases == "all" else set(args.cases.split(","))
     results = [measure(bin_dir, c, args.repeat, work, not args.no_parallel) for c in main_cases if wanted is None or c["name"] in wanted]
     scaling = [measure(bin_dir, c, args.repeat, work, False) for c in scaling_cases] if wanted is None or "scaling" in wanted else []
-    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
     (work / "report.json").write_text(json.dumps({"commit": commit, "repeat": args.repeat, "cases": results, "scaling": scaling}, indent=1))
     report = markdown(results, scaling, args.repeat, commit)
     (work / "report.md").write_text(report)
