@@ -90,26 +90,7 @@ class Contractor {
     return true;
   }
 
-  // Drops dead tets and unused vertices (keeping their order) and derives the faces.
-  void compact() {
-    std::vector<Tet> tets;
-    for (std::uint32_t t = 0; t < mesh_.tets.size(); ++t)
-      if (alive_[t]) tets.push_back(mesh_.tets[t]);
-    std::vector<VertexId> index(mesh_.points.size(), kGhost);
-    std::vector<Vec3> points;
-    for (const Tet& t : tets)
-      for (VertexId v : t.v) index[v] = 0;
-    for (VertexId v = 0; v < mesh_.points.size(); ++v)
-      if (index[v] == 0) {
-        index[v] = static_cast<VertexId>(points.size());
-        points.push_back(mesh_.points[v]);
-      }
-    for (Tet& t : tets)
-      for (VertexId& v : t.v) v = index[v];
-    mesh_.points = std::move(points);
-    mesh_.tets = std::move(tets);
-    mesh_.faces = derive_faces(mesh_);
-  }
+  void compact() { compact_mesh(mesh_, alive_); }
 
  private:
   // worst_cosine of `tet` with vertex `moved` at `p` (kGhost: none moved).
@@ -247,6 +228,26 @@ class Contractor {
 };
 
 }  // namespace
+
+void compact_mesh(TetMesh& mesh, const std::vector<char>& alive) {
+  std::vector<Tet> tets;
+  for (std::uint32_t t = 0; t < mesh.tets.size(); ++t)
+    if (alive[t]) tets.push_back(mesh.tets[t]);
+  std::vector<VertexId> index(mesh.points.size(), kGhost);
+  std::vector<Vec3> points;
+  for (const Tet& t : tets)
+    for (VertexId v : t.v) index[v] = 0;
+  for (VertexId v = 0; v < mesh.points.size(); ++v)
+    if (index[v] == 0) {
+      index[v] = static_cast<VertexId>(points.size());
+      points.push_back(mesh.points[v]);
+    }
+  for (Tet& t : tets)
+    for (VertexId& v : t.v) v = index[v];
+  mesh.points = std::move(points);
+  mesh.tets = std::move(tets);
+  mesh.faces = derive_faces(mesh);
+}
 
 CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double short_ratio) {
   CollapseResult r;

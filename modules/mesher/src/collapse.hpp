@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <vector>
 
 #include "volmesh/mesh/tet_mesh.hpp"
 
@@ -23,5 +24,9 @@ struct CollapseResult {
 // than `short_ratio` times the longest edge of their tet; then renumbers the vertices (in their order) and
 // derives the faces again. Deterministic.
 CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double short_ratio);
+
+// Keeps the tets whose `alive` flag is set, drops the vertices no tet uses (the others keep their order)
+// and derives the faces.
+void compact_mesh(TetMesh& mesh, const std::vector<char>& alive);
 
 }  // namespace volmesh::mesher

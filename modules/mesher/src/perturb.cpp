@@ -7,6 +7,7 @@
 #include <cmath>
 #include <vector>
 
+#include "boundary_flip.hpp"
 #include "collapse.hpp"
 #include "dihedral.hpp"
 #include "vertex_mover.hpp"
@@ -16,6 +17,8 @@ namespace volmesh {
 namespace {
 
 using mesher::min_dihedral_deg;
+
+constexpr int kFlipSweeps = 8;
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -110,15 +113,22 @@ PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria
       break;
     }
   }
-  double smallest = 0;
-  r.slivers_after = static_cast<std::int64_t>(slivers(&smallest).size());
-  r.min_dihedral_after_deg = smallest;
   for (VertexId v = 0; v < mesh.points.size(); ++v) {
     if (!moved[v]) continue;
     ++r.vertices_moved;
     r.surface_vertices_moved += perturber.is_surface(v);
     r.max_displacement_mm = std::max(r.max_displacement_mm, norm(mesh.points[v] - original[v]));
   }
+  // Last, the slivers still flat on a surface go to the label across it (this renumbers the mesh).
+  // Each call leaves the slivers next to one it flipped for the next call.
+  for (int sweep = 0; sweep < kFlipSweeps && !bad.empty(); ++sweep) {
+    const std::int64_t flipped = mesher::flip_boundary_slivers(mesh, criteria.target_deg);
+    r.boundary_slivers_flipped += flipped;
+    if (flipped == 0) break;
+  }
+  double smallest = 0;
+  r.slivers_after = static_cast<std::int64_t>(slivers(&smallest).size());
+  r.min_dihedral_after_deg = smallest;
   r.seconds = seconds_since(start);
   reporter.progress("perturb", 1, std::to_string(r.vertices_moved) + " vertices moved");
   return r;

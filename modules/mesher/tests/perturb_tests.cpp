@@ -273,6 +273,58 @@ TEST(Perturb, ContractsTheEdgeOfAVertexInsertedAHairFromAnother) {
   EXPECT_NEAR(r.min_dihedral_after_deg, quality_report(mesh).min_dihedral_deg, 1e-9);
 }
 
+// A sliver laid flat on the outside of a sphere mesh, over two boundary faces sharing an edge: moves
+// cannot fix it (kept negligible here), the flip gives it to the outside, and the surface is the sphere's
+// again.
+TEST(Perturb, ASliverFlatOnTheSurfaceIsFlippedAway) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 8);
+  const TetMesh clean = refined_and_pumped(sphere, criteria(2));
+  // Two boundary faces sharing an edge (c, d): (c, d, a) and (c, d, b).
+  std::map<std::pair<VertexId, VertexId>, std::vector<std::size_t>> faces_of_edge;
+  for (std::size_t i = 0; i < clean.faces.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const VertexId x = clean.faces[i].v[k], y = clean.faces[i].v[(k + 1) % 3];
+      faces_of_edge[{std::min(x, y), std::max(x, y)}].push_back(i);
+    }
+  const auto& [edge, two] = *faces_of_edge.begin();
+  ASSERT_EQ(two.size(), 2u);
+  const auto third = [&](const Face& f) {
+    for (VertexId v : f.v)
+      if (v != edge.first && v != edge.second) return v;
+    return f.v[0];
+  };
+  const VertexId a = third(clean.faces[two[0]]), b = third(clean.faces[two[1]]), c = edge.first, d = edge.second;
+  TetMesh mesh = clean;
+  Tet sliver;
+  sliver.v = {a, b, c, d};
+  sliver.label = 1;
+  if (orientation(mesh.points[a], mesh.points[b], mesh.points[c], mesh.points[d]) < 0) std::swap(sliver.v[2], sliver.v[3]);
+  mesh.tets.push_back(sliver);
+  mesh.faces = derive_faces(mesh);
+  const MeshCheck before = check_mesh(mesh);
+  ASSERT_TRUE(before.ok()) << (before.findings.empty() ? "" : before.findings.front());
+  const Vec3 q[4] = {mesh.points[sliver.v[0]], mesh.points[sliver.v[1]], mesh.points[sliver.v[2]], mesh.points[sliver.v[3]]};
+  const double sliver_deg = tet_quality(q[0], q[1], q[2], q[3]).min_dihedral_deg;
+  PerturbCriteria pc;
+  pc.target_deg = std::max(15.0, sliver_deg + 1);
+  pc.max_step = 1e-9;  // no move can gain 1%
+  pc.contract_ratio = 0;
+  const PerturbResult r = perturb(mesh, sphere, pc);
+  EXPECT_EQ(r.vertices_moved, 0);
+  EXPECT_GE(r.boundary_slivers_flipped, 1);
+  const MeshCheck after = check_mesh(mesh);
+  EXPECT_TRUE(after.ok()) << (after.findings.empty() ? "" : after.findings.front());
+  EXPECT_EQ(after.labels.at(1).euler_characteristic, 2);
+  EXPECT_EQ(after.labels.at(1).components, 1);
+  for (const Tet& t : mesh.tets) {
+    std::array<Vec3, 4> corners;
+    for (int k = 0; k < 4; ++k) corners[k] = mesh.points[t.v[k]];
+    int shared = 0;
+    for (const Vec3& p : corners) shared += p == q[0] || p == q[1] || p == q[2] || p == q[3];
+    EXPECT_LT(shared, 4) << "the sliver is still there";
+  }
+}
+
 // With contraction on (the default), on the liver: every label keeps its topology, and the mesh its validity.
 TEST(Perturb, ContractionKeepsEveryLabelsTopologyOnTheLiver) {
   const LabelOracle liver(read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz"), {}, "liver");

@@ -81,8 +81,9 @@ std::string to_text(const MeshRunReport& r) {
     text += line;
   }
   if (r.perturb) {
-    std::snprintf(line, sizeof line, "perturb: %lld short edges contracted, %lld vertices moved (%lld on a surface, at most %.3g mm); tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
+    std::snprintf(line, sizeof line, "perturb: %lld short edges contracted, %lld vertices moved (%lld on a surface, at most %.3g mm), %lld boundary slivers flipped; tets under %.3g deg %lld -> %lld, min dihedral %.2f -> %.2f deg (stopped by %s)\n",
                   static_cast<long long>(r.perturb->edges_contracted), static_cast<long long>(r.perturb->vertices_moved), static_cast<long long>(r.perturb->surface_vertices_moved), r.perturb->max_displacement_mm,
+                  static_cast<long long>(r.perturb->boundary_slivers_flipped),
                   r.pump_target_angle_deg, static_cast<long long>(r.perturb->slivers_before), static_cast<long long>(r.perturb->slivers_after),
                   r.perturb->min_dihedral_before_deg, r.perturb->min_dihedral_after_deg, std::string(to_string(r.perturb->stopped_by)).c_str());
     text += line;
@@ -208,6 +209,7 @@ std::string to_json(const MeshRunReport& r) {
     j["perturb"] = {{"target_angle_deg", r.pump_target_angle_deg},
                     {"passes", r.perturb->passes},
                     {"edges_contracted", r.perturb->edges_contracted},
+                    {"boundary_slivers_flipped", r.perturb->boundary_slivers_flipped},
                     {"moves", r.perturb->moves},
                     {"vertices_moved", r.perturb->vertices_moved},
                     {"surface_vertices_moved", r.perturb->surface_vertices_moved},

@@ -8,6 +8,10 @@
 // (two or three of their vertices on it); moving vertices is the lever CGAL's perturb_mesh_3 uses (Tournois,
 // Srinivasan and Alliez, "Perturbing slivers in 3D Delaunay meshes", 2009).
 //
+// Last, a sliver still below the target that lies flat on a surface (two of its faces in it) is given to
+// the label across the surface, which flips one edge of the surface (boundary_flip.hpp, in the sources):
+// only where the surface stays a closed 2-manifold with the same topology.
+//
 // Which vertices move, and where:
 // - a vertex inside one tissue moves freely;
 // - a vertex on exactly one surface (two labels around it, one of them possibly 0) moves in the surface's
@@ -60,6 +64,7 @@ struct PerturbResult {
   std::int64_t slivers_before = 0, slivers_after = 0;  // tets below the target
   std::int64_t edges_contracted = 0;                   // each removes a vertex and the tets around the edge
   std::int64_t moves = 0;                              // accepted moves
+  std::int64_t boundary_slivers_flipped = 0;  // flat on a surface: given to the label across it (an edge flip there)
   std::int64_t vertices_moved = 0, surface_vertices_moved = 0;
   std::int64_t fixed_vertices = 0;                                 // at junctions of three or more labels or on the image box: never moved
   double min_dihedral_before_deg = 0, min_dihedral_after_deg = 0;  // 180 for a mesh without tets
