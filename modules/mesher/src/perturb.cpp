@@ -18,8 +18,6 @@ namespace {
 
 using mesher::min_dihedral_deg;
 
-constexpr int kFlipSweeps = 8;
-
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -120,12 +118,7 @@ PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria
     r.max_displacement_mm = std::max(r.max_displacement_mm, norm(mesh.points[v] - original[v]));
   }
   // Last, the slivers still flat on a surface go to the label across it (this renumbers the mesh).
-  // Each call leaves the slivers next to one it flipped for the next call.
-  for (int sweep = 0; sweep < kFlipSweeps && !bad.empty(); ++sweep) {
-    const std::int64_t flipped = mesher::flip_boundary_slivers(mesh, criteria.target_deg);
-    r.boundary_slivers_flipped += flipped;
-    if (flipped == 0) break;
-  }
+  if (!bad.empty()) r.boundary_slivers_flipped = mesher::flip_boundary_slivers(mesh, criteria.target_deg);
   double smallest = 0;
   r.slivers_after = static_cast<std::int64_t>(slivers(&smallest).size());
   r.min_dihedral_after_deg = smallest;
