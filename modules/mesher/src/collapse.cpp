@@ -249,7 +249,7 @@ void compact_mesh(TetMesh& mesh, const std::vector<char>& alive) {
   mesh.faces = derive_faces(mesh);
 }
 
-CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double short_ratio) {
+CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double short_ratio, double worst_ratio) {
   CollapseResult r;
   Contractor contractor(mesh);
   std::vector<std::pair<double, std::uint32_t>> bad;
@@ -274,7 +274,8 @@ CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double sho
           b = tet.v[j];
         }
       }
-    if (shortest < short_ratio * longest && contractor.contract(a, b)) ++r.edges_contracted;
+    const double ratio = contractor.angle(t) < target_deg / 2 ? std::max(short_ratio, worst_ratio) : short_ratio;
+    if (shortest < ratio * longest && contractor.contract(a, b)) ++r.edges_contracted;
   }
   if (r.edges_contracted > 0) contractor.compact();
   return r;

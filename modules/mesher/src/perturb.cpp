@@ -31,6 +31,8 @@ void PerturbCriteria::validate() const {
   if (!(max_step > 0 && max_step < 1)) throw Error(ErrorCode::InvalidArgument, "max_step", std::to_string(max_step) + " must be in (0, 1)");
   if (!(contract_ratio >= 0 && contract_ratio < 1))
     throw Error(ErrorCode::InvalidArgument, "contract_ratio", std::to_string(contract_ratio) + " must be in [0, 1)");
+  if (!(worst_contract_ratio >= 0 && worst_contract_ratio < 1))
+    throw Error(ErrorCode::InvalidArgument, "worst_contract_ratio", std::to_string(worst_contract_ratio) + " must be in [0, 1)");
   if (!(facet_distance_mm >= 0) || !std::isfinite(facet_distance_mm))
     throw Error(ErrorCode::InvalidArgument, "facet_distance_mm", std::to_string(facet_distance_mm) + " must be >= 0");
   if (!(time_limit_s >= 0) || !std::isfinite(time_limit_s))
@@ -67,8 +69,9 @@ PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria
   };
   std::vector<std::pair<double, std::uint32_t>> bad = slivers(&r.min_dihedral_before_deg);
   r.slivers_before = static_cast<std::int64_t>(bad.size());
-  if (criteria.contract_ratio > 0 && !bad.empty()) {
-    r.edges_contracted = mesher::contract_short_edges(mesh, criteria.target_deg, criteria.contract_ratio).edges_contracted;
+  if ((criteria.contract_ratio > 0 || criteria.worst_contract_ratio > 0) && !bad.empty()) {
+    r.edges_contracted =
+        mesher::contract_short_edges(mesh, criteria.target_deg, criteria.contract_ratio, criteria.worst_contract_ratio).edges_contracted;
     double smallest = 0;
     bad = slivers(&smallest);
   }

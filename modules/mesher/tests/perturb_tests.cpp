@@ -57,7 +57,7 @@ PerturbResult expect_perturbation_keeps_the_mesh(const TetMesh& mesh, const Orac
   TetMesh moved = mesh;
   PerturbCriteria pc;
   pc.facet_distance_mm = facet_distance_mm;
-  pc.contract_ratio = 0;  // the moves alone: vertex numbering kept
+  pc.contract_ratio = pc.worst_contract_ratio = 0;  // the moves alone: vertex numbering kept
   const PerturbResult r = perturb(moved, oracle, pc);
   EXPECT_EQ(r.edges_contracted, 0);
   EXPECT_TRUE(same_connectivity(mesh, moved)) << "tets, faces or labels changed";
@@ -308,7 +308,7 @@ TEST(Perturb, ASliverFlatOnTheSurfaceIsFlippedAway) {
   PerturbCriteria pc;
   pc.target_deg = std::max(15.0, sliver_deg + 1);
   pc.max_step = 1e-9;  // no move can gain 1%
-  pc.contract_ratio = 0;
+  pc.contract_ratio = pc.worst_contract_ratio = 0;
   const PerturbResult r = perturb(mesh, sphere, pc);
   EXPECT_EQ(r.vertices_moved, 0);
   EXPECT_GE(r.boundary_slivers_flipped, 1);
@@ -405,6 +405,7 @@ TEST(Perturb, BadCriteriaAreRefusedNamingTheField) {
   EXPECT_EQ(refused(with([](PerturbCriteria& pc) { pc.max_step = 1; })), "max_step");
   EXPECT_EQ(refused(with([](PerturbCriteria& pc) { pc.facet_distance_mm = -1; })), "facet_distance_mm");
   EXPECT_EQ(refused(with([](PerturbCriteria& pc) { pc.contract_ratio = 1; })), "contract_ratio");
+  EXPECT_EQ(refused(with([](PerturbCriteria& pc) { pc.worst_contract_ratio = -0.1; })), "worst_contract_ratio");
   EXPECT_EQ(refused(with([](PerturbCriteria& pc) { pc.time_limit_s = std::nan(""); })), "time_limit_s");
   EXPECT_TRUE(mesh.points == cube_with_a_flat_fan().points) << "a refused call moved vertices";
 }

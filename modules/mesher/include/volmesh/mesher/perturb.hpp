@@ -44,6 +44,11 @@ struct PerturbCriteria {
   // First, the shortest edge of each tet below the target is contracted if it is shorter than this times the
   // tet's longest edge and the contraction keeps every label's topology (0: no contraction), in [0, 1).
   double contract_ratio = 0.25;
+  // For the tets below half the target (clusters of tiny tets the refiner left at the minimum size,
+  // which moves do not untangle): contracted if the edge is shorter than this times the longest, in
+  // [0, 1). 0.6 took inia19 --iso 80 from 5.7 to 14.6 degrees (85 more edges contracted, surface distance
+  // unchanged) and leaves skull-S, whose worst tet after pumping is 8.8 degrees, as it was.
+  double worst_contract_ratio = 0.6;
   // Throws Error(InvalidArgument) naming the field ("target_deg", "max_passes", ...).
   void validate() const;
 };
