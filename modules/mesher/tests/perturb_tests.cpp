@@ -41,6 +41,32 @@ TetMesh refined_and_pumped(const Oracle& oracle, const RefineCriteria& c) {
   return refined.complex.to_mesh();
 }
 
+// The vertices of the boundary and interface triangles.
+std::vector<char> surface_vertices(const TetMesh& mesh) {
+  std::vector<char> on_surface(mesh.points.size(), 0);
+  for (const Face& f : mesh.faces)
+    for (VertexId v : f.v) on_surface[v] = 1;
+  return on_surface;
+}
+
+// 0 where a label map's oracle changes label within a hair of grid point `p` (p is on a surface), else 1.
+double off_label_surface(const Oracle& oracle, Vec3 p) {
+  for (const Vec3 d : {Vec3{1e-7, 0, 0}, Vec3{0, 1e-7, 0}, Vec3{0, 0, 1e-7}, Vec3{1e-7, 1e-7, 1e-7}})
+    if (oracle.subdomain_at(p + d) != oracle.subdomain_at(p - 1.0 * d)) return 0.0;
+  return 1.0;
+}
+
+// The bundled liver, and coarse criteria that mesh it in about a second.
+LabelOracle liver_oracle() { return LabelOracle(read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz"), {}, "liver"); }
+RefineCriteria coarse_liver_criteria() {
+  RefineCriteria c;
+  c.facet_size_mm = 6;
+  c.facet_distance_mm = 2;
+  c.cell_size_mm = 8;
+  c.radius_edge = 3;
+  return c;
+}
+
 bool same_connectivity(const TetMesh& a, const TetMesh& b) {
   if (a.points.size() != b.points.size() || a.tets.size() != b.tets.size() || a.faces.size() != b.faces.size()) return false;
   for (std::size_t i = 0; i < a.tets.size(); ++i)
@@ -78,9 +104,7 @@ PerturbResult expect_perturbation_keeps_the_mesh(const TetMesh& mesh, const Orac
   EXPECT_NEAR(r.min_dihedral_before_deg, q0.min_dihedral_deg, 1e-9);
   EXPECT_NEAR(r.min_dihedral_after_deg, q1.min_dihedral_deg, 1e-9);
   EXPECT_LE(r.slivers_after, r.slivers_before);
-  std::vector<char> on_surface(mesh.points.size(), 0);
-  for (const Face& f : mesh.faces)
-    for (VertexId v : f.v) on_surface[v] = 1;
+  const std::vector<char> on_surface = surface_vertices(mesh);
   std::int64_t moved_count = 0;
   double displacement = 0;
   for (VertexId v = 0; v < mesh.points.size(); ++v) {
@@ -121,19 +145,11 @@ TEST(Perturb, NestedLabelsKeepTheirInterfaces) {
 }
 
 TEST(Perturb, LiverKeepsItsInterfaces) {
-  const LabelOracle liver(read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz"), {}, "liver");
-  RefineCriteria c;
-  c.facet_size_mm = 6;
-  c.facet_distance_mm = 2;
-  c.cell_size_mm = 8;
-  c.radius_edge = 3;
+  const LabelOracle liver = liver_oracle();
+  RefineCriteria c = coarse_liver_criteria();
   c.boundary_sliver_angle_deg = 10;
-  // On a label map a surface vertex is on the surface where the label changes within a hair of it.
-  const auto off_surface = [&liver](Vec3 p) {
-    for (const Vec3 d : {Vec3{1e-7, 0, 0}, Vec3{0, 1e-7, 0}, Vec3{0, 0, 1e-7}, Vec3{1e-7, 1e-7, 1e-7}})
-      if (liver.subdomain_at(p + d) != liver.subdomain_at(p - 1.0 * d)) return 0.0;
-    return 1.0;
-  };
+  // The liver's grid frame is the world (INR: no origin, no direction).
+  const auto off_surface = [&liver](Vec3 p) { return off_label_surface(liver, p); };
   const PerturbResult r = expect_perturbation_keeps_the_mesh(refined_and_pumped(liver, c), liver, off_surface, c.facet_distance_mm);
   EXPECT_LT(r.slivers_after, r.slivers_before);
   EXPECT_GT(r.min_dihedral_after_deg, r.min_dihedral_before_deg);
@@ -153,18 +169,17 @@ TEST(Perturb, RotatedAnisotropicImageKeepsItsSurfaces) {
     for (std::int64_t j = 0; j < g.size[1]; ++j)
       for (std::int64_t i = 0; i < g.size[0]; ++i, ++n) {
         const Vec3 x{0.8 * (i - 15.0), 1.0 * (j - 13.0), 1.3 * (k - 11.0)};
-        if (norm(x) < 6) v[n] = 2;
-        else if (std::abs(x.x) < 10 && std::abs(x.y) < 9 && std::abs(x.z) < 11) v[n] = 1;
+        if (norm(x) < 6)
+          v[n] = 2;
+        else if (std::abs(x.x) < 10 && std::abs(x.y) < 9 && std::abs(x.z) < 11)
+          v[n] = 1;
       }
   const LabelOracle oracle(Volume(g, std::move(v)), {}, "rotated");
   RefineCriteria c = criteria(2);
   c.min_size_mm = 0.1;
   const auto off_surface = [&](Vec3 world) {
     const Vec3 index = g.world_to_index(world);
-    const Vec3 p{index.x * 0.8, index.y * 1.0, index.z * 1.3};
-    for (const Vec3 d : {Vec3{1e-7, 0, 0}, Vec3{0, 1e-7, 0}, Vec3{0, 0, 1e-7}, Vec3{1e-7, 1e-7, 1e-7}})
-      if (oracle.subdomain_at(p + d) != oracle.subdomain_at(p - 1.0 * d)) return 0.0;
-    return 1.0;
+    return off_label_surface(oracle, {index.x * 0.8, index.y * 1.0, index.z * 1.3});
   };
   const PerturbResult r = expect_perturbation_keeps_the_mesh(refined_and_pumped(oracle, c), oracle, off_surface, c.facet_distance_mm);
   EXPECT_GT(r.surface_vertices_moved, 0);
@@ -252,9 +267,7 @@ TEST(Perturb, ContractsTheEdgeOfAVertexInsertedAHairFromAnother) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 8);
   const TetMesh clean = refined_and_pumped(sphere, criteria(2));
   // An interior tet, so that the new vertex and its neighbour are both inside.
-  std::vector<char> on_surface(clean.points.size(), 0);
-  for (const Face& f : clean.faces)
-    for (VertexId v : f.v) on_surface[v] = 1;
+  const std::vector<char> on_surface = surface_vertices(clean);
   std::size_t t = 0;
   while (on_surface[clean.tets[t].v[0]] || on_surface[clean.tets[t].v[1]] || on_surface[clean.tets[t].v[2]] || on_surface[clean.tets[t].v[3]]) ++t;
   TetMesh mesh = with_a_near_duplicate(clean, t);
@@ -327,7 +340,7 @@ TEST(Perturb, ASliverFlatOnTheSurfaceIsFlippedAway) {
 
 // With contraction on (the default), on the liver: every label keeps its topology, and the mesh its validity.
 TEST(Perturb, ContractionKeepsEveryLabelsTopologyOnTheLiver) {
-  const LabelOracle liver(read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz"), {}, "liver");
+  const LabelOracle liver = liver_oracle();
   RefineCriteria c;
   c.facet_size_mm = 3;
   c.facet_distance_mm = 1;
@@ -351,13 +364,8 @@ TEST(Perturb, ContractionKeepsEveryLabelsTopologyOnTheLiver) {
 }
 
 TEST(Perturb, IsDeterministic) {
-  const LabelOracle liver(read_volume(std::string(VOLMESH_TESTDATA_DIR) + "/liver.inr.gz"), {}, "liver");
-  RefineCriteria c;
-  c.facet_size_mm = 6;
-  c.facet_distance_mm = 2;
-  c.cell_size_mm = 8;
-  c.radius_edge = 3;
-  const TetMesh mesh = refined_and_pumped(liver, c);
+  const LabelOracle liver = liver_oracle();
+  const TetMesh mesh = refined_and_pumped(liver, coarse_liver_criteria());
   TetMesh a = mesh, b = mesh;
   perturb(a, liver);
   perturb(b, liver);
