@@ -130,7 +130,7 @@ with open(sys.argv[1], "wb") as f:
     f.write(b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 24 24 24\nspacings: 1 1 1\nencoding: raw\n\n" + bytes(data))
 PY
 "$volmesh" mesh "$work/lost.nrrd" --min-size 1.5 -o "$work/lost.vtu" --report "$work/lost.json" >/dev/null 2>&1 || fail "lost label: exit $?"
-python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert "3" not in r["check"]["labels"] and any(w.startswith("label 3: not in the mesh") for w in r["warnings"]), r["warnings"]' \
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert "3" not in r["check"]["labels"] and any(w.startswith("label 3 has no tetrahedron in the mesh") for w in r["warnings"]), r["warnings"]' \
   "$work/lost.json" || fail "lost label: no warning for a label missing from the mesh"
 
 mkdir "$work/refused"

@@ -396,8 +396,14 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   report.check = check_mesh(mesh);
   report.quality = quality_report(mesh);
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
-  for (const Label label : labels)
-    if (!report.check.labels.count(label)) warn("label " + std::to_string(label) + " has no tetrahedron in the mesh");
+  // Every label meshed (the selected ones, or all of the image's) must be in the mesh.
+  const std::vector<Label> meshed = oracle->labels();
+  for (const Label label : meshed) {
+    if (report.check.labels.count(label)) continue;
+    const auto image = report.image_components.find(label);
+    warn("label " + std::to_string(label) + " has no tetrahedron in the mesh" +
+         (image == report.image_components.end() ? "" : " (" + std::to_string(image->second.face_connected) + " components in the image)"));
+  }
   if (!report.dropped_components.empty()) {
     std::int64_t components = 0, voxels = 0;
     for (const auto& [label, d] : report.dropped_components) {
@@ -411,14 +417,9 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (report.components_below_min_size > 0)
     reporter.log(LogLevel::Info, std::to_string(report.components_below_min_size) + " components smaller than the minimum size of " +
                                      std::to_string(criteria.min_size_mm) + " mm are not meshed");
-  const std::vector<Label> meshed = oracle->labels();
   for (const auto& [label, image] : report.image_components) {
-    if (label == 0 || std::find(meshed.begin(), meshed.end(), label) == meshed.end()) continue;  // not selected
     const auto it = report.check.labels.find(label);
-    if (it == report.check.labels.end()) {
-      warn("label " + std::to_string(label) + ": not in the mesh, " + std::to_string(image.face_connected) + " components in the image");
-      continue;
-    }
+    if (it == report.check.labels.end()) continue;  // an unselected label, or one warned about above
     const int mesh_components = it->second.components;
     if (mesh_components < image.any_connected || mesh_components > image.face_connected)
       warn("label " + std::to_string(label) + ": " + std::to_string(mesh_components) + " components in the mesh, " + std::to_string(image.face_connected) +
