@@ -5,8 +5,11 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
+#include <map>
 #include <optional>
 #include <queue>
+#include <unordered_map>
 #include <vector>
 
 #include "complex.hpp"
@@ -100,11 +103,29 @@ bool component_present(const Complex& complex, const LabelComponent& component, 
 // Surface points of a component missing from the mesh: from up to 8 of its grid points, the first crossing
 // of the boundary along each of 14 directions (the 6 axes and the 8 diagonals), within 1.5 grid spacings.
 // Their Delaunay cells have circumcentres inside the component, so refinement takes it from there.
-// `extent_mm`: the farthest of them from the grid point it was found from.
+// `extent_mm`: the farthest of them from the grid point it was found from, `nearest_mm` the nearest
+// (half the thickness of a neck around that point). Rays::All adds the 12
+// directions of a cube's edges (26 in all): for a neck, where the first 14 can be in the mesh already.
+enum class Rays { AxesAndDiagonals, All };
 struct ComponentSurface {
   std::vector<Vec3> points;
   double extent_mm = 0;
+  double nearest_mm = std::numeric_limits<double>::infinity();
 };
-ComponentSurface component_surface(const Oracle& oracle, const LabelComponent& component);
+ComponentSurface component_surface(const Oracle& oracle, const LabelComponent& component, Rays rays = Rays::AxesAndDiagonals);
+
+// The components of each label in the mesh: the cells of D|O(P) of one label, joined across their facets
+// (as the mesh check counts them).
+struct MeshComponents {
+  std::map<Label, std::int64_t> count;
+  std::unordered_map<const void*, std::uint32_t> of_cell;  // the component number of each cell of a label
+};
+MeshComponents mesh_components(const Complex& complex);
+
+// Where an image component lies in two components of the mesh or more, the grid points of each neck
+// between them: a face-connected group of its points that the mesh does not give its label (their cells
+// have another one) where the nearest pieces through it meet, or the midpoint of two face-adjacent points
+// in different mesh components. Empty when the mesh keeps the component in one piece.
+std::vector<LabelComponent> split_necks(const Complex& complex, const MeshComponents& mesh, const LabelComponent& component, Cell& hint);
 
 }  // namespace volmesh::mesher

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -28,27 +29,13 @@ class Refiner final : public Inserter {
     const auto start = std::chrono::steady_clock::now();
     // Asked for first, while the triangulation is small: the oracle's component search holds a copy of
     // its grid.
-    if (criteria_.small_component_points > 0) components_ = complex_.oracle().small_components(criteria_.small_component_points);
+    const std::size_t small = criteria_.small_component_points;
+    census_ = complex_.oracle().component_census([small](Label, std::size_t points) { return points <= small; });
     initialize();
     RefineStats stats;
-    // Each round refines until the queues are empty; then the manifold repair inserts points where a
-    // surface is pinched and the next round refines around them.
-    while (true) {
-      drain(stats);
-      if (stats.hit_max_vertices) break;
-      const std::vector<Vec3> repair = manifold_repair_points(complex_, criteria_);
-      if (repair.empty()) break;
-      if (stats.manifold_rounds == criteria_.max_manifold_rounds) {
-        stats.hit_manifold_round_limit = true;
-        break;
-      }
-      std::int64_t inserted = 0;
-      for (const Vec3& p : repair) inserted += insert(p, true, scratch_.hint);
-      if (inserted == 0) break;
-      stats.insertions_manifold += inserted;
-      ++stats.manifold_rounds;
-    }
+    settle(stats);
     guard_components(stats);
+    guard_splits(stats);
     const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
     reporter_.progress("refine", 1, std::to_string(vertices) + " vertices");
     if (criteria_.min_size_mm > 0) stats.skipped_min_size = left_by_min_size(stats.min_size_spots);
@@ -64,6 +51,26 @@ class Refiner final : public Inserter {
   }
 
  private:
+  // Each round refines until the queues are empty; then the manifold repair inserts points where a
+  // surface is pinched and the next round refines around them.
+  void settle(RefineStats& stats) {
+    while (true) {
+      drain(stats);
+      if (stats.hit_max_vertices) break;
+      const std::vector<Vec3> repair = manifold_repair_points(complex_, criteria_);
+      if (repair.empty()) break;
+      if (stats.manifold_rounds == criteria_.max_manifold_rounds) {
+        stats.hit_manifold_round_limit = true;
+        break;
+      }
+      std::int64_t inserted = 0;
+      for (const Vec3& p : repair) inserted += insert(p, true, scratch_.hint);
+      if (inserted == 0) break;
+      stats.insertions_manifold += inserted;
+      ++stats.manifold_rounds;
+    }
+  }
+
   void initialize() {
     complex_.insert_far_corners();
     for (const Vec3& p : initial_sample(complex_.oracle(), criteria_)) complex_.insert_sample(p, true, scratch_);
@@ -99,11 +106,12 @@ class Refiner final : public Inserter {
   // Small components missing from the mesh get surface points of their own and are refined into it (a
   // second round for those the first did not bring in).
   void guard_components(RefineStats& stats) {
-    if (components_.empty() || stats.hit_max_vertices) return;
-    stats.components_checked = static_cast<std::int64_t>(components_.size());
+    const std::vector<LabelComponent>& components = census_.kept;
+    if (components.empty() || stats.hit_max_vertices) return;
+    stats.components_checked = static_cast<std::int64_t>(components.size());
     std::vector<const LabelComponent*> missing;
     Cell hint = scratch_.hint;
-    for (const LabelComponent& c : components_)
+    for (const LabelComponent& c : components)
       if (!component_present(complex_, c, hint)) missing.push_back(&c);
     // A component smaller than the minimum size (a grey level barely above the isovalue at one voxel makes
     // a blob of 1e-5 mm) cannot be meshed at that resolution: it is counted apart.
@@ -126,6 +134,53 @@ class Refiner final : public Inserter {
     }
     stats.components_missing = static_cast<std::int64_t>(missing.size());
     stats.components_restored = static_cast<std::int64_t>(first_missing - missing.size());
+  }
+
+  // Labels with more components in the mesh than in the oracle's grid have a component split: the surface
+  // points of its necks are inserted and refined around, for a few rounds.
+  void guard_splits(RefineStats& stats) {
+    if (census_.count.empty()) return;
+    for (int round = 0;; ++round) {
+      const MeshComponents mesh = mesh_components(complex_);
+      std::set<Label> suspects;
+      for (const auto& [label, count] : mesh.count) {
+        const auto image = census_.count.find(label);
+        if (image != census_.count.end() && count > image->second) suspects.insert(label);
+      }
+      stats.components_split_left = stats.components_split_below_min_size = 0;
+      if (suspects.empty()) break;
+      const ComponentCensus split = complex_.oracle().component_census([&](Label label, std::size_t) { return suspects.count(label) > 0; });
+      // The surface points of the necks thick enough to mesh, and the components split only at necks
+      // thinner than the minimum size.
+      std::vector<Vec3> points;
+      std::int64_t split_components = 0, below_min_size = 0;
+      Cell hint = scratch_.hint;
+      for (const LabelComponent& c : split.kept) {
+        const std::vector<LabelComponent> necks = split_necks(complex_, mesh, c, hint);
+        if (necks.empty()) continue;
+        const std::size_t before = points.size();
+        for (const LabelComponent& n : necks) {
+          const ComponentSurface surface = component_surface(complex_.oracle(), n, Rays::All);
+          if (2 * surface.nearest_mm >= criteria_.min_size_mm) points.insert(points.end(), surface.points.begin(), surface.points.end());
+        }
+        if (points.size() > before) ++split_components;
+        else ++below_min_size;
+      }
+      if (round == 0) stats.components_split = split_components + below_min_size;
+      stats.components_split_left = split_components;
+      stats.components_split_below_min_size = below_min_size;
+      if (points.empty() || round == kSplitRounds || stats.hit_max_vertices) break;
+      // Not closer to a vertex than the minimum size: the crossings of neighbouring necks' rays can fall
+      // a hair apart, and their tets would be slivers no later stage removes.
+      std::int64_t inserted = 0;
+      for (const Vec3& p : points) {
+        const Vertex v = complex_.triangulation().nearest_power_vertex(point(p), scratch_.hint);
+        if (norm(position(v) - p) >= criteria_.min_size_mm) inserted += insert(p, true, scratch_.hint);
+      }
+      if (inserted == 0) break;
+      stats.insertions_split += inserted;
+      settle(stats);
+    }
   }
 
   // The total work is not known in advance. Each popped queue entry is work done and each queued one work
@@ -172,6 +227,7 @@ class Refiner final : public Inserter {
     return left;
   }
 
+  static constexpr int kSplitRounds = 4;
   static constexpr double kSpotSize_mm = 5;
   static constexpr std::size_t kMaxSpots = 20;
 
@@ -181,7 +237,7 @@ class Refiner final : public Inserter {
   FacetLevel facets_;
   CellLevel cells_;
   Scratch scratch_;
-  std::vector<LabelComponent> components_;  // the small components to check once refinement is done
+  ComponentCensus census_;  // the oracle's components per label, and the small ones to check once refined
   std::uint64_t step_ = 0;
   double progress_ = 0;
 };

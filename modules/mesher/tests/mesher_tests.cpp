@@ -873,6 +873,44 @@ TEST(Components, FiftyTinyBallsAreAllInTheMesh) {
   }
 }
 
+// Two balls of radius 5 voxels joined by a rod one voxel thick (a dumbbell, one component), at facet sizes
+// of 2 to 4 voxels: the rod is thinner than the sampling, the refinement alone leaves the balls apart, and
+// the split guard inserts surface points along the rod until the mesh has it whole again: one component,
+// one sphere-like surface, in the mesh written after pumping.
+TEST(Components, ADumbbellWithARodOneVoxelThickStaysInOnePiece) {
+  ImageGeometry g;
+  g.size = {40, 20, 20};
+  g.spacing_mm = {1, 1, 1};
+  g.direction = rotation({0, 1, 2}, 0.2);
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
+  for (std::int64_t k = 0; k < 20; ++k)
+    for (std::int64_t j = 0; j < 20; ++j)
+      for (std::int64_t i = 0; i < 40; ++i) {
+        const bool ball = norm(Vec3{double(i) - 10, double(j) - 10, double(k) - 10}) <= 5 || norm(Vec3{double(i) - 30, double(j) - 10, double(k) - 10}) <= 5;
+        const bool rod = j == 10 && k == 10 && i >= 10 && i <= 30;
+        if (ball || rod) v[static_cast<std::size_t>(i + 40 * (j + 20 * k))] = 1;
+      }
+  const LabelOracle oracle(Volume(g, std::move(v)), {}, "dumbbell");
+  for (const double size_mm : {2.0, 3.0, 4.0}) {
+    RefineCriteria c;
+    c.facet_size_mm = size_mm;
+    c.facet_distance_mm = 1;
+    c.cell_size_mm = 4;
+    c.min_size_mm = 0.1;
+    Refinement refined = refine(oracle, c);
+    EXPECT_EQ(refined.stats.components_split, 1) << "facet size " << size_mm << ": the rod was kept without the guard; the test proves nothing";
+    EXPECT_EQ(refined.stats.components_split_left, 0) << "facet size " << size_mm;
+    EXPECT_GT(refined.stats.insertions_split, 0) << "facet size " << size_mm;
+    fix_manifold(refined.complex);
+    pump(refined.complex, PumpCriteria{});
+    const MeshCheck check = check_mesh(refined.complex.to_mesh());
+    EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+    ASSERT_EQ(check.labels.count(1), 1u);
+    EXPECT_EQ(check.labels.at(1).components, 1) << "facet size " << size_mm;
+    EXPECT_EQ(check.labels.at(1).euler_characteristic, 2) << "facet size " << size_mm;
+  }
+}
+
 }  // namespace
 }  // namespace volmesh
 

@@ -97,10 +97,10 @@ std::vector<SurfaceSeed> AnalyticOracle::seeds() const {
   return detail::grid_seeds(*this, classes, box_.lo, spacing);
 }
 
-std::vector<LabelComponent> AnalyticOracle::small_components(std::size_t max_points) const {
+ComponentCensus AnalyticOracle::component_census(const KeepComponent& keep) const {
   Vec3 spacing;
   const Volume classes = node_classes(spacing);
-  return detail::grid_small_components(*this, classes, box_.lo, spacing, max_points);
+  return detail::grid_component_census(*this, classes, box_.lo, spacing, keep);
 }
 
 namespace {

@@ -70,9 +70,9 @@ std::vector<SurfaceSeed> GreyLevelOracle::seeds() const {
   return detail::grid_seeds(*this, classes, origin, grid_.spacing());
 }
 
-std::vector<LabelComponent> GreyLevelOracle::small_components(std::size_t max_points) const {
+ComponentCensus GreyLevelOracle::component_census(const KeepComponent& keep) const {
   const auto [classes, origin] = node_classes();
-  return detail::grid_small_components(*this, classes, origin, grid_.spacing(), max_points);
+  return detail::grid_component_census(*this, classes, origin, grid_.spacing(), keep);
 }
 
 }  // namespace volmesh

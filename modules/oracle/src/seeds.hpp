@@ -15,8 +15,9 @@ namespace volmesh::detail {
 // and so gets a seed.
 std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing);
 
-// The face-connected components of non-zero classes of `node_labels` (same layout) with at most
-// `max_points` nodes, in the order of their first node, each labelled by the oracle at that node.
-std::vector<LabelComponent> grid_small_components(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, std::size_t max_points);
+// The face-connected components of non-zero classes of `node_labels` (same layout), in the order of their
+// first node, each labelled by the oracle at that node: counted per label, and the nodes of those `keep`
+// selects.
+ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep);
 
 }  // namespace volmesh::detail

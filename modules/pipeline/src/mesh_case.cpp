@@ -303,6 +303,10 @@ void record_refinement(const RefineStats& stats, const Oracle& oracle, MeshRunRe
   report.components_restored = stats.components_restored;
   report.components_missing = stats.components_missing;
   report.components_below_min_size = stats.components_below_min_size;
+  report.components_split = stats.components_split;
+  report.components_split_left = stats.components_split_left;
+  report.components_split_below_min_size = stats.components_split_below_min_size;
+  report.insertions_split = stats.insertions_split;
   report.skipped_min_size = stats.skipped_min_size;
   for (const MinSizeSpot& spot : stats.min_size_spots) report.min_size_spots.push_back({oracle.grid_to_world(spot.point), spot.elements});
 }
@@ -413,6 +417,11 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     reporter.log(LogLevel::Info, std::to_string(components) + " fragments (" + std::to_string(voxels) + " voxels) under " +
                                      std::to_string(options.min_component_voxels) + " voxels took their neighbours' labels");
   }
+  if (report.components_split_left > 0)
+    warn(std::to_string(report.components_split_left) + " components of the image are split into pieces in the mesh (a neck thinner than the sampling)");
+  if (report.components_split_below_min_size > 0)
+    reporter.log(LogLevel::Info, std::to_string(report.components_split_below_min_size) + " components of the image are in pieces at necks thinner than the minimum size of " +
+                                     std::to_string(criteria.min_size_mm) + " mm");
   if (report.components_missing > 0) warn(std::to_string(report.components_missing) + " small components of the image are not in the mesh");
   if (report.components_below_min_size > 0)
     reporter.log(LogLevel::Info, std::to_string(report.components_below_min_size) + " components smaller than the minimum size of " +

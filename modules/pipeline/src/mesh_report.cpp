@@ -62,6 +62,10 @@ std::string to_text(const MeshRunReport& r) {
   if (r.components_restored > 0 || r.components_missing > 0 || r.components_below_min_size > 0)
     text += "small components: " + std::to_string(r.components_checked) + " checked, " + std::to_string(r.components_restored) + " refined into the mesh, " +
             std::to_string(r.components_missing) + " missing, " + std::to_string(r.components_below_min_size) + " smaller than the minimum size\n";
+  if (r.components_split > 0)
+    text += "split components: " + std::to_string(r.components_split) + " found in pieces, " + std::to_string(r.insertions_split) + " points inserted at their necks, " +
+            std::to_string(r.components_split_left) + " still split, " + std::to_string(r.components_split_below_min_size) +
+            " split only at necks thinner than the minimum size\n";
   if (r.skipped_min_size > 0) {
     text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it";
     // The three places with most of them (the report has up to 20), in world coordinates.
@@ -179,7 +183,9 @@ std::string to_json(const MeshRunReport& r) {
   for (const auto& [label, d] : r.dropped_components) dropped[std::to_string(label)] = {{"components", d.components}, {"voxels", d.voxels}};
   j["dropped_components"] = dropped;
   j["components"] = {{"small_checked", r.components_checked}, {"small_restored", r.components_restored}, {"small_missing", r.components_missing},
-                     {"small_below_min_size", r.components_below_min_size},
+                     {"small_below_min_size", r.components_below_min_size}, {"split", r.components_split}, {"split_left", r.components_split_left},
+                     {"split_below_min_size", r.components_split_below_min_size},
+                     {"split_insertions", r.insertions_split},
                      {"per_label", per_label}};
   j["manifold_rounds"] = r.manifold_rounds;
   j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;

@@ -39,7 +39,7 @@ struct RefineCriteria {
   int max_manifold_rounds = 100;
   // Components of a label with at most this many points of the oracle's grid (a label map's voxels) are
   // checked to be in the mesh once refinement is done, and refined into it where they are not
-  // (Oracle::small_components). 64 was not enough: a ball of 77 voxels at 0.8 mm was lost at the defaults.
+  // (Oracle::component_census). 64 was not enough: a ball of 77 voxels at 0.8 mm was lost at the defaults.
   // Larger components are not checked here (their points would cost memory); the report compares every
   // label's component count with the image's. 0: no check.
   std::size_t small_component_points = 4096;

@@ -72,6 +72,10 @@ struct RefineStats {
   // refined into the mesh, still missing at the end, and left out because they are smaller than the
   // minimum size.
   std::int64_t components_checked = 0, components_restored = 0, components_missing = 0, components_below_min_size = 0;
+  // Components of the oracle's grid found in two mesh pieces or more after refinement; still split at the
+  // end, at a neck the sampling could resolve or only at necks thinner than the minimum size; the surface
+  // points inserted at their necks.
+  std::int64_t components_split = 0, components_split_left = 0, components_split_below_min_size = 0, insertions_split = 0;
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   std::vector<MinSizeSpot> min_size_spots;  // where, the 20 fullest 5 mm cells, fullest first
   bool hit_max_vertices = false;

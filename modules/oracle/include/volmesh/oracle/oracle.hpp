@@ -13,7 +13,10 @@
 // Thread safety: every const member may be called concurrently from several threads.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <map>
 #include <vector>
 
 #include "volmesh/core/geometry.hpp"
@@ -42,12 +45,23 @@ struct SurfaceSeed {
 };
 
 // A connected component of one label in the oracle's sampling grid (face-connected grid points of the
-// label), given by its grid points: the mesher checks that every small one is in the mesh.
+// label), given by its grid points: the mesher checks that every small one is in the mesh, and that no
+// component is split in two by it.
 struct LabelComponent {
   Label label = 0;
-  std::vector<Vec3> points;  // grid frame, mm: points where the oracle answers `label`
+  std::vector<Vec3> points;  // grid frame, mm: points where the oracle answers `label`, in scan order
   double spacing_mm = 0;     // the largest spacing of the grid they are on
+  Vec3 step_mm;              // the grid's spacing along each axis: face neighbours are one step apart
 };
+
+// The components of the non-zero labels in an oracle's sampling grid: how many each label has, and the
+// grid points of the components asked for.
+struct ComponentCensus {
+  std::map<Label, std::int64_t> count;  // components per label
+  std::vector<LabelComponent> kept;     // those selected, in the order of their first grid point
+};
+// Selects the components a census keeps the points of, by label and number of grid points.
+using KeepComponent = std::function<bool(Label label, std::size_t points)>;
 
 class Oracle {
  public:
@@ -68,10 +82,13 @@ class Oracle {
   // deterministic order.
   virtual std::vector<SurfaceSeed> seeds() const = 0;
 
-  // The components of non-zero labels with at most `max_points` grid points, in a deterministic order.
-  // An oracle without a sampling grid returns none (nothing to check).
-  virtual std::vector<LabelComponent> small_components(std::size_t max_points) const {
-    (void)max_points;
+  // The face-connected components of the non-zero labels in the oracle's sampling grid, in a deterministic
+  // order, with the points of those `keep` selects. In the image oracles, face-adjacent grid points of one
+  // label are joined by a segment of that label (the interpolant is linear along a grid edge), so no
+  // component here is in two pieces of the oracle's domain. An oracle without a sampling grid returns an
+  // empty census (nothing to check). The search holds a copy of the grid's classes while it runs.
+  virtual ComponentCensus component_census(const KeepComponent& keep) const {
+    (void)keep;
     return {};
   }
 

@@ -104,6 +104,10 @@ struct MeshRunReport {
   // Small components checked to be in the mesh, restored into it, still missing, smaller than the minimum
   // size (RefineStats).
   std::int64_t components_checked = 0, components_restored = 0, components_missing = 0, components_below_min_size = 0;
+  // Components found split in two mesh pieces or more after refinement, still split at the end (at a neck
+  // the sampling could resolve, or only at necks thinner than the minimum size), and the surface points
+  // inserted at their necks (RefineStats).
+  std::int64_t components_split = 0, components_split_left = 0, components_split_below_min_size = 0, insertions_split = 0;
   // Label maps: each label's connected components in the image, face-connected and face-, edge- or
   // corner-connected (voxels touching at an edge or corner may join or not in the mesh: its count should
   // lie between the two). Empty for grey levels and .vdb inputs.
