@@ -79,9 +79,10 @@ PY
 
 # The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests), but it gives other
 # surface seeds (22 points here against the dense oracle's 2), so the first sample and the mesh differ;
-# the shape does not: same topology per label, volumes within 1%.
+# the shape does not: same topology per label, volumes within 1%. The sparse oracle has no component
+# census yet (Oracle::component_census), so no volume guard: the dense run is compared without it.
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/sparse.msh" --sparse on --quiet || fail "--sparse on: exit $?"
-"$volmesh" mesh "$work/balls.nrrd" -o "$work/dense.msh" --sparse off --quiet || fail "--sparse off: exit $?"
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/dense.msh" --sparse off --volume-tolerance 0 --quiet || fail "--sparse off: exit $?"
 python3 - "$work/sparse.report.json" "$work/dense.report.json" <<'PY' || fail "--sparse on and off: different shapes"
 import json, sys
 s, d = (json.load(open(f))["check"] for f in sys.argv[1:])

@@ -142,6 +142,8 @@ expect_refused bad-angle 64 "facet-angle" -- mesh "$data/skull_2.9.inr" --iso 2.
 expect_refused bad-sliver-angle 64 "boundary-sliver-angle" -- mesh "$data/skull_2.9.inr" --iso 2.9 --boundary-sliver-angle 80 -o "$work/refused/x.vtu"
 expect_refused min-component-grey 64 "min-component-voxels" -- mesh "$data/skull_2.9.inr" --iso 2.9 --min-component-voxels 3 -o "$work/refused/x.vtu"
 expect_refused min-component-negative 64 "min-component-voxels" -- mesh "$work/fragments.nrrd" --min-component-voxels -2 -o "$work/refused/x.vtu"
+expect_refused volume-tolerance-negative 64 "volume-tolerance" -- mesh "$work/fragments.nrrd" --volume-tolerance -0.1 -o "$work/refused/x.vtu"
+expect_refused volume-tolerance-one 64 "volume-tolerance" -- mesh "$work/fragments.nrrd" --volume-tolerance 1 -o "$work/refused/x.vtu"
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
 make_field "$work/negative.nrrd" -1
 expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"

@@ -28,6 +28,7 @@ std::string flag_of(const std::string& parameter) {
       {"radius_edge", "--radius-edge"},
       {"min_size_mm", "--min-size"},
       {"boundary_sliver_angle_deg", "--boundary-sliver-angle"},
+      {"volume_tolerance", "--volume-tolerance"},
       {"max_vertices", "--max-vertices"},
       {"label_size_mm", "--label-size"},
       {"size_field", "--size-field"},
@@ -128,6 +129,9 @@ int main(int argc, char** argv) {
   mesh->add_option("--boundary-sliver-angle", mesh_options.boundary_sliver_angle_deg,
                    "Refine tets whose four vertices lie on the surface and whose smallest dihedral angle is below this, deg; "
                    "pumping cannot remove them without changing the boundary (default 10, 0 = off)");
+  mesh->add_option("--volume-tolerance", mesh_options.volume_tolerance,
+                   "Label maps: refine labels whose mesh volume is off the image's interpolated labels by more than this fraction (and one voxel), "
+                   "with a smaller facet distance, up to 3 times (default 0.01, 0 = off)");
   bool no_manifold_fix = false, no_perturb = false;
   mesh->add_flag("--no-manifold-fix", no_manifold_fix, "Keep the refined labels where a surface is pinched (no relabelling of tets)");
   mesh->add_flag("--no-pump", no_pump, "Skip sliver pumping (weights that remove slivers; the boundary is kept)");

@@ -180,4 +180,15 @@ std::vector<LabelComponent> split_necks(const Complex& complex, const MeshCompon
   return necks;
 }
 
+std::map<Label, double> label_volumes(const Complex& complex) {
+  std::map<Label, double> volume;
+  const Rt& rt = complex.triangulation();
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
+    if (c->info().label == 0) continue;
+    const auto p = corners(c);
+    volume[c->info().label] += std::abs(dot(p[1] - p[0], cross(p[2] - p[0], p[3] - p[0]))) / 6;
+  }
+  return volume;
+}
+
 }  // namespace volmesh::mesher

@@ -44,7 +44,11 @@ void RefineCriteria::validate() const {
   if (max_manifold_rounds < 0) throw Error(ErrorCode::InvalidArgument, "max_manifold_rounds", std::to_string(max_manifold_rounds) + " must be >= 0");
   for (const auto& [label, size] : cell_size_per_label) check_size(size, "cell_size_per_label", "label " + std::to_string(label) + ": ");
   for (const auto& [label, size] : facet_size_per_label) check_size(size, "facet_size_per_label", "label " + std::to_string(label) + ": ");
-  if (facet_size_mm == 0 && facet_distance_mm == 0 && !facet_size_field && facet_size_per_label.empty())
+  for (const auto& [label, size] : facet_distance_per_label) check_size(size, "facet_distance_per_label", "label " + std::to_string(label) + ": ");
+  if (!(volume_tolerance >= 0 && volume_tolerance < 1))
+    throw Error(ErrorCode::InvalidArgument, "volume_tolerance", number(volume_tolerance) + " must be in [0, 1)");
+  if (volume_rounds < 0) throw Error(ErrorCode::InvalidArgument, "volume_rounds", std::to_string(volume_rounds) + " must be >= 0");
+  if (facet_size_mm == 0 && facet_distance_mm == 0 && !facet_size_field && facet_size_per_label.empty() && facet_distance_per_label.empty())
     throw Error(ErrorCode::InvalidArgument, "facet_size_mm",
                 "is not set, nor a facet distance, a facet size field or per-label sizes: nothing bounds the surface sampling");
 }

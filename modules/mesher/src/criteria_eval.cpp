@@ -26,6 +26,16 @@ double facet_size_at(const RefineCriteria& criteria, const FacetBall& ball) {
   return size;
 }
 
+// The facet distance of a surface ball: the constant and the two labels' values.
+double facet_distance_at(const RefineCriteria& criteria, const FacetBall& ball) {
+  double distance = criteria.facet_distance_mm;
+  for (const Label l : {ball.a, ball.b}) {
+    const auto it = criteria.facet_distance_per_label.find(l);
+    if (it != criteria.facet_distance_per_label.end()) tighten(distance, it->second);
+  }
+  return distance;
+}
+
 // The cell size at a cell's circumcentre: the constant, the field and the cell's label's value.
 double cell_size_at(const RefineCriteria& criteria, Label label, Vec3 circumcenter) {
   double size = criteria.cell_size_mm;
@@ -66,8 +76,8 @@ FacetVerdict judge_facet(const RefineCriteria& criteria, const FacetBall& ball, 
   double worst = 0;
   const double size = facet_size_at(criteria, ball);
   if (size > 0) worst = std::max(worst, ball.radius / size - 1);
-  if (criteria.facet_distance_mm > 0)
-    worst = std::max(worst, norm(ball.center - triangle_circumcenter(corners[0], corners[1], corners[2])) / criteria.facet_distance_mm - 1);
+  const double distance = facet_distance_at(criteria, ball);
+  if (distance > 0) worst = std::max(worst, norm(ball.center - triangle_circumcenter(corners[0], corners[1], corners[2])) / distance - 1);
   if (criteria.facet_angle_deg > 0)
     worst = std::max(worst, criteria.facet_angle_deg / std::max(smallest_angle_deg(corners[0], corners[1], corners[2]), 1e-9) - 1);
   if (worst > kMetMargin) return {FacetRule::R2, worst};

@@ -18,8 +18,22 @@ void FacetLevel::enqueue(Cell c, std::uint64_t first_new_id, Scratch& scratch) {
     complex_.compute_facet_ball(c, i, scratch);
     // A facet is queued from one side only; its verdict is the same from both.
     const FacetVerdict verdict = judge(c, i, MinSize::Respect);
-    if (verdict.rule != FacetRule::None) queue_.push({verdict.rule == FacetRule::R1 ? 2 : 1, verdict.excess, c->info().id, c, i});
+    if (verdict.rule != FacetRule::None) push(c, i, verdict);
   }
+}
+
+void FacetLevel::requeue(const std::set<Label>& labels) {
+  const Rt& rt = complex_.triangulation();
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
+    for (int i = 0; i < 4; ++i) {
+      const Cell n = c->neighbor(i);
+      // Each facet once: from the cell with the smaller id (or the finite one).
+      if (!rt.is_infinite(n) && n->info().id < c->info().id) continue;
+      const FacetBall* ball = c->info().facets.get(i);
+      if (!ball || (!labels.count(ball->a) && !labels.count(ball->b))) continue;
+      const FacetVerdict verdict = judge(c, i, MinSize::Respect);
+      if (verdict.rule != FacetRule::None) push(c, i, verdict);
+    }
 }
 
 bool FacetLevel::refine_one(Inserter& inserter, RefineStats& stats) {

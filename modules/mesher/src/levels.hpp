@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <queue>
+#include <set>
 #include <unordered_map>
 #include <vector>
 
@@ -59,11 +60,16 @@ class FacetLevel {
   // (a ball that contains p lies in its facet's Delaunay balls, so its facet belongs to the conflict zone).
   std::optional<FacetBall> encroached_ball(Vec3 p, Cell start, Scratch& scratch) const;
 
+  // Queues every restricted facet of these labels that breaks a criterion (after the criteria changed).
+  void requeue(const std::set<Label>& labels);
+
   std::size_t queued() const { return queue_.size(); }
   std::uint64_t popped() const { return popped_; }
   void clear() { queue_ = {}; }
 
  private:
+  void push(Cell c, int i, const FacetVerdict& verdict) { queue_.push({verdict.rule == FacetRule::R1 ? 2 : 1, verdict.excess, c->info().id, c, i}); }
+
   Complex& complex_;
   const RefineCriteria& criteria_;
   BadQueue queue_;
@@ -127,5 +133,8 @@ MeshComponents mesh_components(const Complex& complex);
 // have another one) where the nearest pieces through it meet, or the midpoint of two face-adjacent points
 // in different mesh components. Empty when the mesh keeps the component in one piece.
 std::vector<LabelComponent> split_necks(const Complex& complex, const MeshComponents& mesh, const LabelComponent& component, Cell& hint);
+
+// The volume of each label's cells of D|O(P), mm3.
+std::map<Label, double> label_volumes(const Complex& complex);
 
 }  // namespace volmesh::mesher

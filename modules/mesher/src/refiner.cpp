@@ -22,17 +22,24 @@ namespace {
 
 class Refiner final : public Inserter {
  public:
+  // The criteria are copied: the volume guard tightens per-label facet distances as it goes.
   Refiner(Complex& complex, const RefineCriteria& criteria, Reporter& reporter)
-      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria), cells_(complex, criteria, facets_) {}
+      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria_), cells_(complex, criteria_, facets_) {}
 
   RefineStats run() {
     const auto start = std::chrono::steady_clock::now();
     // Asked for first, while the triangulation is small: the oracle's component search holds a copy of
     // its grid.
     const std::size_t small = criteria_.small_component_points;
-    census_ = complex_.oracle().component_census([small](Label, std::size_t points) { return points <= small; });
+    census_ = complex_.oracle().component_census([small](Label, std::size_t points) { return points <= small; },
+                                                 criteria_.volume_tolerance > 0 ? kVolumeSamples : 0);
     initialize();
     RefineStats stats;
+    // The volume guard first, on the refined mesh before any manifold repair: its rounds then need no
+    // repair of their own (each repair round scans the whole complex; on brodmann after the repair, the
+    // guard's rounds took 20 repair rounds more).
+    drain(stats);
+    guard_volumes(stats);
     settle(stats);
     guard_components(stats);
     guard_splits(stats);
@@ -183,6 +190,44 @@ class Refiner final : public Inserter {
     }
   }
 
+  // Labels whose mesh volume is off the oracle's volume of them by more than the tolerance get a smaller
+  // facet distance (from the global one, or the facet size without one: times tolerance / error, between a
+  // quarter and a half), their facets are judged again and the refinement resumes; a few rounds. The
+  // surface chords of a thin label cut its volume by about the facet distance times its surface area (JHU's
+  // thinnest tracts lost 10% at a facet distance of one voxel). An error under one grid cell's volume is
+  // below what the image resolves and is left (a ball of a few voxels would take thousands of vertices).
+  void guard_volumes(RefineStats& stats) {
+    if (criteria_.volume_tolerance <= 0 || census_.volume_mm3.empty()) return;
+    const double cell_mm3 = census_.step_mm.x * census_.step_mm.y * census_.step_mm.z;
+    std::set<Label> tightened;
+    for (int round = 0;; ++round) {
+      const std::map<Label, double> volume = label_volumes(complex_);
+      std::set<Label> off, changed;
+      for (const auto& [label, target] : census_.volume_mm3) {
+        const auto it = volume.find(label);
+        const double error = it == volume.end() ? 0 : std::abs(it->second / target - 1);
+        if (error <= criteria_.volume_tolerance || error * target <= cell_mm3) continue;
+        off.insert(label);
+        if (round == criteria_.volume_rounds || stats.hit_max_vertices) continue;
+        const auto own = criteria_.facet_distance_per_label.find(label);
+        const double current = own != criteria_.facet_distance_per_label.end() ? own->second
+                               : criteria_.facet_distance_mm > 0                   ? criteria_.facet_distance_mm
+                                                                                  : criteria_.facet_size_mm;
+        if (current <= 0) continue;
+        criteria_.facet_distance_per_label[label] = current * std::clamp(criteria_.volume_tolerance / error, 0.25, 0.5);
+        changed.insert(label);
+      }
+      stats.volume_labels_off = static_cast<std::int64_t>(off.size());
+      if (changed.empty()) break;
+      tightened.insert(changed.begin(), changed.end());
+      stats.volume_labels_refined = static_cast<std::int64_t>(tightened.size());
+      const std::int64_t before = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
+      facets_.requeue(changed);
+      drain(stats);
+      stats.insertions_volume += static_cast<std::int64_t>(complex_.triangulation().number_of_vertices()) - before;
+    }
+  }
+
   // The total work is not known in advance. Each popped queue entry is work done and each queued one work
   // to do, so done / (done + queued) rises towards 1 as the queues drain; it is kept non-decreasing.
   void report_progress() {
@@ -228,11 +273,13 @@ class Refiner final : public Inserter {
   }
 
   static constexpr int kSplitRounds = 4;
+  static constexpr int kVolumeSamples = 4;  // per axis, in each grid cell a label's boundary crosses; even, so that none falls on the
+  // cell's mid-planes, where the indicators of a label map's voxels tie (biased towards the smaller label)
   static constexpr double kSpotSize_mm = 5;
   static constexpr std::size_t kMaxSpots = 20;
 
   Complex& complex_;
-  const RefineCriteria& criteria_;
+  RefineCriteria criteria_;
   Reporter& reporter_;
   FacetLevel facets_;
   CellLevel cells_;

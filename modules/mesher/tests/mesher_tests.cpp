@@ -911,6 +911,52 @@ TEST(Components, ADumbbellWithARodOneVoxelThickStaysInOnePiece) {
   }
 }
 
+// Thin labels lose volume to the chords of their surface: a slab three voxels thick (label 3) and a ring
+// of rods two voxels across (label 2), at a facet size of 1.5 voxels and a facet distance of one, like the
+// command's defaults: without the volume guard they are 5% and 78% under the oracle's volume of them. With
+// it the slab is within the 1% asked, and the ring, whose mesh reaches the minimum size, within 3%.
+TEST(Volumes, ThinLabelsAreRefinedToTheirVolume) {
+  ImageGeometry g;
+  g.size = {32, 32, 24};
+  g.spacing_mm = {1, 1, 1};
+  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
+  for (std::int64_t k = 0; k < 24; ++k)
+    for (std::int64_t j = 0; j < 32; ++j)
+      for (std::int64_t i = 0; i < 32; ++i) {
+        const double r = std::hypot(double(i) - 15.5, double(j) - 15.5);
+        std::uint8_t& voxel = v[static_cast<std::size_t>(i + 32 * (j + 32 * k))];
+        if (r >= 8 && r < 10 && k >= 4 && k < 6) voxel = 2;
+        if (i >= 6 && i < 26 && j >= 6 && j < 26 && k >= 14 && k < 17) voxel = 3;
+      }
+  const LabelOracle oracle(Volume(g, std::move(v)), {}, "thin labels");
+  const std::map<Label, double> target = oracle.component_census([](Label, std::size_t) { return false; }, 4).volume_mm3;
+  ASSERT_EQ(target.size(), 2u);
+  RefineCriteria c;
+  c.facet_size_mm = 1.5;
+  c.facet_distance_mm = 1;
+  c.cell_size_mm = 2;
+  c.min_size_mm = 0.1;
+  c.boundary_sliver_angle_deg = 10;
+  const auto errors = [&](const MeshCheck& check) {
+    std::map<Label, double> error;
+    for (const auto& [label, topology] : check.labels) error[label] = std::abs(topology.volume_mm3 / target.at(label) - 1);
+    return error;
+  };
+  const std::map<Label, double> unguarded = errors(check_mesh(refine(oracle, c).complex.to_mesh()));
+  ASSERT_GT(unguarded.at(3), 0.01) << "the slab is within 1% without the guard: the test proves nothing";
+  ASSERT_GT(unguarded.at(2), 0.03) << "the ring is within 3% without the guard: the test proves nothing";
+  c.volume_tolerance = 0.01;
+  Refinement refined = refine(oracle, c);
+  EXPECT_EQ(refined.stats.volume_labels_refined, 2);
+  EXPECT_EQ(refined.stats.volume_labels_off, 1);  // the ring
+  EXPECT_GT(refined.stats.insertions_volume, 0);
+  const MeshCheck check = check_mesh(refined.complex.to_mesh());
+  const std::map<Label, double> guarded = errors(check);
+  EXPECT_LE(guarded.at(3), 0.01);
+  EXPECT_LE(guarded.at(2), 0.03);
+  EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+}
+
 }  // namespace
 }  // namespace volmesh
 

@@ -97,10 +97,10 @@ std::vector<SurfaceSeed> AnalyticOracle::seeds() const {
   return detail::grid_seeds(*this, classes, box_.lo, spacing);
 }
 
-ComponentCensus AnalyticOracle::component_census(const KeepComponent& keep) const {
+ComponentCensus AnalyticOracle::component_census(const KeepComponent& keep, int volume_samples) const {
   Vec3 spacing;
   const Volume classes = node_classes(spacing);
-  return detail::grid_component_census(*this, classes, box_.lo, spacing, keep);
+  return detail::grid_component_census(*this, classes, box_.lo, spacing, keep, volume_samples);
 }
 
 namespace {

@@ -161,9 +161,9 @@ std::vector<SurfaceSeed> LabelOracle::seeds() const {
   return detail::grid_seeds(*this, classes, origin, grid_.spacing());
 }
 
-ComponentCensus LabelOracle::component_census(const KeepComponent& keep) const {
+ComponentCensus LabelOracle::component_census(const KeepComponent& keep, int volume_samples) const {
   const auto [classes, origin] = node_classes();
-  return detail::grid_component_census(*this, classes, origin, grid_.spacing(), keep);
+  return detail::grid_component_census(*this, classes, origin, grid_.spacing(), keep, volume_samples);
 }
 
 }  // namespace volmesh

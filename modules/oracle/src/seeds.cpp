@@ -42,7 +42,47 @@ std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_lab
   return seeds;
 }
 
-ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep) {
+namespace {
+
+// ComponentCensus::volume_mm3 over the cells between the nodes (a label region reaches at most half a cell
+// beyond its nodes, and the nodes cover the labels' box grown by one).
+std::map<Label, double> grid_volumes(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, int samples) {
+  const auto& size = node_labels.geometry().size;
+  const double cell_mm3 = spacing.x * spacing.y * spacing.z, sample_mm3 = cell_mm3 / (samples * samples * samples);
+  std::map<std::int64_t, Label> label_of_class;  // the oracle's label at a node of each class
+  std::map<Label, double> volume;
+  const std::int64_t corner[8] = {0, 1, size[0], size[0] + 1, size[0] * size[1], size[0] * size[1] + 1, size[0] * size[1] + size[0],
+                                  size[0] * size[1] + size[0] + 1};
+  for (std::int64_t k = 0; k + 1 < size[2]; ++k)
+    for (std::int64_t j = 0; j + 1 < size[1]; ++j)
+      for (std::int64_t i = 0; i + 1 < size[0]; ++i) {
+        const std::int64_t n = node_labels.linear_index(i, j, k);
+        const Vec3 p{origin.x + static_cast<double>(i) * spacing.x, origin.y + static_cast<double>(j) * spacing.y,
+                     origin.z + static_cast<double>(k) * spacing.z};
+        const std::int64_t first = static_cast<std::int64_t>(node_labels.value(n));
+        bool uniform = true;
+        for (int c = 1; c < 8 && uniform; ++c) uniform = static_cast<std::int64_t>(node_labels.value(n + corner[c])) == first;
+        if (uniform) {
+          if (first == 0) continue;
+          auto it = label_of_class.find(first);
+          if (it == label_of_class.end()) it = label_of_class.emplace(first, oracle.subdomain_at(p)).first;
+          volume[it->second] += cell_mm3;
+          continue;
+        }
+        for (int c = 0; c < samples; ++c)
+          for (int b = 0; b < samples; ++b)
+            for (int a = 0; a < samples; ++a) {
+              const Label label = oracle.subdomain_at(p + Vec3{(a + 0.5) / samples * spacing.x, (b + 0.5) / samples * spacing.y, (c + 0.5) / samples * spacing.z});
+              if (label != 0) volume[label] += sample_mm3;
+            }
+      }
+  return volume;
+}
+
+}  // namespace
+
+ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep,
+                                      int volume_samples) {
   const Components components = connected_components(node_labels);
   const auto& ids = std::get<std::vector<std::uint32_t>>(components.ids.storage());
   const auto& size = node_labels.geometry().size;
@@ -60,6 +100,8 @@ ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_l
     ++count[ids[n]];
   }
   ComponentCensus census;
+  census.step_mm = spacing;
+  if (volume_samples > 0) census.volume_mm3 = grid_volumes(oracle, node_labels, origin, spacing, volume_samples);
   std::vector<std::size_t> slot(count.size(), 0);  // 0: not kept; else index + 1 in census.kept
   const double largest = std::max({spacing.x, spacing.y, spacing.z});
   for (std::size_t id = 0; id < count.size(); ++id) {
@@ -67,6 +109,7 @@ ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_l
     const std::int64_t n = static_cast<std::int64_t>(first[id]);
     const Label label = oracle.subdomain_at(node(n % size[0], n / size[0] % size[1], n / (size[0] * size[1])));
     ++census.count[label];
+    census.points[label] += static_cast<std::int64_t>(count[id]);
     if (!keep(label, count[id])) continue;
     census.kept.push_back({label, {}, largest, spacing});
     census.kept.back().points.reserve(count[id]);

@@ -17,7 +17,8 @@ std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_lab
 
 // The face-connected components of non-zero classes of `node_labels` (same layout), in the order of their
 // first node, each labelled by the oracle at that node: counted per label, and the nodes of those `keep`
-// selects.
-ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep);
+// selects; with volume_samples > 0, each label's volume (ComponentCensus::volume_mm3).
+ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep,
+                                      int volume_samples);
 
 }  // namespace volmesh::detail

@@ -251,6 +251,8 @@ RefineCriteria refine_criteria(const MeshOptions& options, const PresetFactors& 
   criteria.min_size_mm = options.min_size_mm > 0 ? options.min_size_mm : 0.1 * smallest;
   criteria.max_vertices = options.max_vertices;
   criteria.boundary_sliver_angle_deg = options.boundary_sliver_angle_deg;
+  // A grey level's voxels above the isovalue are not a volume the surface should match (partial volume).
+  criteria.volume_tolerance = options.iso ? 0 : options.volume_tolerance;
   for (const auto& [label, size] : options.label_size_mm) {
     criteria.cell_size_per_label[label] = size;
     criteria.facet_size_per_label[label] = size;
@@ -285,6 +287,7 @@ void record_criteria(const RefineCriteria& criteria, const MeshOptions& options,
   report.radius_edge = criteria.radius_edge;
   report.min_size_mm = criteria.min_size_mm;
   report.boundary_sliver_angle_deg = criteria.boundary_sliver_angle_deg;
+  report.volume_tolerance = criteria.volume_tolerance;
   report.size_field = options.size_field.string();
   report.facet_size_field = options.facet_size_field.string();
 }
@@ -307,6 +310,9 @@ void record_refinement(const RefineStats& stats, const Oracle& oracle, MeshRunRe
   report.components_split_left = stats.components_split_left;
   report.components_split_below_min_size = stats.components_split_below_min_size;
   report.insertions_split = stats.insertions_split;
+  report.volume_labels_refined = stats.volume_labels_refined;
+  report.volume_labels_off = stats.volume_labels_off;
+  report.insertions_volume = stats.insertions_volume;
   report.skipped_min_size = stats.skipped_min_size;
   for (const MinSizeSpot& spot : stats.min_size_spots) report.min_size_spots.push_back({oracle.grid_to_world(spot.point), spot.elements});
 }

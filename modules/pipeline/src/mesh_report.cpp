@@ -66,6 +66,12 @@ std::string to_text(const MeshRunReport& r) {
     text += "split components: " + std::to_string(r.components_split) + " found in pieces, " + std::to_string(r.insertions_split) + " points inserted at their necks, " +
             std::to_string(r.components_split_left) + " still split, " + std::to_string(r.components_split_below_min_size) +
             " split only at necks thinner than the minimum size\n";
+  if (r.volume_labels_refined > 0 || r.volume_labels_off > 0) {
+    std::snprintf(line, sizeof line, "volume guard: %lld labels refined for their volume (more than %.3g%% off the image's interpolated labels), %lld still off, %lld vertices added\n",
+                  static_cast<long long>(r.volume_labels_refined), 100 * r.volume_tolerance, static_cast<long long>(r.volume_labels_off),
+                  static_cast<long long>(r.insertions_volume));
+    text += line;
+  }
   if (r.skipped_min_size > 0) {
     text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it";
     // The three places with most of them (the report has up to 20), in world coordinates.
@@ -138,6 +144,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"radius_edge", o.radius_edge},
                      {"min_size_mm", o.min_size_mm},
                      {"boundary_sliver_angle_deg", o.boundary_sliver_angle_deg},
+                     {"volume_tolerance", o.volume_tolerance},
                      {"max_vertices", o.max_vertices},
                      {"label_size_mm", label_sizes},
                      {"size_field", path_or_null(o.size_field)},
@@ -187,6 +194,8 @@ std::string to_json(const MeshRunReport& r) {
                      {"split_below_min_size", r.components_split_below_min_size},
                      {"split_insertions", r.insertions_split},
                      {"per_label", per_label}};
+  j["volume_guard"] = {{"tolerance", r.volume_tolerance}, {"labels_refined", r.volume_labels_refined}, {"labels_off", r.volume_labels_off},
+                       {"insertions", r.insertions_volume}};
   j["manifold_rounds"] = r.manifold_rounds;
   j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;
   j["hit_max_vertices"] = r.hit_max_vertices;

@@ -25,6 +25,15 @@ struct RefineCriteria {
   // A field need not be 1-Lipschitz: R3 tests the raw field as the paper allows; see lipschitz_lift().
   std::function<double(Vec3)> cell_size_field, facet_size_field;
   std::map<Label, double> cell_size_per_label, facet_size_per_label;
+  // Per-label facet distances (a facet takes the smaller of its two labels' and facet_distance_mm).
+  std::map<Label, double> facet_distance_per_label;
+  // Per-label volume: once refined, a label whose volume in the mesh is off the oracle's volume of it
+  // (ComponentCensus::volume_mm3) by more than this fraction, and by more than one grid cell's volume, gets
+  // a smaller facet distance, and the refinement resumes; at most `volume_rounds` times. The chords of a thin structure's surface cut its
+  // volume (JHU's thinnest tracts, 1-2 voxels across, lost 10% at a facet distance of one voxel). 0: no
+  // check; the volmesh command uses 0.01 on label maps.
+  double volume_tolerance = 0;
+  int volume_rounds = 3;
   // Boundary slivers: a tet of D|O(P) with its four vertices on the surface, typically lying flat along
   // it with two faces on the boundary. Pumping cannot remove it without changing the boundary (each
   // weight that would flip it first takes in cells across the surface), and these are most of the slivers

@@ -76,6 +76,9 @@ struct RefineStats {
   // end, at a neck the sampling could resolve or only at necks thinner than the minimum size; the surface
   // points inserted at their necks.
   std::int64_t components_split = 0, components_split_left = 0, components_split_below_min_size = 0, insertions_split = 0;
+  // The volume guard (RefineCriteria::volume_tolerance): labels whose facet distance it tightened, labels
+  // still off their grid volume by more than the tolerance at the end, and the vertices its rounds added.
+  std::int64_t volume_labels_refined = 0, volume_labels_off = 0, insertions_volume = 0;
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   std::vector<MinSizeSpot> min_size_spots;  // where, the 20 fullest 5 mm cells, fullest first
   bool hit_max_vertices = false;

@@ -29,7 +29,7 @@ class AnalyticOracle final : public Oracle {
   // Sign changes of the labels along the edges of a seed_resolution^3 grid over the box, refined exactly.
   std::vector<SurfaceSeed> seeds() const override;
   // Components of at most `max_points` points of the same seed grid.
-  ComponentCensus component_census(const KeepComponent& keep) const override;
+  ComponentCensus component_census(const KeepComponent& keep, int volume_samples = 0) const override;
   std::vector<Label> labels() const override { return labels_; }
 
   // f_0 at p: for one-level shapes, a signed function (negative inside) to sample into an image.

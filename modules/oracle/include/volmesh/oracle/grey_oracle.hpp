@@ -39,7 +39,7 @@ class GreyLevelOracle final : public Oracle {
   void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override;
   Box3 bounding_box() const override { return box_; }
   std::vector<SurfaceSeed> seeds() const override;
-  ComponentCensus component_census(const KeepComponent& keep) const override;
+  ComponentCensus component_census(const KeepComponent& keep, int volume_samples = 0) const override;
   std::vector<Label> labels() const override { return {label_}; }
   Vec3 grid_to_world(Vec3 p) const override;
 

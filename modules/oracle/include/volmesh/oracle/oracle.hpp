@@ -57,8 +57,13 @@ struct LabelComponent {
 // The components of the non-zero labels in an oracle's sampling grid: how many each label has, and the
 // grid points of the components asked for.
 struct ComponentCensus {
-  std::map<Label, std::int64_t> count;  // components per label
-  std::vector<LabelComponent> kept;     // those selected, in the order of their first grid point
+  std::map<Label, std::int64_t> count;   // components per label
+  std::map<Label, std::int64_t> points;  // grid points per label
+  Vec3 step_mm;                          // the grid's spacing: points x its cell volume is a label's grid volume
+  std::vector<LabelComponent> kept;      // those selected, in the order of their first grid point
+  // The volume of each label's region of the oracle, mm3, when asked for (volume_samples > 0): grid cells
+  // whose 8 nodes have one label count whole, the others by volume_samples^3 points of the oracle.
+  std::map<Label, double> volume_mm3;
 };
 // Selects the components a census keeps the points of, by label and number of grid points.
 using KeepComponent = std::function<bool(Label label, std::size_t points)>;
@@ -87,8 +92,9 @@ class Oracle {
   // label are joined by a segment of that label (the interpolant is linear along a grid edge), so no
   // component here is in two pieces of the oracle's domain. An oracle without a sampling grid returns an
   // empty census (nothing to check). The search holds a copy of the grid's classes while it runs.
-  virtual ComponentCensus component_census(const KeepComponent& keep) const {
+  virtual ComponentCensus component_census(const KeepComponent& keep, int volume_samples = 0) const {
     (void)keep;
+    (void)volume_samples;
     return {};
   }
 

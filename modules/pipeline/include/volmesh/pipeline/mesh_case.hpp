@@ -54,6 +54,10 @@ struct MeshOptions {
   // RefineCriteria::boundary_sliver_angle_deg. 10 deg: skull-S min dihedral after pumping 5.4 -> 8.8 deg,
   // liver 3.5 -> 7.2 deg, for 0.6% and 1.3% more vertices (measured).
   double boundary_sliver_angle_deg = 10;
+  // Label maps: labels whose mesh volume is off the image's interpolated labels by more than this fraction
+  // (and more than one voxel) are refined with a smaller facet distance, up to 3 times
+  // (RefineCriteria::volume_tolerance; 0: off).
+  double volume_tolerance = 0.01;
   std::int64_t max_vertices = 5'000'000;
   // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
   // (mm), and an image of sizes in mm in the patient frame (trilinear, clamped at its border), optionally
@@ -108,6 +112,9 @@ struct MeshRunReport {
   // the sampling could resolve, or only at necks thinner than the minimum size), and the surface points
   // inserted at their necks (RefineStats).
   std::int64_t components_split = 0, components_split_left = 0, components_split_below_min_size = 0, insertions_split = 0;
+  // The volume guard (RefineStats): labels refined for their volume, still off at the end, vertices added.
+  double volume_tolerance = 0;
+  std::int64_t volume_labels_refined = 0, volume_labels_off = 0, insertions_volume = 0;
   // Label maps: each label's connected components in the image, face-connected and face-, edge- or
   // corner-connected (voxels touching at an edge or corner may join or not in the mesh: its count should
   // lie between the two). Empty for grey levels and .vdb inputs.
