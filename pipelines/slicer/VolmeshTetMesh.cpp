@@ -144,6 +144,14 @@ std::string module_xml() {
       <default>0</default>
       <constraints><minimum>0</minimum><maximum>20</maximum><step>0.1</step></constraints>
     </double>
+    <double>
+      <name>volumeTolerance</name>
+      <longflag>volumeTolerance</longflag>
+      <label>Volume tolerance</label>
+      <description><![CDATA[Label map: refine a label whose mesh volume is off the image's by more than this fraction (and one voxel), up to 3 times (0: off).]]></description>
+      <default>0.01</default>
+      <constraints><minimum>0</minimum><maximum>0.5</maximum><step>0.005</step></constraints>
+    </double>
     <boolean>
       <name>skipPumping</name>
       <longflag>skipPumping</longflag>
@@ -315,6 +323,7 @@ int run(int argc, char** argv) {
   options.radius_edge = number(line, "radiusEdge", 2);
   options.facet_angle_deg = number(line, "facetAngle", 30);
   options.smooth_sigma_mm = number(line, "smooth", 0);
+  options.volume_tolerance = number(line, "volumeTolerance", 0.01);
   options.pump = !flag(line, "skipPumping");
   options.perturb = !flag(line, "skipPerturbation");
   options.outputs = {line.positional.front()};
