@@ -84,6 +84,51 @@ mean = {l: v["volume_mm3"] / v["tets"] for l, v in labels.items()}
 assert mean["127"] < 0.5 * mean["255"], mean
 PY
 
+# Salt and pepper, as automatic segmentations have it: a ball of label 1 around a ball of label 2 and
+# 2,000 fragments of 1 to 3 voxels (labels 3, 4, 5) strewn over the image. At the defaults every fragment is
+# meshed (no component warning), the mesh is valid and its size follows the surface meshed (65k vertices;
+# a volume guard without its per-component floor made 500k); --min-component-voxels 4 drops them, says so,
+# and the mesh is smaller.
+python3 - "$work/salt.nrrd" <<'PY'
+import math, random, sys
+n = 48
+random.seed(7)
+vox = bytearray(n * n * n)
+for k in range(n):
+    for j in range(n):
+        for i in range(n):
+            d = math.dist((i, j, k), (23.5, 23.5, 23.5))
+            vox[i + n * (j + n * k)] = 2 if d < 8 else 1 if d < 19 else 0
+shapes = [[(0, 0, 0)], [(0, 0, 0), (1, 0, 0)], [(0, 0, 0), (1, 0, 0), (0, 1, 0)]]
+for f in range(2000):
+    i, j, k = (random.randrange(1, n - 2) for _ in range(3))
+    for di, dj, dk in random.choice(shapes):
+        vox[(i + di) + n * ((j + dj) + n * (k + dk))] = 3 + f % 3
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 48 48 48\n"
+            b"space directions: (1,0,0) (0,1,0) (0,0,1)\nspace origin: (0,0,0)\nencoding: raw\n\n")
+    f.write(bytes(vox))
+PY
+"$volmesh" mesh "$work/salt.nrrd" -o "$work/salt.vtu" --report "$work/salt.json" --quiet || fail "salt and pepper: exit $?"
+python3 - "$work/salt.json" <<'PY' || fail "salt and pepper: report"
+import json, sys
+r = json.load(open(sys.argv[1]))
+assert r["check"]["ok"] and r["warnings"] == [], (r["check"].get("findings"), r["warnings"])
+assert r["vertices"] < 150000, r["vertices"]
+for label in "345":
+    c = r["components"]["per_label"][label]
+    assert c["image_any_connected"] <= c["mesh"] <= c["image_face_connected"] and c["mesh"] > 400, (label, c)
+PY
+"$volmesh" mesh "$work/salt.nrrd" --min-component-voxels 4 -o "$work/salt4.vtu" --report "$work/salt4.json" --quiet || fail "salt, dropped: exit $?"
+python3 - "$work/salt4.json" "$work/salt.json" <<'PY' || fail "salt, dropped: report"
+import json, sys
+r, kept = (json.load(open(f)) for f in sys.argv[1:])
+assert r["check"]["ok"] and r["warnings"] == [], (r["check"].get("findings"), r["warnings"])
+dropped = r["dropped_components"]
+assert all(dropped[l]["components"] > 400 for l in "345"), dropped
+assert r["vertices"] < kept["vertices"], (r["vertices"], kept["vertices"])
+PY
+
 # Fragments: a ball of label 1 holding a 4^3 block of label 2 and five single voxels of label 2. With
 # --min-component-voxels 4 the five take label 1, and the report says so.
 python3 - "$work/fragments.nrrd" <<'PY'

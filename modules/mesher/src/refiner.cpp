@@ -194,8 +194,10 @@ class Refiner final : public Inserter {
   // facet distance (from the global one, or the facet size without one: times tolerance / error, between a
   // quarter and a half), their facets are judged again and the refinement resumes; a few rounds. The
   // surface chords of a thin label cut its volume by about the facet distance times its surface area (JHU's
-  // thinnest tracts lost 10% at a facet distance of one voxel). An error under one grid cell's volume is
-  // below what the image resolves and is left (a ball of a few voxels would take thousands of vertices).
+  // thinnest tracts lost 10% at a facet distance of one voxel). An error under one grid cell's volume per
+  // component is below what the image resolves and is left: a ball of a few voxels, or a label made of
+  // hundreds of fragments of 1 to 3 voxels, would take hundreds of thousands of vertices (2,000 such
+  // fragments in a 48^3 image: 81k vertices without the guard, 500k with a floor of one cell per label).
   void guard_volumes(RefineStats& stats) {
     if (criteria_.volume_tolerance <= 0 || census_.volume_mm3.empty()) return;
     const double cell_mm3 = census_.step_mm.x * census_.step_mm.y * census_.step_mm.z;
@@ -206,7 +208,9 @@ class Refiner final : public Inserter {
       for (const auto& [label, target] : census_.volume_mm3) {
         const auto it = volume.find(label);
         const double error = it == volume.end() ? 0 : std::abs(it->second / target - 1);
-        if (error <= criteria_.volume_tolerance || error * target <= cell_mm3) continue;
+        const auto components = census_.count.find(label);
+        const double resolved_mm3 = cell_mm3 * static_cast<double>(components == census_.count.end() ? 1 : components->second);
+        if (error <= criteria_.volume_tolerance || error * target <= resolved_mm3) continue;
         off.insert(label);
         if (round == criteria_.volume_rounds || stats.hit_max_vertices) continue;
         const auto own = criteria_.facet_distance_per_label.find(label);

@@ -28,7 +28,7 @@ struct RefineCriteria {
   // Per-label facet distances (a facet takes the smaller of its two labels' and facet_distance_mm).
   std::map<Label, double> facet_distance_per_label;
   // Per-label volume: once refined, a label whose volume in the mesh is off the oracle's volume of it
-  // (ComponentCensus::volume_mm3) by more than this fraction, and by more than one grid cell's volume, gets
+  // (ComponentCensus::volume_mm3) by more than this fraction, and by more than one grid cell's volume per component, gets
   // a smaller facet distance, and the refinement resumes; at most `volume_rounds` times. The chords of a thin structure's surface cut its
   // volume (JHU's thinnest tracts, 1-2 voxels across, lost 10% at a facet distance of one voxel). 0: no
   // check; the volmesh command uses 0.01 on label maps.
