@@ -65,17 +65,23 @@ assert 20000 < r["tets"] < 300000 and r["quality"]["min_dihedral_deg"] > 5, (r["
 assert all(t["euler_characteristic"] == 2 * t["components"] for t in r["check"]["labels"].values()), r["check"]["labels"]
 PY
 
-# Presets: coarse < default < fine in tets; an explicit size still wins over the preset.
+# Presets: coarse < default < fine in tets; an explicit size (or volume tolerance) still wins over the preset.
 for p in coarse default fine; do
   "$volmesh" mesh "$work/balls.nrrd" -o "$work/$p.vtu" --preset $p --no-pump --quiet || fail "preset $p: exit $?"
 done
 python3 - "$work" <<'PY' || fail "presets do not order the sizes"
 import json, sys
-t = {p: json.load(open(f"{sys.argv[1]}/{p}.report.json"))["tets"] for p in ("coarse", "default", "fine")}
+r = {p: json.load(open(f"{sys.argv[1]}/{p}.report.json")) for p in ("coarse", "default", "fine")}
+t = {p: r[p]["tets"] for p in r}
 assert t["coarse"] < t["default"] < t["fine"], t
+# the volume tolerance goes with the preset's facet distance
+v = {p: r[p]["volume_guard"]["tolerance"] for p in r}
+assert v == {"coarse": 0.02, "default": 0.01, "fine": 0.005}, v
 PY
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/fixed.vtu" --preset fine --facet-size 2.5 --quiet || fail "preset + size: exit $?"
 [ "$(json_get "$work/fixed.report.json" 'r["criteria"]["facet_size_mm"]')" = "2.5" ] || fail "--facet-size did not win over --preset"
+"$volmesh" mesh "$work/balls.nrrd" -o "$work/fixed-volume.vtu" --preset coarse --volume-tolerance 0.03 --no-pump --quiet || fail "preset + volume tolerance: exit $?"
+[ "$(json_get "$work/fixed-volume.report.json" 'r["volume_guard"]["tolerance"]')" = "0.03" ] || fail "--volume-tolerance did not win over --preset"
 
 # The sparse (OpenVDB) oracle answers as the dense one does (oracle_vdb's tests), but it gives other
 # surface seeds (22 points here against the dense oracle's 2), so the first sample and the mesh differ;

@@ -148,7 +148,7 @@ std::string module_xml() {
       <name>volumeTolerance</name>
       <longflag>volumeTolerance</longflag>
       <label>Volume tolerance</label>
-      <description><![CDATA[Label map: refine a label whose mesh volume is off the image's by more than this fraction (and one voxel), up to 3 times (0: off).]]></description>
+      <description><![CDATA[Label map: refine a label whose mesh volume is off the image's by more than this fraction (and one voxel per component), up to 3 times (0: off; default 0.01, from the preset when not given: coarse 0.02, fine 0.005).]]></description>
       <default>0.01</default>
       <constraints><minimum>0</minimum><maximum>0.5</maximum><step>0.005</step></constraints>
     </double>
@@ -234,7 +234,7 @@ struct CommandLine {
   std::vector<std::string> positional;
 };
 
-bool is_boolean(const std::string& name) { return name == "insideBelow" || name == "skipPumping"; }
+bool is_boolean(const std::string& name) { return name == "insideBelow" || name == "skipPumping" || name == "skipPerturbation"; }
 
 CommandLine parse(int argc, char** argv) {
   CommandLine line;
@@ -323,7 +323,7 @@ int run(int argc, char** argv) {
   options.radius_edge = number(line, "radiusEdge", 2);
   options.facet_angle_deg = number(line, "facetAngle", 30);
   options.smooth_sigma_mm = number(line, "smooth", 0);
-  options.volume_tolerance = number(line, "volumeTolerance", 0.01);
+  if (line.values.count("volumeTolerance")) options.volume_tolerance = number(line, "volumeTolerance", 0.01);
   options.pump = !flag(line, "skipPumping");
   options.perturb = !flag(line, "skipPerturbation");
   options.outputs = {line.positional.front()};

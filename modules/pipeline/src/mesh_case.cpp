@@ -118,11 +118,12 @@ struct PresetFactors {
   double facet_size, facet_distance, cell_size;
   double facet_per_diagonal, cell_per_diagonal;
   double label_facet_distance;  // of the largest spacing
+  double volume_tolerance;      // MeshOptions::volume_tolerance
 };
 PresetFactors preset_factors(const std::string& name) {
-  if (name == "coarse") return {3, 0.5, 4, 1.0 / 75, 1.0 / 20, 2};
-  if (name == "default") return {1.5, 0.25, 2, 1.0 / 150, 1.0 / 40, 1};
-  if (name == "fine") return {0.75, 0.125, 1, 1.0 / 300, 1.0 / 80, 0.75};
+  if (name == "coarse") return {3, 0.5, 4, 1.0 / 75, 1.0 / 20, 2, 0.02};
+  if (name == "default") return {1.5, 0.25, 2, 1.0 / 150, 1.0 / 40, 1, 0.01};
+  if (name == "fine") return {0.75, 0.125, 1, 1.0 / 300, 1.0 / 80, 0.75, 0.005};
   throw Error(ErrorCode::InvalidArgument, "preset", name + ": expected coarse, default or fine");
 }
 
@@ -252,7 +253,7 @@ RefineCriteria refine_criteria(const MeshOptions& options, const PresetFactors& 
   criteria.max_vertices = options.max_vertices;
   criteria.boundary_sliver_angle_deg = options.boundary_sliver_angle_deg;
   // A grey level's voxels above the isovalue are not a volume the surface should match (partial volume).
-  criteria.volume_tolerance = options.iso ? 0 : options.volume_tolerance;
+  criteria.volume_tolerance = options.iso ? 0 : options.volume_tolerance.value_or(preset.volume_tolerance);
   for (const auto& [label, size] : options.label_size_mm) {
     criteria.cell_size_per_label[label] = size;
     criteria.facet_size_per_label[label] = size;

@@ -144,7 +144,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"radius_edge", o.radius_edge},
                      {"min_size_mm", o.min_size_mm},
                      {"boundary_sliver_angle_deg", o.boundary_sliver_angle_deg},
-                     {"volume_tolerance", o.volume_tolerance},
+                     {"volume_tolerance", o.volume_tolerance ? nlohmann::ordered_json(*o.volume_tolerance) : nlohmann::ordered_json(nullptr)},
                      {"max_vertices", o.max_vertices},
                      {"label_size_mm", label_sizes},
                      {"size_field", path_or_null(o.size_field)},

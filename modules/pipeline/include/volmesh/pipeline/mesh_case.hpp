@@ -55,9 +55,10 @@ struct MeshOptions {
   // liver 3.5 -> 7.2 deg, for 0.6% and 1.3% more vertices (measured).
   double boundary_sliver_angle_deg = 10;
   // Label maps: labels whose mesh volume is off the image's interpolated labels by more than this fraction
-  // (and more than one voxel) are refined with a smaller facet distance, up to 3 times
-  // (RefineCriteria::volume_tolerance; 0: off).
-  double volume_tolerance = 0.01;
+  // (and more than one voxel per component) are refined with a smaller facet distance, up to 3 times
+  // (RefineCriteria::volume_tolerance; 0: off). Unset: from the preset, 0.01 at the default, scaled like its
+  // facet distance (coarse 0.02, fine 0.005): the chords' volume error goes with the facet distance.
+  std::optional<double> volume_tolerance;
   std::int64_t max_vertices = 5'000'000;
   // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
   // (mm), and an image of sizes in mm in the patient frame (trilinear, clamped at its border), optionally
