@@ -76,7 +76,7 @@ t = {p: r[p]["tets"] for p in r}
 assert t["coarse"] < t["default"] < t["fine"], t
 # the volume tolerance goes with the preset's facet distance
 v = {p: r[p]["volume_guard"]["tolerance"] for p in r}
-assert v == {"coarse": 0.02, "default": 0.01, "fine": 0.005}, v
+assert v == {"coarse": 0.02, "default": 0.01, "fine": 0.0075}, v
 PY
 "$volmesh" mesh "$work/balls.nrrd" -o "$work/fixed.vtu" --preset fine --facet-size 2.5 --quiet || fail "preset + size: exit $?"
 [ "$(json_get "$work/fixed.report.json" 'r["criteria"]["facet_size_mm"]')" = "2.5" ] || fail "--facet-size did not win over --preset"

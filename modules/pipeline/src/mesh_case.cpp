@@ -123,7 +123,7 @@ struct PresetFactors {
 PresetFactors preset_factors(const std::string& name) {
   if (name == "coarse") return {3, 0.5, 4, 1.0 / 75, 1.0 / 20, 2, 0.02};
   if (name == "default") return {1.5, 0.25, 2, 1.0 / 150, 1.0 / 40, 1, 0.01};
-  if (name == "fine") return {0.75, 0.125, 1, 1.0 / 300, 1.0 / 80, 0.75, 0.005};
+  if (name == "fine") return {0.75, 0.125, 1, 1.0 / 300, 1.0 / 80, 0.75, 0.0075};
   throw Error(ErrorCode::InvalidArgument, "preset", name + ": expected coarse, default or fine");
 }
 

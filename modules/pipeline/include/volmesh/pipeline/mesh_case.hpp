@@ -57,7 +57,7 @@ struct MeshOptions {
   // Label maps: labels whose mesh volume is off the image's interpolated labels by more than this fraction
   // (and more than one voxel per component) are refined with a smaller facet distance, up to 3 times
   // (RefineCriteria::volume_tolerance; 0: off). Unset: from the preset, 0.01 at the default, scaled like its
-  // facet distance (coarse 0.02, fine 0.005): the chords' volume error goes with the facet distance.
+  // facet distance (coarse 0.02, fine 0.0075): the chords' volume error goes with the facet distance.
   std::optional<double> volume_tolerance;
   std::int64_t max_vertices = 5'000'000;
   // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
