@@ -10,6 +10,7 @@
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <memory>
 
@@ -100,6 +101,11 @@ inline Vec3 position(Vertex v) { return vec(v->point().point()); }
 
 // A cell's four vertex positions, in CGAL's vertex order.
 inline std::array<Vec3, 4> corners(Cell c) { return {position(c->vertex(0)), position(c->vertex(1)), position(c->vertex(2)), position(c->vertex(3))}; }
+// The (unsigned) volume of a cell, mm3.
+inline double tet_volume(Cell c) {
+  const std::array<Vec3, 4> p = corners(c);
+  return std::abs(dot(p[1] - p[0], cross(p[2] - p[0], p[3] - p[0]))) / 6;
+}
 // Facet i's three vertex positions: vertices i+1, i+2, i+3 (mod 4).
 inline std::array<Vec3, 3> facet_corners(Cell c, int i) {
   return {position(c->vertex((i + 1) & 3)), position(c->vertex((i + 2) & 3)), position(c->vertex((i + 3) & 3))};

@@ -71,6 +71,12 @@ class Complex {
   bool alive(Cell c, std::uint64_t id) const { return rt_.tds().cells().is_used(c) && c->info().id == id; }
 
   bool is_infinite(Cell c) const { return rt_.is_infinite(c); }
+  // Visits each facet once over a loop on the finite cells: true from the one of its two cells with the
+  // smaller id, or from the finite one.
+  bool first_side(Cell c, int i) const {
+    const Cell n = c->neighbor(i);
+    return rt_.is_infinite(n) || c->info().id < n->info().id;
+  }
   Label label_of(Cell c) const { return rt_.is_infinite(c) ? 0 : c->info().label; }
   static bool all_on_surface(Cell c);
   static bool all_on_surface(Cell c, int facet);

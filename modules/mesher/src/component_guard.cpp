@@ -184,9 +184,7 @@ std::map<Label, double> label_volumes(const Complex& complex) {
   std::map<Label, double> volume;
   const Rt& rt = complex.triangulation();
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-    if (c->info().label == 0) continue;
-    const auto p = corners(c);
-    volume[c->info().label] += std::abs(dot(p[1] - p[0], cross(p[2] - p[0], p[3] - p[0]))) / 6;
+    if (c->info().label != 0) volume[c->info().label] += tet_volume(c);
   }
   return volume;
 }

@@ -26,9 +26,7 @@ void FacetLevel::requeue(const std::set<Label>& labels) {
   const Rt& rt = complex_.triangulation();
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
     for (int i = 0; i < 4; ++i) {
-      const Cell n = c->neighbor(i);
-      // Each facet once: from the cell with the smaller id (or the finite one).
-      if (!rt.is_infinite(n) && n->info().id < c->info().id) continue;
+      if (!complex_.first_side(c, i)) continue;
       const FacetBall* ball = c->info().facets.get(i);
       if (!ball || (!labels.count(ball->a) && !labels.count(ball->b))) continue;
       const FacetVerdict verdict = judge(c, i, MinSize::Respect);

@@ -259,12 +259,11 @@ class Refiner final : public Inserter {
     const Rt& rt = complex_.triangulation();
     for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
       if (cells_.judge(c, MinSize::Ignore).rule != CellRule::None) add(c->info().circumcenter);
-      for (int i = 0; i < 4; ++i) {
-        const Cell n = c->neighbor(i);
-        // Each facet once: from the cell with the smaller id (or the finite one).
-        if ((rt.is_infinite(n) || c->info().id < n->info().id) && facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None)
-          add((1.0 / 3) * (position(c->vertex((i + 1) % 4)) + position(c->vertex((i + 2) % 4)) + position(c->vertex((i + 3) % 4))));
-      }
+      for (int i = 0; i < 4; ++i)
+        if (complex_.first_side(c, i) && facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None) {
+          const std::array<Vec3, 3> f = facet_corners(c, i);
+          add((1.0 / 3) * (f[0] + f[1] + f[2]));
+        }
     }
     spots.clear();
     for (auto& [key, spot] : groups) {
@@ -277,8 +276,9 @@ class Refiner final : public Inserter {
   }
 
   static constexpr int kSplitRounds = 4;
-  static constexpr int kVolumeSamples = 4;  // per axis, in each grid cell a label's boundary crosses; even, so that none falls on the
-  // cell's mid-planes, where the indicators of a label map's voxels tie (biased towards the smaller label)
+  // The census's samples per axis in each grid cell a label's boundary crosses: even, so that none falls on
+  // the cell's mid-planes, where the indicators of a label map's voxels tie (biased towards the smaller label).
+  static constexpr int kVolumeSamples = 4;
   static constexpr double kSpotSize_mm = 5;
   static constexpr std::size_t kMaxSpots = 20;
 

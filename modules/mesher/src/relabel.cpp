@@ -5,11 +5,6 @@
 
 namespace volmesh::mesher {
 
-double tet_volume(Cell c) {
-  const std::array<Vec3, 4> p = corners(c);
-  return std::abs(dot(p[1] - p[0], cross(p[2] - p[0], p[3] - p[0]))) / 6;
-}
-
 double Relabeller::cost(const std::vector<Move>& moves) const {
   std::vector<Cell> all;
   double total = 0, disagreeing = 0;

@@ -12,8 +12,6 @@ namespace volmesh::mesher {
 
 inline constexpr double kNever = std::numeric_limits<double>::infinity();
 
-double tet_volume(Cell c);
-
 // A set of cells that would all take one new label.
 struct Move {
   std::vector<Cell> cells;

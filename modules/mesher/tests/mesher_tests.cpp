@@ -736,11 +736,10 @@ Volume crossing_blocks() {
   g.spacing_mm = {1, 1, 1.2};
   g.direction = rotation({1, 2, 3}, 0.4);
   g.origin_mm = {3, -7, 11};
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
-  for (std::int64_t k = 4; k < 12; ++k)
-    for (std::int64_t j = 4; j < 16; ++j)
-      for (std::int64_t i = 4; i < 16; ++i) v[static_cast<std::size_t>(i + 20 * (j + 20 * k))] = (i < 10) == (j < 10) ? 1 : 2;
-  return Volume(g, std::move(v));
+  return test::label_image(g, [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    if (i < 4 || i >= 16 || j < 4 || j >= 16 || k < 4 || k >= 12) return 0;
+    return (i < 10) == (j < 10) ? 1 : 2;
+  });
 }
 
 TEST(ManifoldFix, LabelsCrossingAtAVoxelEdgeComeOutManifold) {
@@ -882,15 +881,12 @@ TEST(Components, ADumbbellWithARodOneVoxelThickStaysInOnePiece) {
   g.size = {40, 20, 20};
   g.spacing_mm = {1, 1, 1};
   g.direction = rotation({0, 1, 2}, 0.2);
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
-  for (std::int64_t k = 0; k < 20; ++k)
-    for (std::int64_t j = 0; j < 20; ++j)
-      for (std::int64_t i = 0; i < 40; ++i) {
-        const bool ball = norm(Vec3{double(i) - 10, double(j) - 10, double(k) - 10}) <= 5 || norm(Vec3{double(i) - 30, double(j) - 10, double(k) - 10}) <= 5;
-        const bool rod = j == 10 && k == 10 && i >= 10 && i <= 30;
-        if (ball || rod) v[static_cast<std::size_t>(i + 40 * (j + 20 * k))] = 1;
-      }
-  const LabelOracle oracle(Volume(g, std::move(v)), {}, "dumbbell");
+  const Volume image = test::label_image(g, [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    const bool ball = norm(Vec3{double(i) - 10, double(j) - 10, double(k) - 10}) <= 5 || norm(Vec3{double(i) - 30, double(j) - 10, double(k) - 10}) <= 5;
+    const bool rod = j == 10 && k == 10 && i >= 10 && i <= 30;
+    return ball || rod ? 1 : 0;
+  });
+  const LabelOracle oracle(image, {}, "dumbbell");
   for (const double size_mm : {2.0, 3.0, 4.0}) {
     RefineCriteria c;
     c.facet_size_mm = size_mm;
@@ -919,16 +915,12 @@ TEST(Volumes, ThinLabelsAreRefinedToTheirVolume) {
   ImageGeometry g;
   g.size = {32, 32, 24};
   g.spacing_mm = {1, 1, 1};
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
-  for (std::int64_t k = 0; k < 24; ++k)
-    for (std::int64_t j = 0; j < 32; ++j)
-      for (std::int64_t i = 0; i < 32; ++i) {
-        const double r = std::hypot(double(i) - 15.5, double(j) - 15.5);
-        std::uint8_t& voxel = v[static_cast<std::size_t>(i + 32 * (j + 32 * k))];
-        if (r >= 8 && r < 10 && k >= 4 && k < 6) voxel = 2;
-        if (i >= 6 && i < 26 && j >= 6 && j < 26 && k >= 14 && k < 17) voxel = 3;
-      }
-  const LabelOracle oracle(Volume(g, std::move(v)), {}, "thin labels");
+  const Volume image = test::label_image(g, [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    const double r = std::hypot(double(i) - 15.5, double(j) - 15.5);
+    if (i >= 6 && i < 26 && j >= 6 && j < 26 && k >= 14 && k < 17) return 3;
+    return r >= 8 && r < 10 && k >= 4 && k < 6 ? 2 : 0;
+  });
+  const LabelOracle oracle(image, {}, "thin labels");
   const std::map<Label, double> target = oracle.component_census([](Label, std::size_t) { return false; }, 4).volume_mm3;
   ASSERT_EQ(target.size(), 2u);
   RefineCriteria c;
@@ -1015,16 +1007,12 @@ TEST(ThinStructures, AShellTwoVoxelsThickAndABlockAtTheBorderKeepTheirTopology) 
   g.size = {40, 40, 40};
   g.spacing_mm = {0.9, 0.9, 1.1};
   g.direction = rotation({1, 1, 0}, 0.3);
-  std::vector<std::uint8_t> v(static_cast<std::size_t>(g.voxel_count()), 0);
-  for (std::int64_t k = 0; k < 40; ++k)
-    for (std::int64_t j = 0; j < 40; ++j)
-      for (std::int64_t i = 0; i < 40; ++i) {
-        const double r = norm(Vec3{double(i) - 24, double(j) - 19.5, double(k) - 19.5});
-        std::uint8_t& voxel = v[static_cast<std::size_t>(i + 40 * (j + 40 * k))];
-        if (r >= 10 && r < 12) voxel = 1;
-        if (i < 6 && j >= 10 && j < 30 && k >= 10 && k < 30) voxel = 2;  // touches the border i = 0
-      }
-  const LabelOracle oracle(Volume(g, std::move(v)), {}, "thin");
+  const Volume image = test::label_image(g, [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    if (i < 6 && j >= 10 && j < 30 && k >= 10 && k < 30) return 2;  // touches the border i = 0
+    const double r = norm(Vec3{double(i) - 24, double(j) - 19.5, double(k) - 19.5});
+    return r >= 10 && r < 12 ? 1 : 0;
+  });
+  const LabelOracle oracle(image, {}, "thin");
   RefineCriteria c;
   c.facet_size_mm = 1.5;
   c.facet_distance_mm = 1.1;

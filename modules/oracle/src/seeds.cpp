@@ -7,6 +7,14 @@
 #include "volmesh/image/filters.hpp"
 
 namespace volmesh::detail {
+namespace {
+
+// The grid point of node (i, j, k).
+Vec3 node_point(Vec3 origin, Vec3 spacing, std::int64_t i, std::int64_t j, std::int64_t k) {
+  return {origin.x + static_cast<double>(i) * spacing.x, origin.y + static_cast<double>(j) * spacing.y, origin.z + static_cast<double>(k) * spacing.z};
+}
+
+}  // namespace
 
 std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing) {
   const Components components = connected_components(node_labels);
@@ -28,8 +36,7 @@ std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_lab
           const std::uint32_t a = ids[static_cast<std::size_t>(n)], b = ids[static_cast<std::size_t>(m)];
           if (a == b || node_labels.value(n) == node_labels.value(m)) continue;
           if (!seen.insert({std::min(a, b), std::max(a, b)}).second) continue;
-          const Vec3 p{origin.x + static_cast<double>(i) * spacing.x, origin.y + static_cast<double>(j) * spacing.y,
-                       origin.z + static_cast<double>(k) * spacing.z};
+          const Vec3 p = node_point(origin, spacing, i, j, k);
           Vec3 q = p;
           q[axis] += spacing[axis];
           cut.clear();
@@ -57,8 +64,7 @@ std::map<Label, double> grid_volumes(const Oracle& oracle, const Volume& node_la
     for (std::int64_t j = 0; j + 1 < size[1]; ++j)
       for (std::int64_t i = 0; i + 1 < size[0]; ++i) {
         const std::int64_t n = node_labels.linear_index(i, j, k);
-        const Vec3 p{origin.x + static_cast<double>(i) * spacing.x, origin.y + static_cast<double>(j) * spacing.y,
-                     origin.z + static_cast<double>(k) * spacing.z};
+        const Vec3 p = node_point(origin, spacing, i, j, k);
         const std::int64_t first = static_cast<std::int64_t>(node_labels.value(n));
         bool uniform = true;
         for (int c = 1; c < 8 && uniform; ++c) uniform = static_cast<std::int64_t>(node_labels.value(n + corner[c])) == first;
@@ -86,9 +92,7 @@ ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_l
   const Components components = connected_components(node_labels);
   const auto& ids = std::get<std::vector<std::uint32_t>>(components.ids.storage());
   const auto& size = node_labels.geometry().size;
-  const auto node = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
-    return Vec3{origin.x + static_cast<double>(i) * spacing.x, origin.y + static_cast<double>(j) * spacing.y, origin.z + static_cast<double>(k) * spacing.z};
-  };
+  const auto node = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return node_point(origin, spacing, i, j, k); };
   // Nodes and first node per component (ids are numbered in scan order of their first node).
   std::vector<std::size_t> count, first;
   for (std::size_t n = 0; n < ids.size(); ++n) {

@@ -33,18 +33,27 @@ inline std::vector<std::pair<Vec3, double>> random_balls(const BallSpec& spec) {
   return balls;
 }
 
-// A uint8 label map over `geometry` (voxel centres at integer coordinates): ball b gets label b + 1, or 1
-// for every ball when `one_label` is set.
-inline Volume ball_label_image(const ImageGeometry& geometry, const std::vector<std::pair<Vec3, double>>& balls, bool one_label) {
+// A uint8 label map over `geometry`: voxel (i, j, k) gets label_at(i, j, k).
+template <class LabelAt>
+Volume label_image(const ImageGeometry& geometry, LabelAt label_at) {
   std::vector<std::uint8_t> v(static_cast<std::size_t>(geometry.voxel_count()));
   std::size_t n = 0;
   for (std::int64_t k = 0; k < geometry.size[2]; ++k)
     for (std::int64_t j = 0; j < geometry.size[1]; ++j)
-      for (std::int64_t i = 0; i < geometry.size[0]; ++i, ++n)
-        for (std::size_t b = 0; b < balls.size(); ++b)
-          if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - balls[b].first) <= balls[b].second)
-            v[n] = static_cast<std::uint8_t>(one_label ? 1 : b + 1);
+      for (std::int64_t i = 0; i < geometry.size[0]; ++i, ++n) v[n] = static_cast<std::uint8_t>(label_at(i, j, k));
   return Volume(geometry, std::move(v));
+}
+
+// A uint8 label map over `geometry` (voxel centres at integer coordinates): ball b gets label b + 1, or 1
+// for every ball when `one_label` is set (the last ball containing a voxel wins).
+inline Volume ball_label_image(const ImageGeometry& geometry, const std::vector<std::pair<Vec3, double>>& balls, bool one_label) {
+  return label_image(geometry, [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    int label = 0;
+    for (std::size_t b = 0; b < balls.size(); ++b)
+      if (norm(Vec3{static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)} - balls[b].first) <= balls[b].second)
+        label = one_label ? 1 : static_cast<int>(b + 1);
+    return label;
+  });
 }
 
 }  // namespace volmesh::test
