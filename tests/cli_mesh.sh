@@ -46,6 +46,14 @@ out=$("$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 --c
 python3 -c 'import json,sys; r=json.load(sys.stdin); assert "manifold_fix" not in r and not r["parameters"]["manifold_fix"], r.keys()' <<<"$out" \
   || fail "liver --no-manifold-fix: report"
 
+# Deterministic whatever the heap layout, end to end: the same liver meshed again with glibc told to serve
+# blocks over 4 KiB from mmap and to pad its heap, which moves CGAL's blocks relative to one another. (The
+# cause once found, on inia19 --iso 80 --preset coarse, is pinned by the mesher's unit test
+# Triangulation.HandlesCompareInTheOrderTheyWereCreatedWhateverTheHeap.)
+MALLOC_MMAP_THRESHOLD_=4096 MALLOC_TOP_PAD_=12345678 "$volmesh" mesh "$data/liver.inr.gz" --facet-size 6 --facet-distance 4 \
+  --cell-size 8 --radius-edge 3 --labels 127,255 -o "$work/liver-heap.mesh" --quiet || fail "liver, other heap: exit $?"
+cmp -s "$work/liver.mesh" "$work/liver-heap.mesh" || fail "liver: another heap layout gave another mesh"
+
 # Sizing: a field image of 3 mm over the skull gives more tets than the 7.9 mm default cell size.
 make_field() {  # make_field FILE VALUE: a 2x2x2 NRRD of VALUE covering the skull (0 .. 250 mm)
   python3 - "$1" "$2" <<'PY'

@@ -8,8 +8,10 @@
 #include <CGAL/Triangulation_cell_base_3.h>
 #include <CGAL/Triangulation_cell_base_with_info_3.h>
 #include <CGAL/Triangulation_vertex_base_with_info_3.h>
+#include <CGAL/tags.h>
 
 #include <array>
+#include <cstddef>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -88,8 +90,28 @@ class NoHiddenPointsCellBase : public Cb {
   void hide_point(const Point&) const {}
 };
 
-using Vb = CGAL::Triangulation_vertex_base_with_info_3<VertexInfo, K, CGAL::Regular_triangulation_vertex_base_3<K>>;
-using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, NoHiddenPointsCellBase<K>>;
+// CGAL orders and hashes handles by address unless an element carries a time stamp (its creation number in
+// its container). Its vertex removal (pumping changes a weight by removing and reinserting) keeps maps keyed
+// by handles, so without stamps the mesh follows where malloc put CGAL's blocks: the same input gave another
+// vertex numbering under another allocator setting. Mesh_3's bases carry stamps for the same reason.
+template <typename Base>
+class TimeStamped : public Base {
+ public:
+  template <typename Tds2>
+  struct Rebind_TDS {
+    using Other = TimeStamped<typename Base::template Rebind_TDS<Tds2>::Other>;
+  };
+  using Base::Base;
+  using Has_timestamp = CGAL::Tag_true;
+  std::size_t time_stamp() const { return time_stamp_; }
+  void set_time_stamp(const std::size_t& stamp) { time_stamp_ = stamp; }
+
+ private:
+  std::size_t time_stamp_ = static_cast<std::size_t>(-1);
+};
+
+using Vb = CGAL::Triangulation_vertex_base_with_info_3<VertexInfo, K, TimeStamped<CGAL::Regular_triangulation_vertex_base_3<K>>>;
+using Cb = CGAL::Triangulation_cell_base_with_info_3<CellInfo, K, TimeStamped<NoHiddenPointsCellBase<K>>>;
 using Tds = CGAL::Triangulation_data_structure_3<Vb, Cb>;
 using Rt = CGAL::Regular_triangulation_3<K, Tds>;
 using Cell = Rt::Cell_handle;

@@ -2,6 +2,8 @@
 // initial sample, the complex's insert, and the manifold repair on a hand-made pinch.
 #include <gtest/gtest.h>
 
+#include <malloc.h>
+
 #include <algorithm>
 #include <cmath>
 #include <tuple>
@@ -154,6 +156,30 @@ TEST(InitialSample, MeetsEveryBoundaryComponent) {
   ASSERT_LT(step, 4 * c.facet_size_mm);
   for (std::size_t i = 0; i < sample.size(); ++i)
     for (std::size_t j = i + 1; j < sample.size(); ++j) EXPECT_GE(norm(sample[i] - sample[j]), step / 3 - 1e-9);
+}
+
+// Pumping breaks ties between cells by comparing handles, and CGAL's vertex removal keeps maps keyed by
+// them: both must follow the order of creation, not of addresses, or the mesh follows the heap layout.
+TEST(Triangulation, HandlesCompareInTheOrderTheyWereCreatedWhateverTheHeap) {
+  // Blocks of more than 4 KiB then come from mmap, which hands out addresses downwards, smaller ones from
+  // the heap, upwards: CGAL's growing blocks are no longer in address order.
+  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 4096), 1);
+  Rt rt;
+  std::vector<Vertex> inserted;
+  std::uint32_t state = 12345;
+  const auto next = [&] {
+    state = state * 1664525u + 1013904223u;  // a fixed sequence, the same on every platform
+    return static_cast<double>(state >> 8) / static_cast<double>(1u << 24);
+  };
+  for (int i = 0; i < 3000; ++i) inserted.push_back(rt.insert(WeightedPoint(Point(next(), next(), next()), 0)));
+  ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 128 * 1024), 1);
+  EXPECT_TRUE(std::is_sorted(inserted.begin(), inserted.end()));
+  std::vector<Cell> cells;
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
+  std::sort(cells.begin(), cells.end());
+  std::vector<std::size_t> stamps;
+  for (const Cell& c : cells) stamps.push_back(c->time_stamp());
+  EXPECT_TRUE(std::is_sorted(stamps.begin(), stamps.end()));
 }
 
 // The complex's own insert: a point within the coincidence distance of a vertex is that vertex (the
