@@ -12,23 +12,32 @@ TetQuality tet_quality(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
   const Vec3 p[4] = {a, b, c, d};
   // Outward face normals (length = twice the face area), face f opposite vertex f.
   Vec3 n[4];
+  double length[4];
   double area_sum = 0;
   for (int f = 0; f < 4; ++f) {
     const int* k = detail::kOutwardFace[f];
     n[f] = cross(p[k[1]] - p[k[0]], p[k[2]] - p[k[0]]);
-    area_sum += 0.5 * norm(n[f]);
+    length[f] = norm(n[f]);
+    area_sum += 0.5 * length[f];
   }
-  TetQuality q;
-  q.min_dihedral_deg = 180;
-  q.max_dihedral_deg = 0;
-  // The dihedral angle at the edge shared by faces f and g is pi minus the angle between their outward normals.
+  // The dihedral angle at the edge shared by faces f and g is pi minus the angle between their outward
+  // normals. acos decreases, so the extreme angles are those of the extreme cosines: two acos, not six
+  // (the pumper evaluates this for every tet of every star it tries). A face of zero area makes an angle 0.
+  double largest = -1, smallest = 1;
+  bool degenerate = false;
   for (int f = 0; f < 4; ++f)
     for (int g = f + 1; g < 4; ++g) {
-      const double cosine = std::clamp(-dot(n[f], n[g]) / (norm(n[f]) * norm(n[g])), -1.0, 1.0);
-      const double angle = std::isfinite(cosine) ? std::acos(cosine) * 180 / kPi : 0;
-      q.min_dihedral_deg = std::min(q.min_dihedral_deg, angle);
-      q.max_dihedral_deg = std::max(q.max_dihedral_deg, angle);
+      const double cosine = std::clamp(-dot(n[f], n[g]) / (length[f] * length[g]), -1.0, 1.0);
+      if (!std::isfinite(cosine)) {
+        degenerate = true;
+        continue;
+      }
+      largest = std::max(largest, cosine);
+      smallest = std::min(smallest, cosine);
     }
+  TetQuality q;
+  q.min_dihedral_deg = degenerate ? 0 : std::acos(largest) * 180 / kPi;
+  q.max_dihedral_deg = std::acos(smallest) * 180 / kPi;
   const Vec3 u = b - a, v = c - a, w = d - a;
   const double six_volume = dot(u, cross(v, w));
   // Circumcentre offset from a: (|u|^2 v x w + |v|^2 w x u + |w|^2 u x v) / (2 u . (v x w)).

@@ -55,23 +55,29 @@ ComponentSurface component_surface(const Oracle& oracle, const LabelComponent& c
   return surface;
 }
 
-MeshComponents mesh_components(const Complex& complex) {
+MeshComponents mesh_components(Complex& complex, const std::set<Label>& numbered) {
   MeshComponents mesh;
   const Rt& rt = complex.triangulation();
+  const std::uint32_t seen = complex.next_epoch();
   std::vector<Cell> stack;
   std::uint32_t next = 0;
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
     const Label label = c->info().label;
-    if (label == 0 || mesh.of_cell.count(&*c)) continue;
+    if (label == 0 || c->info().mark == seen) continue;
     ++mesh.count[label];
-    mesh.of_cell.emplace(&*c, next);
+    const bool number = numbered.count(label) > 0;
+    c->info().mark = seen;
     stack.assign(1, c);
     while (!stack.empty()) {
       const Cell d = stack.back();
       stack.pop_back();
+      if (number) mesh.of_cell.emplace(&*d, next);
       for (int i = 0; i < 4; ++i) {
         const Cell n = d->neighbor(i);
-        if (complex.label_of(n) == label && mesh.of_cell.emplace(&*n, next).second) stack.push_back(n);
+        if (n->info().mark != seen && complex.label_of(n) == label) {
+          n->info().mark = seen;
+          stack.push_back(n);
+        }
       }
     }
     ++next;

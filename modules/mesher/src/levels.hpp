@@ -121,12 +121,13 @@ struct ComponentSurface {
 ComponentSurface component_surface(const Oracle& oracle, const LabelComponent& component, Rays rays = Rays::AxesAndDiagonals);
 
 // The components of each label in the mesh: the cells of D|O(P) of one label, joined across their facets
-// (as the mesh check counts them).
+// (as the mesh check counts them). The component number of each cell only for the labels `numbered`: the
+// count alone is a flood fill over epoch marks, where a map entry per cell took 0.6 s on skull-S.
 struct MeshComponents {
   std::map<Label, std::int64_t> count;
-  std::unordered_map<const void*, std::uint32_t> of_cell;  // the component number of each cell of a label
+  std::unordered_map<const void*, std::uint32_t> of_cell;  // the component number of each cell of those labels
 };
-MeshComponents mesh_components(const Complex& complex);
+MeshComponents mesh_components(Complex& complex, const std::set<Label>& numbered = {});
 
 // Where an image component lies in two components of the mesh or more, the grid points of each neck
 // between them: a face-connected group of its points that the mesh does not give its label (their cells

@@ -148,14 +148,14 @@ class Refiner final : public Inserter {
   void guard_splits(RefineStats& stats) {
     if (census_.count.empty()) return;
     for (int round = 0;; ++round) {
-      const MeshComponents mesh = mesh_components(complex_);
       std::set<Label> suspects;
-      for (const auto& [label, count] : mesh.count) {
+      for (const auto& [label, count] : mesh_components(complex_).count) {
         const auto image = census_.count.find(label);
         if (image != census_.count.end() && count > image->second) suspects.insert(label);
       }
       stats.components_split_left = stats.components_split_below_min_size = 0;
       if (suspects.empty()) break;
+      const MeshComponents mesh = mesh_components(complex_, suspects);
       const ComponentCensus split = complex_.oracle().component_census([&](Label label, std::size_t) { return suspects.count(label) > 0; });
       // The surface points of the necks thick enough to mesh, and the components split only at necks
       // thinner than the minimum size.
