@@ -92,6 +92,41 @@ mean = {l: v["volume_mm3"] / v["tets"] for l, v in labels.items()}
 assert mean["127"] < 0.5 * mean["255"], mean
 PY
 
+# Thin labels keep their voxels' volume at the defaults (within 2%): a slab 3 voxels thick, a ring 2 voxels
+# thick and high, a rod 2 voxels across, in 0.9 x 0.8 x 1.1 mm voxels. The interpolated labels round their
+# edges off (the rod lost 3% before the oracle's volume offsets) and the facets' chords cut more.
+python3 - "$work/thin.nrrd" <<'PY'
+import math, sys
+nx, ny, nz = 32, 32, 24
+vox = bytearray(nx * ny * nz)
+for k in range(nz):
+    for j in range(ny):
+        for i in range(nx):
+            r = math.hypot(i - 15.5, j - 15.5)
+            v = 0
+            if 6 <= i < 26 and 6 <= j < 26 and 14 <= k < 17: v = 3
+            elif 8 <= r < 10 and 4 <= k < 6: v = 2
+            elif 4 <= i < 28 and 15 <= j < 17 and 19 <= k < 21: v = 1
+            vox[i + nx * (j + ny * k)] = v
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: uint8\ndimension: 3\nspace: left-posterior-superior\nsizes: 32 32 24\n"
+            b"space directions: (0.9,0,0) (0,0.8,0) (0,0,1.1)\nspace origin: (0,0,0)\nencoding: raw\n\n")
+    f.write(bytes(vox))
+PY
+"$volmesh" mesh "$work/thin.nrrd" -o "$work/thin.vtu" --report "$work/thin.json" --quiet || fail "thin labels: exit $?"
+"$volmesh" info "$work/thin.nrrd" > "$work/thin.info" || fail "thin labels: info"
+python3 - "$work/thin.json" "$work/thin.info" <<'PY' || fail "thin labels: volumes"
+import json, re, sys
+r = json.load(open(sys.argv[1]))
+assert r["check"]["ok"] and r["warnings"] == [], (r["check"].get("findings"), r["warnings"])
+voxels = {int(m.group(1)): int(m.group(2)) for m in re.finditer(r"^\s+(\d+)\s+(\d+)\s+\d+\s*$", open(sys.argv[2]).read(), re.M)}
+for label in (1, 2, 3):
+    want = voxels[label] * 0.9 * 0.8 * 1.1
+    got = r["check"]["labels"][str(label)]["volume_mm3"]
+    assert abs(got / want - 1) <= 0.02, (label, got, want)
+    assert 0 < abs(r["volume_guard"]["oracle_offsets"][str(label)]) <= 0.125, r["volume_guard"]
+PY
+
 # Salt and pepper, as automatic segmentations have it: a ball of label 1 around a ball of label 2 and
 # 2,000 fragments of 1 to 3 voxels (labels 3, 4, 5) strewn over the image. At the defaults every fragment is
 # meshed (no component warning), the mesh is valid and its size follows the surface meshed (65k vertices;

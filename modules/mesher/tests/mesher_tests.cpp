@@ -940,12 +940,12 @@ TEST(Volumes, ThinLabelsAreRefinedToTheirVolume) {
   c.volume_tolerance = 0.01;
   Refinement refined = refine(oracle, c);
   EXPECT_EQ(refined.stats.volume_labels_refined, 2);
-  EXPECT_EQ(refined.stats.volume_labels_off, 1);  // the ring
+  EXPECT_EQ(refined.stats.volume_labels_off, 0);
   EXPECT_GT(refined.stats.insertions_volume, 0);
   const MeshCheck check = check_mesh(refined.complex.to_mesh());
   const std::map<Label, double> guarded = errors(check);
   EXPECT_LE(guarded.at(3), 0.01);
-  EXPECT_LE(guarded.at(2), 0.03);
+  EXPECT_LE(guarded.at(2), 0.01);
   EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
 }
 

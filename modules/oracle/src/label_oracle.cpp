@@ -36,15 +36,165 @@ LabelOracle::LabelOracle(const Volume& volume, const LabelOracleOptions& options
   for (std::size_t c = 1; c < label_of_class_.size(); ++c) class_of[label_of_class_[c]] = static_cast<std::uint16_t>(c);
 
   classes_.assign(grid_.node_count(), 0);
+  std::vector<double> voxels_mm3(label_of_class_.size(), 0);
+  const Vec3 h = grid_.spacing();
   box_ = grid_.fill(volume, [&](std::size_t n, double value) {
     const auto it = value == 0 ? class_of.end() : class_of.find(static_cast<std::int64_t>(value));
     if (it == class_of.end()) return false;
     classes_[n] = it->second;
+    voxels_mm3[it->second] += h.x * h.y * h.z;
     return true;
   });
   if (options.smooth_sigma_mm < 0 || !std::isfinite(options.smooth_sigma_mm))
     throw Error(ErrorCode::InvalidArgument, source + ": smoothing sigma " + std::to_string(options.smooth_sigma_mm) + " mm must be >= 0");
   if (options.smooth_sigma_mm > 0) smooth(options.smooth_sigma_mm);
+  // Smoothed indicators can be near-equal at a node, where an offset would change the node's class: the
+  // offsets are for the voxels' own indicators.
+  if (options.preserve_volumes && options.smooth_sigma_mm == 0) preserve_volumes(voxels_mm3);
+}
+
+LabelOracle::CellSplit LabelOracle::split_cells() const {
+  const auto [lo, hi] = grid_.node_range(box_);
+  const Vec3 h = grid_.spacing();
+  CellSplit split;
+  split.uniform_mm3.assign(label_of_class_.size(), 0);
+  for (std::int64_t k = lo[2]; k < hi[2]; ++k)
+    for (std::int64_t j = lo[1]; j < hi[1]; ++j)
+      for (std::int64_t i = lo[0]; i < hi[0]; ++i) {
+        const std::uint16_t first = node(i, j, k);
+        const bool uniform = node(i + 1, j, k) == first && node(i, j + 1, k) == first && node(i + 1, j + 1, k) == first && node(i, j, k + 1) == first &&
+                             node(i + 1, j, k + 1) == first && node(i, j + 1, k + 1) == first && node(i + 1, j + 1, k + 1) == first;
+        if (uniform) split.uniform_mm3[first] += h.x * h.y * h.z;
+        else split.mixed.push_back(grid_.index(i, j, k));
+      }
+  return split;
+}
+
+namespace {
+
+constexpr double kSlopeOffset = 0.02;
+
+// A fixed pseudo-random shift in [0, 1) per cell (splitmix64 of its node index): deterministic.
+std::array<double, 3> cell_shift(std::size_t n) {
+  std::uint64_t z = static_cast<std::uint64_t>(n) + 0x9e3779b97f4a7c15ull;
+  std::array<double, 3> shift;
+  for (double& s : shift) {
+    z += 0x9e3779b97f4a7c15ull;
+    std::uint64_t x = z;
+    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
+    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
+    x ^= x >> 31;
+    s = static_cast<double>(x >> 11) * 0x1.0p-53;
+  }
+  return shift;
+}
+
+}  // namespace
+
+void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<double>& offsets, double sign, std::vector<double>& volume,
+                                  std::vector<double>* gain) const {
+  // A class's interpolated indicator at a point is the sum of the trilinear weights of the corners it
+  // holds, plus its offset.
+  const auto& nodes = grid_.nodes();
+  const auto i = static_cast<std::int64_t>(n) % nodes[0], j = static_cast<std::int64_t>(n) / nodes[0] % nodes[1],
+             k = static_cast<std::int64_t>(n) / (nodes[0] * nodes[1]);
+  const std::uint16_t corners[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
+                                    node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
+  // The distinct corner classes in increasing order (ties go to the smaller), and each corner's slot.
+  std::uint16_t classes[8];
+  std::copy(corners, corners + 8, classes);
+  std::sort(classes, classes + 8);
+  const int count = static_cast<int>(std::unique(classes, classes + 8) - classes);
+  int slot[8];
+  for (int d = 0; d < 8; ++d) slot[d] = static_cast<int>(std::find(classes, classes + count, corners[d]) - classes);
+  const Vec3 h = grid_.spacing();
+  const double sample_mm3 = sign * h.x * h.y * h.z / points;
+  double offset[8];
+  for (int m = 0; m < count; ++m) offset[m] = offsets.empty() ? 0 : offsets[classes[m]];
+  // Korobov's lattice (1, a, a^2) / points: each coordinate takes every stratum of [0, 1) once.
+  constexpr std::uint64_t kGenerator = 19;
+  const std::array<double, 3> shift = cell_shift(n);
+  const auto at = [&](std::uint64_t step, int axis) {
+    const double x = (static_cast<double>(step % static_cast<std::uint64_t>(points)) + 0.5) / points + shift[static_cast<std::size_t>(axis)];
+    return x - std::floor(x);
+  };
+  for (std::uint64_t p = 0; p < static_cast<std::uint64_t>(points); ++p) {
+    double w[8], value[8];
+    detail::trilinear_weights(at(p, 0), at(p * kGenerator, 1), at(p * kGenerator * kGenerator, 2), w);
+    std::copy(offset, offset + count, value);
+    for (int d = 0; d < 8; ++d) value[slot[d]] += w[d];
+    int best = 0, second = -1;
+    for (int m = 1; m < count; ++m) {
+      if (value[m] > value[best]) {
+        second = best;
+        best = m;
+      } else if (second < 0 || value[m] > value[second]) {
+        second = m;
+      }
+    }
+    volume[classes[best]] += sample_mm3;
+    if (gain == nullptr) continue;
+    // Another class takes the sample if its offset alone rises past the winner's value (never the
+    // winner's own loss: raising its offset keeps it).
+    for (int m = 0; m < count; ++m)
+      if (m != best && value[m] + kSlopeOffset > value[best]) (*gain)[classes[m]] += sample_mm3 / kSlopeOffset;
+  }
+}
+
+void LabelOracle::preserve_volumes(const std::vector<double>& target_mm3) {
+  // Volumes by 64 points in each mixed cell, as the refiner's census measures them (4^3).
+  constexpr int kPoints = 64;
+  const CellSplit split = split_cells();
+  const std::size_t classes = label_of_class_.size();
+  std::vector<double> offsets(classes, 0), volume = split.uniform_mm3, gain(classes, 0);
+  for (const std::size_t n : split.mixed) add_cell_volume(n, kPoints, offsets, 1, volume, &gain);
+  // Damped Jacobi-Newton steps on the labels' volumes as functions of their offsets: each label moves by
+  // half its volume error over its volume's derivative in its own offset. The other labels' offsets
+  // change a label's volume too (an interface moves with the difference of its two offsets), as much as
+  // its own for a label enclosed by labels; the half step converges there, the full one can oscillate
+  // (a secant on all labels at once diverged on JHU). A label within a thousandth of its voxels' volume
+  // is left as it is; a step resamples only the cells that hold a label whose offset moved.
+  constexpr int kSteps = 8;
+  constexpr double kClose = 1e-3, kDamping = 0.5;
+  std::vector<char> moved(classes, 0);
+  for (int step = 0; step < kSteps; ++step) {
+    std::vector<double> next = offsets;
+    bool any = false;
+    for (std::size_t c = 1; c < classes; ++c) {
+      const double error = target_mm3[c] - volume[c];
+      moved[c] = 0;
+      if (std::abs(error) <= kClose * target_mm3[c] || !(gain[c] > 0)) continue;
+      next[c] = std::clamp(offsets[c] + kDamping * error / gain[c], -kMaxVolumeOffset, kMaxVolumeOffset);
+      moved[c] = next[c] != offsets[c];
+      any = any || moved[c];
+    }
+    if (!any) break;
+    const auto& nodes = grid_.nodes();
+    const std::size_t dx = 1, dy = static_cast<std::size_t>(nodes[0]), dz = static_cast<std::size_t>(nodes[0] * nodes[1]);
+    std::vector<std::size_t> touched;
+    for (const std::size_t n : split.mixed) {
+      const std::size_t corner[8] = {n, n + dx, n + dy, n + dx + dy, n + dz, n + dx + dz, n + dy + dz, n + dx + dy + dz};
+      if (std::any_of(corner, corner + 8, [&](std::size_t m) { return moved[classes_[m]] != 0; })) touched.push_back(n);
+    }
+    // Taking the touched cells' old volumes off and adding their new ones samples them twice: when they
+    // are most cells, all are sampled once instead.
+    if (2 * touched.size() > split.mixed.size()) {
+      volume = split.uniform_mm3;
+      std::fill(gain.begin(), gain.end(), 0);
+      for (const std::size_t n : split.mixed) add_cell_volume(n, kPoints, next, 1, volume, &gain);
+    } else {
+      for (const std::size_t n : touched) {
+        add_cell_volume(n, kPoints, offsets, -1, volume, &gain);
+        add_cell_volume(n, kPoints, next, 1, volume, &gain);
+      }
+    }
+    offsets = next;
+  }
+  offsets_ = offsets;
+  for (std::size_t c = 1; c < classes; ++c) {
+    volume_offsets_[label_of_class_[c]] = offsets[c];
+    volume_errors_[label_of_class_[c]] = volume[c] / target_mm3[c] - 1;
+  }
 }
 
 void LabelOracle::smooth(double sigma_mm) {
@@ -130,16 +280,16 @@ Vec3 LabelOracle::grid_to_world(Vec3 p) const { return grid_.to_world(p); }
 
 Label LabelOracle::subdomain_at(Vec3 p) const {
   const auto nodes = [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); };
-  if (smoothed_.empty()) return label_of_class_[detail::label_class_at(grid_, nodes, p)];
-  return label_of_class_[detail::label_class_at(grid_, nodes, p, smoothed_indicators())];
+  if (smoothed_.empty() && offsets_.empty()) return label_of_class_[detail::label_class_at(grid_, nodes, p)];
+  return label_of_class_[detail::label_class_at(grid_, nodes, p, indicators(offsets_))];
 }
 
 void LabelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
   const auto nodes = [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); };
-  if (smoothed_.empty())
+  if (smoothed_.empty() && offsets_.empty())
     detail::label_crossings(grid_, nodes, label_of_class_, a, b, out);
   else
-    detail::label_crossings(grid_, nodes, label_of_class_, a, b, out, smoothed_indicators());
+    detail::label_crossings(grid_, nodes, label_of_class_, a, b, out, indicators(offsets_));
 }
 
 std::pair<Volume, Vec3> LabelOracle::node_classes() const {
@@ -163,7 +313,17 @@ std::vector<SurfaceSeed> LabelOracle::seeds() const {
 
 ComponentCensus LabelOracle::component_census(const KeepComponent& keep, int volume_samples) const {
   const auto [classes, origin] = node_classes();
-  return detail::grid_component_census(*this, classes, origin, grid_.spacing(), keep, volume_samples);
+  if (!smoothed_.empty()) return detail::grid_component_census(*this, classes, origin, grid_.spacing(), keep, volume_samples);
+  ComponentCensus census = detail::grid_component_census(*this, classes, origin, grid_.spacing(), keep, 0);
+  if (volume_samples <= 0) return census;
+  // The voxels' own indicators: the same samples as the generic count through subdomain_at, an order of
+  // magnitude faster (the liver's census took 1.7 s that way).
+  const CellSplit split = split_cells();
+  std::vector<double> volume = split.uniform_mm3;
+  for (const std::size_t n : split.mixed) add_cell_volume(n, volume_samples * volume_samples * volume_samples, offsets_, 1, volume);
+  for (std::size_t c = 1; c < label_of_class_.size(); ++c)
+    if (volume[c] > 0) census.volume_mm3[label_of_class_[c]] = volume[c];
+  return census;
 }
 
 }  // namespace volmesh

@@ -621,6 +621,91 @@ TEST(LabelOracle, SmoothingStoresLittleMoreThanOneVolumeFor116Labels) {
   EXPECT_EQ(o.subdomain_at({8 + 17 + 2.5, 8 + 2.5, 8 + 2.5}), 2);
 }
 
+// The labels' volumes through the oracle's answers alone: exact lengths along lines parallel to x (from
+// its crossings), 12^2 lines per voxel column at jittered positions (a regular grid of samples would not
+// see an interface that a small offset moves between two of its planes).
+std::map<Label, double> line_volumes(const Oracle& o, const ImageGeometry& g) {
+  constexpr int kLines = 12;
+  const Vec3 h = g.spacing_mm;
+  const double line_mm2 = h.y * h.z / (kLines * kLines);
+  std::mt19937 jitter(7);
+  std::uniform_real_distribution<double> unit(0, 1);
+  std::map<Label, double> volume;
+  std::vector<Crossing> crossings;
+  for (std::int64_t k = -1; k <= g.size[2]; ++k)
+    for (std::int64_t j = -1; j <= g.size[1]; ++j)
+      for (int b = 0; b < kLines; ++b)
+        for (int a = 0; a < kLines; ++a) {
+          const double y = (static_cast<double>(j) - 0.5 + (a + unit(jitter)) / kLines) * h.y, z = (static_cast<double>(k) - 0.5 + (b + unit(jitter)) / kLines) * h.z;
+          const Vec3 from{-1.5 * h.x, y, z}, to{(static_cast<double>(g.size[0]) + 0.5) * h.x, y, z};
+          crossings.clear();
+          o.crossings(from, to, crossings);
+          double t = 0;
+          Label inside = o.subdomain_at(from);
+          for (const Crossing& c : crossings) {
+            if (inside != 0) volume[inside] += (c.t - t) * (to.x - from.x) * line_mm2;
+            t = c.t;
+            inside = c.after;
+          }
+        }
+  return volume;
+}
+
+// A rod two voxels across, a slab two voxels thick it lies on, a ball beside them, and one lone voxel, in
+// anisotropic voxels: the interpolant rounds the rod's and the slab's edges off (their volume falls short
+// of their voxels'), and the offsets give it back without moving any voxel centre to another label.
+TEST(LabelOracle, PreservedVolumesAreTheVoxelsVolumes) {
+  ImageGeometry g;
+  g.size = {28, 24, 20};
+  g.spacing_mm = {0.8, 0.9, 1.2};
+  const auto label_at = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+    if (i == 25 && j == 20 && k == 16) return 4;
+    if (j >= 10 && j < 12 && k >= 8 && k < 10 && i >= 3 && i < 24) return 1;
+    if (k >= 6 && k < 8 && i >= 3 && i < 24 && j >= 4 && j < 18) return 2;
+    const double d = std::hypot(static_cast<double>(i) - 9, static_cast<double>(j) - 11, static_cast<double>(k) - 14);
+    return d < 4.5 ? 3 : 0;
+  };
+  const Volume image = test::label_image(g, label_at);
+  std::map<Label, double> voxels_mm3;
+  for (std::int64_t k = 0; k < g.size[2]; ++k)
+    for (std::int64_t j = 0; j < g.size[1]; ++j)
+      for (std::int64_t i = 0; i < g.size[0]; ++i)
+        if (const int l = label_at(i, j, k); l != 0) voxels_mm3[l] += 0.8 * 0.9 * 1.2;
+
+  const LabelOracle plain(image, {}, "thin");
+  EXPECT_TRUE(plain.volume_offsets().empty());
+  const std::map<Label, double> before = line_volumes(plain, g);
+  ASSERT_LT(before.at(1), 0.97 * voxels_mm3.at(1)) << "the rod keeps its volume without offsets: the test proves nothing";
+  ASSERT_LT(before.at(2), 0.99 * voxels_mm3.at(2)) << "the slab keeps its volume without offsets: the test proves nothing";
+
+  LabelOracleOptions options;
+  options.preserve_volumes = true;
+  const LabelOracle preserved(image, options, "thin");
+  const std::map<Label, double> after = line_volumes(preserved, g);
+  // The oracle's own volumes are estimates, 64 points in each cell a boundary crosses: within 1% for the
+  // rod's 84 voxels (the larger labels of an atlas average over more cells).
+  constexpr double kEstimate = 0.01;
+  for (const Label l : {1, 2, 3}) {
+    EXPECT_NEAR(after.at(l) / voxels_mm3.at(l), 1, kEstimate) << "label " << l;
+    EXPECT_NEAR(preserved.volume_errors().at(l), after.at(l) / voxels_mm3.at(l) - 1, kEstimate) << "label " << l;
+    EXPECT_LE(std::abs(preserved.volume_offsets().at(l)), kMaxVolumeOffset) << "label " << l;
+  }
+  EXPECT_GT(preserved.volume_offsets().at(1), 0);
+  // The lone voxel cannot get its volume back within the bound: it keeps the bound and says how far off.
+  EXPECT_EQ(preserved.volume_offsets().at(4), kMaxVolumeOffset);
+  EXPECT_LT(preserved.volume_errors().at(4), -0.1);
+  EXPECT_NEAR(preserved.volume_errors().at(4), after.at(4) / voxels_mm3.at(4) - 1, 0.02);
+  // Every voxel centre keeps its voxel's label.
+  for (std::int64_t k = 0; k < g.size[2]; ++k)
+    for (std::int64_t j = 0; j < g.size[1]; ++j)
+      for (std::int64_t i = 0; i < g.size[0]; ++i)
+        ASSERT_EQ(preserved.subdomain_at({i * 0.8, j * 0.9, k * 1.2}), label_at(i, j, k)) << i << " " << j << " " << k;
+  // The census measures the volumes the offsets give.
+  const std::map<Label, double> census = preserved.component_census([](Label, std::size_t) { return false; }, 4).volume_mm3;
+  for (const Label l : {1, 2, 3}) EXPECT_NEAR(census.at(l) / after.at(l), 1, kEstimate) << "label " << l;
+  EXPECT_NEAR(census.at(4) / after.at(4), 1, 2 * kEstimate) << "the lone voxel, 8 cells";
+}
+
 TEST(LabelOracle, NegativeSmoothingIsRefused) {
   ImageGeometry g;
   g.size = {4, 4, 4};

@@ -51,6 +51,7 @@ std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracl
   LabelOracleOptions labels;
   labels.labels = options.labels;
   labels.smooth_sigma_mm = options.smooth_sigma_mm;
+  labels.preserve_volumes = options.preserve_volumes;
   if (sparse) return make_sparse_label_oracle(volume, labels, source);
   return std::make_unique<LabelOracle>(volume, labels, source);
 }

@@ -20,6 +20,7 @@ struct ImageOracleOptions {
   bool inside_above = true;
   std::vector<Label> labels;  // label maps: which labels (empty: all non-zero)
   double smooth_sigma_mm = 0;
+  bool preserve_volumes = false;  // label maps: LabelOracleOptions::preserve_volumes (the dense oracle only)
   // On: the OpenVDB oracle (memory follows the object, not the box; the same answers); Off: the dense
   // one; Auto: sparse for images of 2^26 voxels or more of which under a tenth is object, unless smoothing
   // is asked for (the sparse label oracle has none).

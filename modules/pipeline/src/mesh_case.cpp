@@ -172,7 +172,7 @@ SizeFields read_size_fields(const MeshOptions& options) {
 
 // Reads the input into its oracle, recording the input's hash, geometry, which oracle and the times.
 std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const MeshOptions& options, const std::vector<Label>& labels,
-                                    MeshRunReport& report, Reporter& reporter) {
+                                    bool preserve_volumes, MeshRunReport& report, Reporter& reporter) {
   auto t = std::chrono::steady_clock::now();
   reporter.progress("read", 0);
   std::unique_ptr<Oracle> oracle;
@@ -222,8 +222,13 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     oracle_options.inside_above = options.inside_above;
     oracle_options.labels = labels;
     oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
+    oracle_options.preserve_volumes = preserve_volumes;
     oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
     oracle = detail::make_image_oracle(*volume, oracle_options, report.input, &report.sparse_oracle);
+    if (const auto* labels_oracle = dynamic_cast<const LabelOracle*>(oracle.get())) {
+      report.volume_offsets = labels_oracle->volume_offsets();
+      report.oracle_volume_errors = labels_oracle->volume_errors();
+    }
     volume.reset();
     report.oracle_s = seconds_since(t);
   }
@@ -381,7 +386,9 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     reporter.log(LogLevel::Warning, message);
   };
 
-  const std::unique_ptr<Oracle> oracle = read_oracle(input, options, labels, report, reporter);
+  // A label map meshed to a volume tolerance gets an oracle whose labels have their voxels' volumes.
+  const bool preserve_volumes = !options.iso && options.volume_tolerance.value_or(preset.volume_tolerance) > 0;
+  const std::unique_ptr<Oracle> oracle = read_oracle(input, options, labels, preserve_volumes, report, reporter);
   const RefineCriteria criteria = refine_criteria(options, preset, report.geometry.spacing_mm, *oracle, size_fields);
   PumpCriteria pump_criteria;
   pump_criteria.target = options.pump_target_angle_deg;

@@ -72,6 +72,20 @@ std::string to_text(const MeshRunReport& r) {
                   static_cast<long long>(r.insertions_volume));
     text += line;
   }
+  if (!r.volume_offsets.empty()) {
+    std::int64_t offset = 0;
+    double largest = 0, worst = 0;
+    Label worst_label = 0;
+    for (const auto& [label, b] : r.volume_offsets) {
+      offset += b != 0;
+      largest = std::max(largest, std::abs(b));
+    }
+    for (const auto& [label, e] : r.oracle_volume_errors)
+      if (std::abs(e) > std::abs(worst)) worst = e, worst_label = label;
+    std::snprintf(line, sizeof line, "volume model: %lld of %zu labels offset to their voxels' volume (largest offset %.3g), oracle volume off by %.2g%% at most (label %d)\n",
+                  static_cast<long long>(offset), r.volume_offsets.size(), largest, 100 * worst, worst_label);
+    text += line;
+  }
   if (r.skipped_min_size > 0) {
     text += "min size: " + std::to_string(r.skipped_min_size) + " elements left unrefined below it";
     // The three places with most of them (the report has up to 20), in world coordinates.
@@ -194,8 +208,11 @@ std::string to_json(const MeshRunReport& r) {
                      {"split_below_min_size", r.components_split_below_min_size},
                      {"split_insertions", r.insertions_split},
                      {"per_label", per_label}};
+  nlohmann::ordered_json offsets = nlohmann::ordered_json::object(), errors = nlohmann::ordered_json::object();
+  for (const auto& [label, offset] : r.volume_offsets) offsets[std::to_string(label)] = offset;
+  for (const auto& [label, error] : r.oracle_volume_errors) errors[std::to_string(label)] = error;
   j["volume_guard"] = {{"tolerance", r.volume_tolerance}, {"labels_refined", r.volume_labels_refined}, {"labels_off", r.volume_labels_off},
-                       {"insertions", r.insertions_volume}};
+                       {"insertions", r.insertions_volume}, {"oracle_offsets", offsets}, {"oracle_volume_errors", errors}};
   j["manifold_rounds"] = r.manifold_rounds;
   j["hit_manifold_round_limit"] = r.hit_manifold_round_limit;
   j["hit_max_vertices"] = r.hit_max_vertices;

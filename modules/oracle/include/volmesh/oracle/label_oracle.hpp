@@ -8,6 +8,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,7 +26,17 @@ struct LabelOracleOptions {
   // Smoothing turns voxel staircases into smooth interfaces; a structure thinner than about sigma may
   // vanish. Each label's smoothed indicator is stored only over its box grown by 3 sigma.
   double smooth_sigma_mm = 0;
+  // Each label's volume the volume of its voxels: the arg-max takes a constant offset per label (the
+  // background's 0), found by a few secant steps on the labels' volumes. The interpolant rounds off convex
+  // edges and corners and fills concave ones; a thin structure, all edges, loses volume (JHU's thinnest
+  // tracts 2.2%). Offsets stay within +-kMaxVolumeOffset, so no node changes label and no interface moves
+  // by more than an eighth of a voxel; a label too small to be restored within that keeps the bound.
+  bool preserve_volumes = false;
 };
+
+// The largest volume offset: a planar interface moves by half the offset difference of its two labels, in
+// voxels.
+inline constexpr double kMaxVolumeOffset = 0.125;
 
 // The labels to mesh, in class order: [0] = background, then the chosen labels increasing. `present` are
 // the non-zero label values the image holds. Throws BadData naming `source` if nothing is left to mesh,
@@ -49,6 +60,10 @@ class LabelOracle final : public Oracle {
 
   // Smoothed indicator values kept in memory (0 without smoothing): the memory cost of smoothing.
   std::size_t stored_indicator_values() const;
+  // The volume offset of each label (preserve_volumes), empty without; and how far each label's volume
+  // (by 4^3 samples in each cell it shares) is from its voxels' volume after them, relative.
+  const std::map<Label, double>& volume_offsets() const { return volume_offsets_; }
+  const std::map<Label, double>& volume_errors() const { return volume_errors_; }
 
  private:
   // The node classes over the labels' box grown by one node, and the grid point of its first node.
@@ -69,18 +84,44 @@ class LabelOracle final : public Oracle {
     }
   };
   void smooth(double sigma_mm);
-  // Class c's smoothed indicator at the 8 corners of cell (i, j, k), for the cell templates.
-  auto smoothed_indicators() const {
-    return [this](std::uint16_t c, std::int64_t i, std::int64_t j, std::int64_t k, const std::uint16_t*, double out[8]) {
-      const Crop& crop = smoothed_[c];
-      for (int d = 0; d < 8; ++d) out[d] = crop.at(i + (d & 1), j + ((d >> 1) & 1), k + (d >> 2));
+  void preserve_volumes(const std::vector<double>& target_mm3);
+  // The cells of the labels' box: the volume of those whose 8 nodes have one class, per class, and the
+  // first node of the others (`mixed`), which the volumes sample.
+  struct CellSplit {
+    std::vector<double> uniform_mm3;
+    std::vector<std::size_t> mixed;
+  };
+  CellSplit split_cells() const;
+  // Adds `sign` times each class's volume in the mixed cell at node n (mm3), for the voxels' own
+  // indicators plus `offsets`, by `points` points of a rank-1 lattice shifted by a hash of n. A regular
+  // grid of samples is blind to a small offset where a face of the voxel staircase lies at the same place
+  // in every cell (a planar interface moves by half the offset and crosses no sample plane); the shifted
+  // lattice counts such shifts on average over the cells, and none of its points falls on a mid-plane.
+  // With `gain`, also adds sign times the volume each class would win were its offset alone kSlopeOffset
+  // higher, per unit offset: the diagonal of the volumes' Jacobian.
+  void add_cell_volume(std::size_t n, int points, const std::vector<double>& offsets, double sign, std::vector<double>& volume,
+                       std::vector<double>* gain = nullptr) const;
+  // Class c's indicator at the 8 corners of cell (i, j, k), for the cell templates: smoothed or not, plus
+  // the class's volume offset.
+  auto indicators(const std::vector<double>& offsets) const {
+    return [this, &offsets](std::uint16_t c, std::int64_t i, std::int64_t j, std::int64_t k, const std::uint16_t* corners, double out[8]) {
+      if (smoothed_.empty()) {
+        for (int d = 0; d < 8; ++d) out[d] = corners[d] == c;
+      } else {
+        const Crop& crop = smoothed_[c];
+        for (int d = 0; d < 8; ++d) out[d] = crop.at(i + (d & 1), j + ((d >> 1) & 1), k + (d >> 2));
+      }
+      if (!offsets.empty())
+        for (int d = 0; d < 8; ++d) out[d] += offsets[c];
     };
   }
 
   detail::PaddedGrid grid_;
   std::vector<std::uint16_t> classes_;  // padded; class 0 = background, c >= 1 = label_of_class_[c]
-  std::vector<Crop> smoothed_;          // per class (background first); empty without smoothing  // padded; class 0 = background, c >= 1 = label_of_class_[c]
+  std::vector<Crop> smoothed_;          // per class (background first); empty without smoothing
+  std::vector<double> offsets_;         // per class (background 0); empty without preserve_volumes
   std::vector<Label> label_of_class_;   // increasing label values, [0] = 0
+  std::map<Label, double> volume_offsets_, volume_errors_;
   Box3 box_;
 };
 
