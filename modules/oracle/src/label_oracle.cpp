@@ -123,15 +123,9 @@ void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<d
     detail::trilinear_weights(at(p, 0), at(p * kGenerator, 1), at(p * kGenerator * kGenerator, 2), w);
     std::copy(offset, offset + count, value);
     for (int d = 0; d < 8; ++d) value[slot[d]] += w[d];
-    int best = 0, second = -1;
-    for (int m = 1; m < count; ++m) {
-      if (value[m] > value[best]) {
-        second = best;
-        best = m;
-      } else if (second < 0 || value[m] > value[second]) {
-        second = m;
-      }
-    }
+    int best = 0;
+    for (int m = 1; m < count; ++m)
+      if (value[m] > value[best]) best = m;
     volume[classes[best]] += sample_mm3;
     if (gain == nullptr) continue;
     // Another class takes the sample if its offset alone rises past the winner's value (never the
