@@ -130,8 +130,9 @@ int main(int argc, char** argv) {
                    "Refine tets whose four vertices lie on the surface and whose smallest dihedral angle is below this, deg; "
                    "pumping cannot remove them without changing the boundary (default 10, 0 = off)");
   mesh->add_option("--volume-tolerance", mesh_options.volume_tolerance,
-                   "Label maps: refine labels whose mesh volume is off the image's interpolated labels by more than this fraction (and one voxel), "
-                   "with a smaller facet distance, up to 3 times (default 0.01; --preset coarse 0.02, fine 0.0075; 0 = off)");
+                   "Label maps: offset each label's interpolated surface (at most 1/16 voxel) so its volume is its voxels', then refine labels "
+                   "whose mesh volume is off by more than this fraction (and one voxel), with a smaller facet distance, up to 3 times "
+                   "(default 0.01; --preset coarse 0.02, fine 0.0075; 0 = neither)");
   bool no_manifold_fix = false, no_perturb = false;
   mesh->add_flag("--no-manifold-fix", no_manifold_fix, "Keep the refined labels where a surface is pinched (no relabelling of tets)");
   mesh->add_flag("--no-pump", no_pump, "Skip sliver pumping (weights that remove slivers; the boundary is kept)");

@@ -148,7 +148,7 @@ std::string module_xml() {
       <name>volumeTolerance</name>
       <longflag>volumeTolerance</longflag>
       <label>Volume tolerance</label>
-      <description><![CDATA[Label map: refine a label whose mesh volume is off the image's by more than this fraction (and one voxel per component), up to 3 times (0: off; default 0.01, from the preset when not given: coarse 0.02, fine 0.0075).]]></description>
+      <description><![CDATA[Label map: each label's interpolated surface is offset (at most 1/16 voxel) so its volume is its voxels'; then a label whose mesh volume is off by more than this fraction (and one voxel per component) is refined, up to 3 times (0: neither; default 0.01, from the preset when not given: coarse 0.02, fine 0.0075).]]></description>
       <default>0.01</default>
       <constraints><minimum>0</minimum><maximum>0.5</maximum><step>0.005</step></constraints>
     </double>
