@@ -74,21 +74,6 @@ namespace {
 
 constexpr double kSlopeOffset = 0.02;
 
-// A fixed pseudo-random shift in [0, 1) per cell (splitmix64 of its node index): deterministic.
-std::array<double, 3> cell_shift(std::size_t n) {
-  std::uint64_t z = static_cast<std::uint64_t>(n) + 0x9e3779b97f4a7c15ull;
-  std::array<double, 3> shift;
-  for (double& s : shift) {
-    z += 0x9e3779b97f4a7c15ull;
-    std::uint64_t x = z;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    x ^= x >> 31;
-    s = static_cast<double>(x >> 11) * 0x1.0p-53;
-  }
-  return shift;
-}
-
 }  // namespace
 
 void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<double>& offsets, double sign, std::vector<double>& volume,
@@ -111,16 +96,10 @@ void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<d
   const double sample_mm3 = sign * h.x * h.y * h.z / points;
   double offset[8];
   for (int m = 0; m < count; ++m) offset[m] = offsets.empty() ? 0 : offsets[classes[m]];
-  // Korobov's lattice (1, a, a^2) / points: each coordinate takes every stratum of [0, 1) once.
-  constexpr std::uint64_t kGenerator = 19;
-  const std::array<double, 3> shift = cell_shift(n);
-  const auto at = [&](std::uint64_t step, int axis) {
-    const double x = (static_cast<double>(step % static_cast<std::uint64_t>(points)) + 0.5) / points + shift[static_cast<std::size_t>(axis)];
-    return x - std::floor(x);
-  };
-  for (std::uint64_t p = 0; p < static_cast<std::uint64_t>(points); ++p) {
+  for (int p = 0; p < points; ++p) {
     double w[8], value[8];
-    detail::trilinear_weights(at(p, 0), at(p * kGenerator, 1), at(p * kGenerator * kGenerator, 2), w);
+    const std::array<double, 3> u = detail::lattice_point(n, p, points);
+    detail::trilinear_weights(u[0], u[1], u[2], w);
     std::copy(offset, offset + count, value);
     for (int d = 0; d < 8; ++d) value[slot[d]] += w[d];
     int best = 0;

@@ -1,6 +1,7 @@
 #include "seeds.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 #include <utility>
 
@@ -15,6 +16,26 @@ Vec3 node_point(Vec3 origin, Vec3 spacing, std::int64_t i, std::int64_t j, std::
 }
 
 }  // namespace
+
+std::array<double, 3> lattice_point(std::size_t cell, int index, int points) {
+  // splitmix64 of the cell: three shifts in [0, 1).
+  std::uint64_t z = static_cast<std::uint64_t>(cell) + 0x9e3779b97f4a7c15ull;
+  std::array<double, 3> p;
+  constexpr std::uint64_t kGenerator = 19;
+  std::uint64_t step = static_cast<std::uint64_t>(index);
+  for (double& x : p) {
+    z += 0x9e3779b97f4a7c15ull;
+    std::uint64_t h = z;
+    h = (h ^ (h >> 30)) * 0xbf58476d1ce4e5b9ull;
+    h = (h ^ (h >> 27)) * 0x94d049bb133111ebull;
+    h ^= h >> 31;
+    const double shift = static_cast<double>(h >> 11) * 0x1.0p-53;
+    x = (static_cast<double>(step % static_cast<std::uint64_t>(points)) + 0.5) / points + shift;
+    x -= std::floor(x);
+    step *= kGenerator;
+  }
+  return p;
+}
 
 std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing) {
   const Components components = connected_components(node_labels);

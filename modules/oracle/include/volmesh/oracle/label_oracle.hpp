@@ -93,11 +93,9 @@ class LabelOracle final : public Oracle {
   };
   CellSplit split_cells() const;
   // Adds `sign` times each class's volume in the mixed cell at node n (mm3), for the voxels' own
-  // indicators plus `offsets`, by `points` points of a rank-1 lattice shifted by a hash of n. A regular
-  // grid of samples is blind to a small offset where a face of the voxel staircase lies at the same place
-  // in every cell (a planar interface moves by half the offset and crosses no sample plane); the shifted
-  // lattice counts such shifts on average over the cells, and none of its points falls on a mid-plane.
-  // With `gain`, also adds sign times the volume each class would win were its offset alone kSlopeOffset
+  // indicators plus `offsets`, by the `points` points of the cell's shifted lattice (detail::lattice_point:
+  // a regular grid of samples would not see a planar interface that an offset moves by less than its
+  // spacing). With `gain`, also adds sign times the volume each class would win were its offset alone kSlopeOffset
   // higher, per unit offset: the diagonal of the volumes' Jacobian.
   void add_cell_volume(std::size_t n, int points, const std::vector<double>& offsets, double sign, std::vector<double>& volume,
                        std::vector<double>* gain = nullptr) const;
