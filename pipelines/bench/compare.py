@@ -122,6 +122,20 @@ def stats(bin_dir, case, mesh, distance=True):
     return json.loads(out)
 
 
+def voxel_volumes(bin_dir, image):
+    """Each label's voxel volume in mm3 (label: voxels x voxel volume), from `volmesh info --json`."""
+    out, _, _ = run_measured([bin_dir / "volmesh", "info", image, "--json"])
+    info = json.loads(out)
+    voxel_mm3 = info["spacing_mm"][0] * info["spacing_mm"][1] * info["spacing_mm"][2]
+    return {str(l["label"]): (l["voxels"], l["voxels"] * voxel_mm3) for l in info["labels"] if l["label"] != 0}
+
+
+def volume_errors(mesh_labels, voxels):
+    """Relative volume error of each label of 1,000 voxels or more (a label missing from the mesh: -1)."""
+    return {label: (mesh_labels[label]["volume_mm3"] if label in mesh_labels else 0) / mm3 - 1
+            for label, (count, mm3) in voxels.items() if count >= 1000}
+
+
 def median(values):
     values = [v for v in values if v is not None]
     return statistics.median(values) if values else None
@@ -145,6 +159,7 @@ def measure(bin_dir, case, repeat, work, with_parallel):
             else:
                 rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool == "cgal-parallel"))
     result = {"case": case["name"], "size": case.get("size"), "rounds": rounds, "tools": {}}
+    voxels = voxel_volumes(bin_dir, case["image"]) if case["iso"] is None else None
     for tool in tools:
         s = stats(bin_dir, case, outputs[tool], tool == "volmesh" or case.get("cgal_distance", True))
         q, check = s["quality"], s["check"]
@@ -155,7 +170,8 @@ def measure(bin_dir, case, repeat, work, with_parallel):
             vertices=s["points"], tets=s["tets"], min_dihedral=q["min_dihedral_deg"], max_dihedral=q["max_dihedral_deg"],
             below_10=q["tets_below_10_deg"], valid=check["ok"], findings=check.get("findings", []),
             distance_max=distance["max_mm"], distance_mean=distance["mean_mm"],
-            radius_ratio=q["histograms"]["radius_ratio"]["counts"])
+            radius_ratio=q["histograms"]["radius_ratio"]["counts"],
+            volume_errors=volume_errors(check["labels"], voxels) if voxels else None)
     for tool in tools[1:]:
         result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "pump", "total")}
     if case.get("exude"):
@@ -219,6 +235,18 @@ def markdown(results, scaling, repeat, commit):
             t = r["tools"][tool]
             lines.append(f"| {r['case']} | {'volmesh' if tool == 'volmesh' else 'CGAL seq'} | {t['vertices']:,} | {t['tets']:,} | "
                          + " ".join(f"{p:.1f}" for p in tenths(t["radius_ratio"])) + " |")
+    labelled = [r for r in results if r["tools"]["volmesh"].get("volume_errors")]
+    if labelled:
+        lines += ["", "Label volumes against the voxels' (voxel count x voxel volume), labels of 1,000 voxels or more:", "",
+                  "| case | tool | labels | over 1% | over 2% | median abs. error % | largest error % (label) |", "|---|---|---|---|---|---|---|"]
+        for r in labelled:
+            for tool, t in r["tools"].items():
+                errors = t["volume_errors"]
+                worst = max(errors, key=lambda l: abs(errors[l]))
+                name = {"volmesh": "volmesh", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
+                lines.append(f"| {r['case']} | {name} | {len(errors)} | {sum(abs(e) > 0.01 for e in errors.values())} | "
+                             f"{sum(abs(e) > 0.02 for e in errors.values())} | {100 * statistics.median(abs(e) for e in errors.values()):.2f} | "
+                             f"{100 * errors[worst]:+.2f} ({worst}) |")
     removal = [r for r in results if "before" in r["tools"]["volmesh"]]
     if removal:
         lines += ["", "Sliver removal: the refined mesh before and after volmesh's pumping and perturbation / CGAL's exude_mesh_3 "
