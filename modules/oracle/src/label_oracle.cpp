@@ -48,9 +48,7 @@ LabelOracle::LabelOracle(const Volume& volume, const LabelOracleOptions& options
   if (options.smooth_sigma_mm < 0 || !std::isfinite(options.smooth_sigma_mm))
     throw Error(ErrorCode::InvalidArgument, source + ": smoothing sigma " + std::to_string(options.smooth_sigma_mm) + " mm must be >= 0");
   if (options.smooth_sigma_mm > 0) smooth(options.smooth_sigma_mm);
-  // Smoothed indicators can be near-equal at a node, where an offset would change the node's class: the
-  // offsets are for the voxels' own indicators.
-  if (options.preserve_volumes && options.smooth_sigma_mm == 0) preserve_volumes(voxels_mm3);
+  if (options.preserve_volumes) preserve_volumes(voxels_mm3);
 }
 
 LabelOracle::CellSplit LabelOracle::split_cells() const {
@@ -78,8 +76,9 @@ constexpr double kSlopeOffset = 0.02;
 
 void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<double>& offsets, double sign, std::vector<double>& volume,
                                   std::vector<double>* gain) const {
-  // A class's interpolated indicator at a point is the sum of the trilinear weights of the corners it
-  // holds, plus its offset.
+  // A class's interpolated indicator at a point: its corner values weighted trilinearly, plus its offset
+  // (without smoothing the corner values are 1 where the corner's class is it, so the sum is the weights
+  // of its corners).
   const auto& nodes = grid_.nodes();
   const auto i = static_cast<std::int64_t>(n) % nodes[0], j = static_cast<std::int64_t>(n) / nodes[0] % nodes[1],
              k = static_cast<std::int64_t>(n) / (nodes[0] * nodes[1]);
@@ -90,8 +89,10 @@ void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<d
   std::copy(corners, corners + 8, classes);
   std::sort(classes, classes + 8);
   const int count = static_cast<int>(std::unique(classes, classes + 8) - classes);
-  int slot[8];
-  for (int d = 0; d < 8; ++d) slot[d] = static_cast<int>(std::find(classes, classes + count, corners[d]) - classes);
+  const std::vector<double> none;
+  const auto corner_values = indicators(none);
+  double at_corner[8][8];
+  for (int m = 0; m < count; ++m) corner_values(classes[m], i, j, k, corners, at_corner[m]);
   const Vec3 h = grid_.spacing();
   const double sample_mm3 = sign * h.x * h.y * h.z / points;
   double offset[8];
@@ -100,8 +101,10 @@ void LabelOracle::add_cell_volume(std::size_t n, int points, const std::vector<d
     double w[8], value[8];
     const std::array<double, 3> u = detail::lattice_point(n, p, points);
     detail::trilinear_weights(u[0], u[1], u[2], w);
-    std::copy(offset, offset + count, value);
-    for (int d = 0; d < 8; ++d) value[slot[d]] += w[d];
+    for (int m = 0; m < count; ++m) {
+      value[m] = offset[m];
+      for (int d = 0; d < 8; ++d) value[m] += w[d] * at_corner[m][d];
+    }
     int best = 0;
     for (int m = 1; m < count; ++m)
       if (value[m] > value[best]) best = m;
@@ -164,6 +167,14 @@ void LabelOracle::preserve_volumes(const std::vector<double>& target_mm3) {
     offsets = next;
   }
   offsets_ = offsets;
+  // Smoothed indicators can be near-equal at a node, where an offset changes the arg-max: the node classes
+  // follow, and the volumes are measured again over the cells as they are now.
+  if (!smoothed_.empty()) {
+    classify_nodes(offsets_);
+    const CellSplit now = split_cells();
+    volume = now.uniform_mm3;
+    for (const std::size_t n : now.mixed) add_cell_volume(n, kPoints, offsets_, 1, volume);
+  }
   for (std::size_t c = 1; c < classes; ++c) {
     volume_offsets_[label_of_class_[c]] = offsets[c];
     volume_errors_[label_of_class_[c]] = volume[c] / target_mm3[c] - 1;
@@ -230,17 +241,31 @@ void LabelOracle::smooth(double sigma_mm) {
     for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::int64_t, std::int64_t, std::int64_t) {
       background.values[in_background] -= smoothed_[c].values[at];
     });
-  // Node classes become the arg-max of the smoothed indicators (ties to the smaller class: strict > in
-  // increasing class order, background first).
-  std::vector<float> best = background.values;
+  classify_nodes({});
+}
+
+void LabelOracle::classify_nodes(const std::vector<double>& offsets) {
+  // Node classes become the arg-max of the smoothed indicators plus offsets (ties to the smaller class:
+  // strict > in increasing class order, background first). The background's crop covers every label's.
+  const Crop& background = smoothed_[0];
+  std::vector<double> best(background.values.begin(), background.values.end());
   std::fill(classes_.begin(), classes_.end(), 0);
-  for (std::size_t c = 1; c < classes; ++c)
-    for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::int64_t i, std::int64_t j, std::int64_t k) {
-      if (smoothed_[c].values[at] > best[in_background]) {
-        best[in_background] = smoothed_[c].values[at];
-        classes_[grid_.index(i, j, k)] = static_cast<std::uint16_t>(c);
-      }
-    });
+  for (std::size_t c = 1; c < smoothed_.size(); ++c) {
+    const Crop& crop = smoothed_[c];
+    const double offset = offsets.empty() ? 0 : offsets[c];
+    std::size_t at = 0;
+    for (std::int64_t k = 0; k < crop.size[2]; ++k)
+      for (std::int64_t j = 0; j < crop.size[1]; ++j)
+        for (std::int64_t i = 0; i < crop.size[0]; ++i, ++at) {
+          const std::int64_t bi = crop.lo[0] + i - background.lo[0], bj = crop.lo[1] + j - background.lo[1], bk = crop.lo[2] + k - background.lo[2];
+          double& here = best[static_cast<std::size_t>(bi + background.size[0] * (bj + background.size[1] * bk))];
+          const double value = static_cast<double>(crop.values[at]) + offset;
+          if (value > here) {
+            here = value;
+            classes_[grid_.index(crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k)] = static_cast<std::uint16_t>(c);
+          }
+        }
+  }
 }
 
 std::size_t LabelOracle::stored_indicator_values() const {

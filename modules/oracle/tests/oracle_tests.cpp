@@ -704,6 +704,22 @@ TEST(LabelOracle, PreservedVolumesAreTheVoxelsVolumes) {
   const std::map<Label, double> census = preserved.component_census([](Label, std::size_t) { return false; }, 4).volume_mm3;
   for (const Label l : {1, 2, 3}) EXPECT_NEAR(census.at(l) / after.at(l), 1, kEstimate) << "label " << l;
   EXPECT_NEAR(census.at(4) / after.at(4), 1, 2 * kEstimate) << "the lone voxel, 8 cells";
+
+  // Smoothing shrinks the thin labels more; the offsets, on the smoothed indicators, give it back too.
+  LabelOracleOptions smooth;
+  smooth.smooth_sigma_mm = 0.6;
+  const std::map<Label, double> smoothed = line_volumes(LabelOracle(image, smooth, "thin"), g);
+  ASSERT_LT(smoothed.at(1), 0.95 * voxels_mm3.at(1)) << "smoothing keeps the rod's volume: the test proves nothing";
+  smooth.preserve_volumes = true;
+  const LabelOracle smoothed_preserved(image, smooth, "thin");
+  const std::map<Label, double> restored = line_volumes(smoothed_preserved, g);
+  for (const Label l : {2, 3}) EXPECT_NEAR(restored.at(l) / voxels_mm3.at(l), 1, kEstimate) << "smoothed, label " << l;
+  for (const Label l : {1, 2, 3})
+    EXPECT_NEAR(smoothed_preserved.volume_errors().at(l), restored.at(l) / voxels_mm3.at(l) - 1, kEstimate) << "smoothed, label " << l;
+  // The rod, 2 voxels across under a 0.6 mm blur, needs more than the bound: it gets the bound, part of its
+  // volume back, and the error left is reported.
+  EXPECT_EQ(smoothed_preserved.volume_offsets().at(1), kMaxVolumeOffset);
+  EXPECT_GT(restored.at(1), smoothed.at(1) + 0.02 * voxels_mm3.at(1));
 }
 
 TEST(LabelOracle, NegativeSmoothingIsRefused) {

@@ -29,8 +29,10 @@ struct LabelOracleOptions {
   // Each label's volume the volume of its voxels: the arg-max takes a constant offset per label (the
   // background's 0), found by a few secant steps on the labels' volumes. The interpolant rounds off convex
   // edges and corners and fills concave ones; a thin structure, all edges, loses volume (JHU's thinnest
-  // tracts 2.2%). Offsets stay within +-kMaxVolumeOffset, so no node changes label and no interface moves
-  // by more than an eighth of a voxel; a label too small to be restored within that keeps the bound.
+  // tracts 2.2%; smoothing takes more). Offsets stay within +-kMaxVolumeOffset, so no interface moves by
+  // more than an eighth of a voxel and, without smoothing, no node changes label (with it, nodes whose
+  // smoothed indicators nearly tie follow the arg-max); a label too small to be restored within that
+  // keeps the bound.
   bool preserve_volumes = false;
 };
 
@@ -84,6 +86,7 @@ class LabelOracle final : public Oracle {
     }
   };
   void smooth(double sigma_mm);
+  void classify_nodes(const std::vector<double>& offsets);
   void preserve_volumes(const std::vector<double>& target_mm3);
   // The cells of the labels' box: the volume of those whose 8 nodes have one class, per class, and the
   // first node of the others (`mixed`), which the volumes sample.

@@ -118,7 +118,7 @@ struct MeshRunReport {
   std::int64_t volume_labels_refined = 0, volume_labels_off = 0, insertions_volume = 0;
   // Label maps with a volume tolerance: each label's offset in the oracle's arg-max and how far the
   // oracle's volume of it is then from its voxels' volume, relative (LabelOracle::volume_offsets). Empty
-  // otherwise (and for .vdb inputs and smoothing, which have no offsets).
+  // otherwise (and for .vdb inputs, whose oracle has no offsets).
   std::map<Label, double> volume_offsets, oracle_volume_errors;
   // Label maps: each label's connected components in the image, face-connected and face-, edge- or
   // corner-connected (voxels touching at an edge or corner may join or not in the mesh: its count should
