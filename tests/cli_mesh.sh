@@ -114,12 +114,12 @@ with open(sys.argv[1], "wb") as f:
     f.write(bytes(vox))
 PY
 "$volmesh" mesh "$work/thin.nrrd" -o "$work/thin.vtu" --report "$work/thin.json" --quiet || fail "thin labels: exit $?"
-"$volmesh" info "$work/thin.nrrd" > "$work/thin.info" || fail "thin labels: info"
+"$volmesh" info "$work/thin.nrrd" --json > "$work/thin.info" || fail "thin labels: info"
 python3 - "$work/thin.json" "$work/thin.info" <<'PY' || fail "thin labels: volumes"
-import json, re, sys
+import json, sys
 r = json.load(open(sys.argv[1]))
 assert r["check"]["ok"] and r["warnings"] == [], (r["check"].get("findings"), r["warnings"])
-voxels = {int(m.group(1)): int(m.group(2)) for m in re.finditer(r"^\s+(\d+)\s+(\d+)\s+\d+\s*$", open(sys.argv[2]).read(), re.M)}
+voxels = {l["label"]: l["voxels"] for l in json.load(open(sys.argv[2]))["labels"]}
 for label in (1, 2, 3):
     want = voxels[label] * 0.9 * 0.8 * 1.1
     got = r["check"]["labels"][str(label)]["volume_mm3"]

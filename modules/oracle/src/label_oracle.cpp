@@ -228,20 +228,23 @@ void LabelOracle::smooth(double sigma_mm) {
   background.lo = union_lo;
   for (int a = 0; a < 3; ++a) background.size[a] = union_hi[a] - union_lo[a] + 1;
   background.values.assign(static_cast<std::size_t>(background.size[0] * background.size[1] * background.size[2]), 1.0f);
-  const auto for_each_node_of = [&](const Crop& crop, auto&& f) {
-    for (std::int64_t k = 0; k < crop.size[2]; ++k)
-      for (std::int64_t j = 0; j < crop.size[1]; ++j)
-        for (std::int64_t i = 0; i < crop.size[0]; ++i) {
-          const std::int64_t bi = crop.lo[0] + i - union_lo[0], bj = crop.lo[1] + j - union_lo[1], bk = crop.lo[2] + k - union_lo[2];
-          f(static_cast<std::size_t>(i + crop.size[0] * (j + crop.size[1] * k)),
-            static_cast<std::size_t>(bi + background.size[0] * (bj + background.size[1] * bk)), crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k);
-        }
-  };
   for (std::size_t c = 1; c < classes; ++c)
-    for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::int64_t, std::int64_t, std::int64_t) {
+    for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::size_t) {
       background.values[in_background] -= smoothed_[c].values[at];
     });
   classify_nodes({});
+}
+
+template <class F>
+void LabelOracle::for_each_node_of(const Crop& crop, F&& f) const {
+  const Crop& background = smoothed_[0];
+  std::size_t at = 0;
+  for (std::int64_t k = 0; k < crop.size[2]; ++k)
+    for (std::int64_t j = 0; j < crop.size[1]; ++j)
+      for (std::int64_t i = 0; i < crop.size[0]; ++i, ++at) {
+        const std::int64_t bi = crop.lo[0] + i - background.lo[0], bj = crop.lo[1] + j - background.lo[1], bk = crop.lo[2] + k - background.lo[2];
+        f(at, static_cast<std::size_t>(bi + background.size[0] * (bj + background.size[1] * bk)), grid_.index(crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k));
+      }
 }
 
 void LabelOracle::classify_nodes(const std::vector<double>& offsets) {
@@ -251,20 +254,14 @@ void LabelOracle::classify_nodes(const std::vector<double>& offsets) {
   std::vector<double> best(background.values.begin(), background.values.end());
   std::fill(classes_.begin(), classes_.end(), 0);
   for (std::size_t c = 1; c < smoothed_.size(); ++c) {
-    const Crop& crop = smoothed_[c];
     const double offset = offsets.empty() ? 0 : offsets[c];
-    std::size_t at = 0;
-    for (std::int64_t k = 0; k < crop.size[2]; ++k)
-      for (std::int64_t j = 0; j < crop.size[1]; ++j)
-        for (std::int64_t i = 0; i < crop.size[0]; ++i, ++at) {
-          const std::int64_t bi = crop.lo[0] + i - background.lo[0], bj = crop.lo[1] + j - background.lo[1], bk = crop.lo[2] + k - background.lo[2];
-          double& here = best[static_cast<std::size_t>(bi + background.size[0] * (bj + background.size[1] * bk))];
-          const double value = static_cast<double>(crop.values[at]) + offset;
-          if (value > here) {
-            here = value;
-            classes_[grid_.index(crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k)] = static_cast<std::uint16_t>(c);
-          }
-        }
+    for_each_node_of(smoothed_[c], [&](std::size_t at, std::size_t in_background, std::size_t node) {
+      const double value = static_cast<double>(smoothed_[c].values[at]) + offset;
+      if (value > best[in_background]) {
+        best[in_background] = value;
+        classes_[node] = static_cast<std::uint16_t>(c);
+      }
+    });
   }
 }
 

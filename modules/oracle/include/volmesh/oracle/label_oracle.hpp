@@ -27,7 +27,7 @@ struct LabelOracleOptions {
   // vanish. Each label's smoothed indicator is stored only over its box grown by 3 sigma.
   double smooth_sigma_mm = 0;
   // Each label's volume the volume of its voxels: the arg-max takes a constant offset per label (the
-  // background's 0), found by a few secant steps on the labels' volumes. The interpolant rounds off convex
+  // background's 0), found by damped Newton steps on the labels' volumes. The interpolant rounds off convex
   // edges and corners and fills concave ones; a thin structure, all edges, loses volume (JHU's thinnest
   // tracts 2.2%; smoothing takes more). Offsets stay within +-kMaxVolumeOffset, so no interface moves by
   // more than an eighth of a voxel and, without smoothing, no node changes label (with it, nodes whose
@@ -63,7 +63,7 @@ class LabelOracle final : public Oracle {
   // Smoothed indicator values kept in memory (0 without smoothing): the memory cost of smoothing.
   std::size_t stored_indicator_values() const;
   // The volume offset of each label (preserve_volumes), empty without; and how far each label's volume
-  // (by 4^3 samples in each cell it shares) is from its voxels' volume after them, relative.
+  // (by 64 lattice points in each cell it shares) is from its voxels' volume after them, relative.
   const std::map<Label, double>& volume_offsets() const { return volume_offsets_; }
   const std::map<Label, double>& volume_errors() const { return volume_errors_; }
 
@@ -86,6 +86,9 @@ class LabelOracle final : public Oracle {
     }
   };
   void smooth(double sigma_mm);
+  // f(index in crop, index in the background's crop, padded node index) for every node of a smoothed crop.
+  template <class F>
+  void for_each_node_of(const Crop& crop, F&& f) const;
   void classify_nodes(const std::vector<double>& offsets);
   void preserve_volumes(const std::vector<double>& target_mm3);
   // The cells of the labels' box: the volume of those whose 8 nodes have one class, per class, and the
@@ -95,8 +98,8 @@ class LabelOracle final : public Oracle {
     std::vector<std::size_t> mixed;
   };
   CellSplit split_cells() const;
-  // Adds `sign` times each class's volume in the mixed cell at node n (mm3), for the voxels' own
-  // indicators plus `offsets`, by the `points` points of the cell's shifted lattice (detail::lattice_point:
+  // Adds `sign` times each class's volume in the mixed cell at node n (mm3), for the indicators (smoothed
+  // or not) plus `offsets`, by the `points` points of the cell's shifted lattice (detail::lattice_point:
   // a regular grid of samples would not see a planar interface that an offset moves by less than its
   // spacing). With `gain`, also adds sign times the volume each class would win were its offset alone kSlopeOffset
   // higher, per unit offset: the diagonal of the volumes' Jacobian.
