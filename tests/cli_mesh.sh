@@ -221,6 +221,29 @@ PY
 python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert "3" not in r["check"]["labels"] and any(w.startswith("label 3 has no tetrahedron in the mesh") for w in r["warnings"]), r["warnings"]' \
   "$work/lost.json" || fail "lost label: no warning for a label missing from the mesh"
 
+# --junction-distance: a ball of two halves in the background has a junction circle (labels 1, 2, 0); the
+# guard inserts points on it and the report says how far the junction edges are before and after.
+python3 - "$work/halves.nrrd" <<'PY'
+import sys
+n = 28
+data = bytearray(n ** 3)
+for k in range(n):
+    for j in range(n):
+        for i in range(n):
+            if (i - 13.5) ** 2 + (j - 13.5) ** 2 + (k - 13.5) ** 2 < 81:
+                data[i + n * (j + n * k)] = 1 if i < 14 else 2
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 28 28 28\nspacings: 1 1 1\nencoding: raw\n\n" + bytes(data))
+PY
+"$volmesh" mesh "$work/halves.nrrd" --junction-distance 0.25 -o "$work/halves.vtu" --report "$work/halves.json" --quiet || fail "junction distance: exit $?"
+python3 - "$work/halves.json" <<'PY' || fail "junction distance: report"
+import json, sys
+r = json.load(open(sys.argv[1]))
+j = r["junctions"]
+assert r["criteria"]["junction_distance_mm"] == 0.25 and r["check"]["ok"], (r["criteria"], r["check"]["ok"])
+assert j["edges"] > 0 and j["insertions"] > 0 and j["edges_far"] < j["edges_far_before"], j
+PY
+
 mkdir "$work/refused"
 expect_refused no-output 64 "output" -- mesh "$data/skull_2.9.inr" --iso 2.9
 expect_refused bad-extension 64 "unknown mesh format" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/refused/x.obj"
@@ -232,6 +255,7 @@ expect_refused min-component-grey 64 "min-component-voxels" -- mesh "$data/skull
 expect_refused min-component-negative 64 "min-component-voxels" -- mesh "$work/fragments.nrrd" --min-component-voxels -2 -o "$work/refused/x.vtu"
 expect_refused volume-tolerance-negative 64 "volume-tolerance" -- mesh "$work/fragments.nrrd" --volume-tolerance -0.1 -o "$work/refused/x.vtu"
 expect_refused volume-tolerance-one 64 "volume-tolerance" -- mesh "$work/fragments.nrrd" --volume-tolerance 1 -o "$work/refused/x.vtu"
+expect_refused junction-distance-negative 64 "junction-distance" -- mesh "$work/fragments.nrrd" --junction-distance -1 -o "$work/refused/x.vtu"
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
 make_field "$work/negative.nrrd" -1
 expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"

@@ -71,6 +71,16 @@ PY
   || fail "--skipPumping false / scalar volume: exit $?: $(tail -1 "$work/grey.err")"
 [ -s "$work/grey.vtu" ] || fail "scalar volume: no .vtu"
 
+# Every parameter the description declares is accepted (the volume tolerance and perturbation flags once
+# were refused as unknown).
+flags=$(python3 -c "import sys, xml.etree.ElementTree as ET; print(' '.join(e.text for e in ET.parse(sys.argv[1]).getroot().iter('longflag')))" "$work/module.xml")
+for flag in volumeTolerance junctionDistance skipPerturbation; do
+  grep -qw "$flag" <<<"$flags" || fail "--$flag is not in the module description"
+done
+"$module" --inputLabelMap "$work/seg.nrrd" --preset coarse --volumeTolerance 0.02 --junctionDistance 0.5 --skipPerturbation "$work/all.vtu" >/dev/null 2>"$work/all.err" \
+  || fail "--volumeTolerance --junctionDistance --skipPerturbation: exit $?: $(tail -1 "$work/all.err")"
+[ -s "$work/all.vtu" ] || fail "--volumeTolerance --junctionDistance --skipPerturbation: no .vtu"
+
 # Refused: no input, two inputs, an unknown flag (exit 64, one line, no output).
 for args in "" "--inputLabelMap $work/seg.nrrd --inputVolume $work/seg.nrrd" "--inputLabelMap $work/seg.nrrd --bogus 1"; do
   # shellcheck disable=SC2086

@@ -6,7 +6,7 @@ volmesh_module(mesher
   SOURCES
     src/criteria.cpp src/criteria_eval.cpp src/initial_sample.cpp src/lipschitz.cpp
     src/complex.cpp src/label_surfaces.cpp src/facet_level.cpp src/cell_level.cpp src/manifold_repair.cpp src/refiner.cpp
-    src/component_guard.cpp src/relabel.cpp src/manifold_fix.cpp
+    src/component_guard.cpp src/junction_guard.cpp src/relabel.cpp src/manifold_fix.cpp
     src/pump_star.cpp src/pump.cpp src/collapse.cpp src/boundary_flip.cpp src/surface_projection.cpp src/perturb.cpp
   DEPS volmesh::core volmesh::oracle volmesh::mesh
   PRIVATE_DEPS CGAL::CGAL)

@@ -27,6 +27,7 @@ std::string flag_of(const std::string& parameter) {
       {"cell_size_mm", "--cell-size"},
       {"radius_edge", "--radius-edge"},
       {"min_size_mm", "--min-size"},
+      {"junction_distance_mm", "--junction-distance"},
       {"boundary_sliver_angle_deg", "--boundary-sliver-angle"},
       {"volume_tolerance", "--volume-tolerance"},
       {"max_vertices", "--max-vertices"},
@@ -118,6 +119,9 @@ int main(int argc, char** argv) {
   mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)");
   mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)");
   mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further (default 0.1 x spacing)");
+  mesh->add_option("--junction-distance", mesh_options.junction_distance_mm,
+                   "Label maps: largest distance of an edge where three labels meet from the true junction curve, mm; curve points are "
+                   "inserted where it is farther (default 0: not checked)");
   std::vector<std::string> label_sizes;
   mesh->add_option("--label-size", label_sizes, "Per-label size bound, LABEL=MM (comma-separated list)")->delimiter(',');
   mesh->add_option("--size-field", mesh_options.size_field, "Image of size bounds in mm (same frame as the input)");

@@ -145,6 +145,14 @@ std::string module_xml() {
       <constraints><minimum>0</minimum><maximum>20</maximum><step>0.1</step></constraints>
     </double>
     <double>
+      <name>junctionDistance</name>
+      <longflag>junctionDistance</longflag>
+      <label>Junction distance (mm)</label>
+      <description><![CDATA[Label map: largest distance of a mesh edge where three labels meet from the true junction curve; curve points are inserted where it is farther (0: not checked).]]></description>
+      <default>0</default>
+      <constraints><minimum>0</minimum><maximum>100</maximum><step>0.05</step></constraints>
+    </double>
+    <double>
       <name>volumeTolerance</name>
       <longflag>volumeTolerance</longflag>
       <label>Volume tolerance</label>
@@ -292,7 +300,8 @@ int run(int argc, char** argv) {
     return 0;
   }
   static const char* kKnown[] = {"inputLabelMap", "inputVolume", "isovalue", "insideBelow", "labels", "preset", "facetSize",
-                                 "facetDistance", "cellSize", "radiusEdge", "facetAngle", "smooth", "skipPumping",
+                                 "facetDistance", "cellSize", "radiusEdge", "facetAngle", "smooth", "junctionDistance",
+                                 "volumeTolerance", "skipPumping", "skipPerturbation",
                                  "returnparameterfile", "processinformationaddress"};
   for (const auto& [name, value] : line.values)
     if (std::find(std::begin(kKnown), std::end(kKnown), name) == std::end(kKnown))
@@ -323,6 +332,7 @@ int run(int argc, char** argv) {
   options.radius_edge = number(line, "radiusEdge", 2);
   options.facet_angle_deg = number(line, "facetAngle", 30);
   options.smooth_sigma_mm = number(line, "smooth", 0);
+  options.junction_distance_mm = number(line, "junctionDistance", 0);
   if (line.values.count("volumeTolerance")) options.volume_tolerance = number(line, "volumeTolerance", 0.01);
   options.pump = !flag(line, "skipPumping");
   options.perturb = !flag(line, "skipPerturbation");
@@ -353,7 +363,8 @@ int run(int argc, char** argv) {
 std::string flag_of(const std::string& parameter) {
   static const std::map<std::string, std::string> kFlags = {
       {"iso", "--isovalue"},           {"preset", "--preset"},          {"facet_size_mm", "--facetSize"}, {"facet_distance_mm", "--facetDistance"},
-      {"cell_size_mm", "--cellSize"},  {"radius_edge", "--radiusEdge"}, {"facet_angle_deg", "--facetAngle"}, {"smooth_sigma_mm", "--smooth"}};
+      {"cell_size_mm", "--cellSize"},  {"radius_edge", "--radiusEdge"}, {"facet_angle_deg", "--facetAngle"}, {"smooth_sigma_mm", "--smooth"},
+      {"junction_distance_mm", "--junctionDistance"}, {"volume_tolerance", "--volumeTolerance"}};
   const auto it = kFlags.find(parameter);
   return it != kFlags.end() ? it->second : parameter;
 }

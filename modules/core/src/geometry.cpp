@@ -39,6 +39,13 @@ Mat3 rotation(Vec3 axis, double angle_rad) {
   return r;
 }
 
+void perpendicular_axes(Vec3 unit, Vec3& u, Vec3& w) {
+  const Vec3 helper = std::abs(unit.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  const Vec3 c = cross(unit, helper);
+  u = (1 / norm(c)) * c;
+  w = cross(unit, u);
+}
+
 Vec3 ImageGeometry::index_to_world(Vec3 index) const {
   const Vec3 scaled{index.x * spacing_mm.x, index.y * spacing_mm.y, index.z * spacing_mm.z};
   return origin_mm + direction * scaled;

@@ -30,6 +30,7 @@ void RefineCriteria::validate() const {
   check_size(cell_size_mm, "cell_size_mm");
   check_size(radius_edge, "radius_edge");
   check_size(min_size_mm, "min_size_mm");
+  check_size(junction_distance_mm, "junction_distance_mm");
   check_size(boundary_sliver_angle_deg, "boundary_sliver_angle_deg");
   // The regular tetrahedron's dihedral angle, acos(1/3): no tet has all its angles above it.
   if (boundary_sliver_angle_deg > 70.5)

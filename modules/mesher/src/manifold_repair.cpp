@@ -27,8 +27,8 @@ namespace {
 // On a circle around the edge's midpoint, perpendicular to it, the label holds two arcs or more.
 bool truly_pinched_at_edge(const Oracle& oracle, Label label, Vec3 a, Vec3 b, double radius) {
   const Vec3 m = 0.5 * (a + b), d = (1 / norm(b - a)) * (b - a);
-  const Vec3 helper = std::abs(d.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
-  const Vec3 u = (1 / norm(cross(d, helper))) * cross(d, helper), w = cross(d, u);
+  Vec3 u, w;
+  perpendicular_axes(d, u, w);
   constexpr int kSteps = 16;
   const auto in = [&](int k) {
     const double angle = 2 * kPi * k / kSteps;

@@ -5,6 +5,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -35,10 +36,11 @@ class Refiner final : public Inserter {
                                                  criteria_.volume_tolerance > 0 ? kVolumeSamples : 0);
     initialize();
     RefineStats stats;
-    // The volume guard first, on the refined mesh before any manifold repair: its rounds then need no
-    // repair of their own (each repair round scans the whole complex; on brodmann after the repair, the
-    // guard's rounds took 20 repair rounds more).
+    // The junction and volume guards first, on the refined mesh before any manifold repair: their rounds
+    // then need no repair of their own (each repair round scans the whole complex; on brodmann after the
+    // repair, the volume guard's rounds took 20 repair rounds more).
     drain(stats);
+    guard_junctions(stats);
     guard_volumes(stats);
     settle(stats);
     guard_components(stats);
@@ -46,6 +48,13 @@ class Refiner final : public Inserter {
     const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
     reporter_.progress("refine", 1, std::to_string(vertices) + " vertices");
     if (criteria_.min_size_mm > 0) stats.skipped_min_size = left_by_min_size(stats.min_size_spots);
+    if (criteria_.junction_distance_mm > 0 && complex_.oracle().labels().size() >= 2) {
+      // The junction edges as refinement leaves them (the guards after the junction guard move some).
+      const JunctionScan last = junction_points(complex_, criteria_.junction_distance_mm);
+      stats.junction_edges = last.edges;
+      stats.junction_edges_far = last.far;
+      stats.junction_edges_unlocated = last.unlocated;
+    }
     stats.vertices = vertices;
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return stats;
@@ -107,6 +116,33 @@ class Refiner final : public Inserter {
       if (facets_.refine_one(*this, stats)) continue;
       if (cells_.refine_one(*this, scratch_, stats)) continue;
       return;
+    }
+  }
+
+  // Junction edges far from their curve get the curve's point near them (RefineCriteria::
+  // junction_distance_mm), and refinement resumes around those, for a few rounds: each round's points make
+  // new junction edges, shorter and closer to the curve. Not closer to a vertex than half the distance: a
+  // curve point a minimum size away from a vertex made facets and cells refined down to that size (JHU
+  // atlas: 81,600 -> 131,800 vertices, with a junction edge in six still far). The rounds stop when one
+  // brings less than a tenth of the far edges in. Before the volume guard, which measures the result.
+  void guard_junctions(RefineStats& stats) {
+    // Three label pairs need two labels besides the outside.
+    if (criteria_.junction_distance_mm <= 0 || complex_.oracle().labels().size() < 2) return;
+    std::int64_t previous_far = std::numeric_limits<std::int64_t>::max();
+    for (int round = 0;; ++round) {
+      const JunctionScan scan = junction_points(complex_, criteria_.junction_distance_mm);
+      if (round == 0) stats.junction_edges_far_before = scan.far;
+      if (scan.points.empty() || round == kJunctionRounds || stats.hit_max_vertices || 10 * scan.far > 9 * previous_far) break;
+      previous_far = scan.far;
+      std::int64_t inserted = 0;
+      const double spacing_mm = std::max(0.5 * criteria_.junction_distance_mm, criteria_.min_size_mm);
+      for (const Vec3& p : scan.points) {
+        const Vertex v = complex_.triangulation().nearest_power_vertex(point(p), scratch_.hint);
+        if (norm(position(v) - p) >= spacing_mm) inserted += insert(p, true, scratch_.hint);
+      }
+      if (inserted == 0) break;
+      stats.insertions_junction += inserted;
+      drain(stats);
     }
   }
 
@@ -276,6 +312,7 @@ class Refiner final : public Inserter {
   }
 
   static constexpr int kSplitRounds = 4;
+  static constexpr int kJunctionRounds = 8;
   // The census's samples per axis in each grid cell a label's boundary crosses: even, so that none falls on
   // the cell's mid-planes, where the indicators of a label map's voxels tie (biased towards the smaller label).
   static constexpr int kVolumeSamples = 4;

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <set>
 
@@ -968,11 +971,39 @@ AnalyticOracle quartered_ball() {
                         {{-11, -11, -11}, {11, 11, 11}}, {1, 2, 3, 4, 5});
 }
 
+// The quartered ball's junction curves: the z axis inside the ball (the four quarters) and the two great
+// circles of the inner sphere in the cutting planes (two quarters and the shell).
+double distance_to_quartered_ball_junctions(Vec3 p) {
+  const double axis = std::abs(p.z) <= 8 ? std::hypot(p.x, p.y) : norm(p - Vec3{0, 0, p.z > 0 ? 8.0 : -8.0});
+  const double circle_x = std::hypot(p.x, std::hypot(p.y, p.z) - 8), circle_y = std::hypot(p.y, std::hypot(p.x, p.z) - 8);
+  return std::min({axis, circle_x, circle_y});
+}
+
+// The mesh's junction edges: edges of boundary faces of three label pairs or more.
+std::vector<std::array<VertexId, 2>> junction_edges(const TetMesh& mesh) {
+  std::map<std::array<VertexId, 2>, std::set<std::pair<MeshLabel, MeshLabel>>> pairs;
+  for (const Face& f : mesh.faces)
+    for (int i = 0; i < 3; ++i) {
+      const VertexId a = f.v[i], b = f.v[(i + 1) % 3];
+      pairs[{std::min(a, b), std::max(a, b)}].insert({std::min(f.inside, f.outside), std::max(f.inside, f.outside)});
+    }
+  std::vector<std::array<VertexId, 2>> out;
+  for (const auto& [edge, p] : pairs)
+    if (p.size() >= 3) out.push_back(edge);
+  return out;
+}
+
+double distance_to_segment(Vec3 p, Vec3 a, Vec3 b) {
+  const double t = std::clamp(dot(p - a, b - a) / dot(b - a, b - a), 0.0, 1.0);
+  return norm(p - (a + t * (b - a)));
+}
+
 TEST(Junctions, FourLabelsMeetingAlongCurvesComeOutManifold) {
   const AnalyticOracle oracle = quartered_ball();
   RefineCriteria c = criteria(1.5);
   c.boundary_sliver_angle_deg = 10;
   c.min_size_mm = 0.05;
+  c.junction_distance_mm = c.facet_distance_mm;
   Refinement refined = refine(oracle, c);
   fix_manifold(refined.complex);
   pump(refined.complex, PumpCriteria{});
@@ -990,6 +1021,24 @@ TEST(Junctions, FourLabelsMeetingAlongCurvesComeOutManifold) {
   EXPECT_EQ(check.labels.at(5).euler_characteristic, 4);  // the shell: two spheres
   const double shell = 4 * kPi * (1000 - 512) / 3;
   EXPECT_NEAR(check.labels.at(5).volume_mm3, shell, 0.03 * shell);
+  // The junction curves are mesh edges within a facet distance of the true curves, and every point of the
+  // true curves is that close to one of them.
+  const std::vector<std::array<VertexId, 2>> junctions = junction_edges(mesh);
+  ASSERT_FALSE(junctions.empty());
+  double farthest_edge_mm = 0;
+  for (const auto& e : junctions) farthest_edge_mm = std::max(farthest_edge_mm, distance_to_quartered_ball_junctions(0.5 * (mesh.points[e[0]] + mesh.points[e[1]])));
+  EXPECT_LE(farthest_edge_mm, c.facet_distance_mm);
+  double farthest_curve_mm = 0;
+  for (int i = 0; i <= 200; ++i) {
+    const double t = kPi * i / 200;
+    for (const Vec3 p : {Vec3{0, 0, -8 + 16.0 * i / 200}, Vec3{0, 8 * std::cos(2 * t), 8 * std::sin(2 * t)}, Vec3{8 * std::cos(2 * t), 0, 8 * std::sin(2 * t)}}) {
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& e : junctions) nearest = std::min(nearest, distance_to_segment(p, mesh.points[e[0]], mesh.points[e[1]]));
+      farthest_curve_mm = std::max(farthest_curve_mm, nearest);
+    }
+  }
+  EXPECT_LE(farthest_curve_mm, c.facet_distance_mm);
+  EXPECT_EQ(refined.stats.junction_edges_unlocated, 0);
 }
 
 }  // namespace

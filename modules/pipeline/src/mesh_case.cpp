@@ -255,6 +255,7 @@ RefineCriteria refine_criteria(const MeshOptions& options, const PresetFactors& 
   // have singular points there (a saddle of the interpolant at the isovalue makes a double cone; three
   // labels meet along a crease) where no triangle meets the angle criterion: refinement would never stop.
   criteria.min_size_mm = options.min_size_mm > 0 ? options.min_size_mm : 0.1 * smallest;
+  criteria.junction_distance_mm = options.junction_distance_mm;
   criteria.max_vertices = options.max_vertices;
   criteria.boundary_sliver_angle_deg = options.boundary_sliver_angle_deg;
   // A grey level's voxels above the isovalue are not a volume the surface should match (partial volume).
@@ -292,6 +293,7 @@ void record_criteria(const RefineCriteria& criteria, const MeshOptions& options,
   report.cell_size_mm = criteria.cell_size_mm;
   report.radius_edge = criteria.radius_edge;
   report.min_size_mm = criteria.min_size_mm;
+  report.junction_distance_mm = criteria.junction_distance_mm;
   report.boundary_sliver_angle_deg = criteria.boundary_sliver_angle_deg;
   report.volume_tolerance = criteria.volume_tolerance;
   report.size_field = options.size_field.string();
@@ -316,6 +318,11 @@ void record_refinement(const RefineStats& stats, const Oracle& oracle, MeshRunRe
   report.components_split_left = stats.components_split_left;
   report.components_split_below_min_size = stats.components_split_below_min_size;
   report.insertions_split = stats.insertions_split;
+  report.junction_edges = stats.junction_edges;
+  report.junction_edges_far_before = stats.junction_edges_far_before;
+  report.junction_edges_far = stats.junction_edges_far;
+  report.junction_edges_unlocated = stats.junction_edges_unlocated;
+  report.insertions_junction = stats.insertions_junction;
   report.volume_labels_refined = stats.volume_labels_refined;
   report.volume_labels_off = stats.volume_labels_off;
   report.insertions_volume = stats.insertions_volume;

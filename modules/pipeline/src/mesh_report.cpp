@@ -66,6 +66,14 @@ std::string to_text(const MeshRunReport& r) {
     text += "split components: " + std::to_string(r.components_split) + " found in pieces, " + std::to_string(r.insertions_split) + " points inserted at their necks, " +
             std::to_string(r.components_split_left) + " still split, " + std::to_string(r.components_split_below_min_size) +
             " split only at necks thinner than the minimum size\n";
+  if (r.junction_distance_mm > 0) {
+    std::snprintf(line, sizeof line,
+                  "junction curves: %lld edges where three labels meet, farther than %.3g mm from the true curve: %lld before the guard's "
+                  "%lld curve points, %lld at the end; %lld with no curve point found near them\n",
+                  static_cast<long long>(r.junction_edges), r.junction_distance_mm, static_cast<long long>(r.junction_edges_far_before),
+                  static_cast<long long>(r.insertions_junction), static_cast<long long>(r.junction_edges_far), static_cast<long long>(r.junction_edges_unlocated));
+    text += line;
+  }
   if (r.volume_labels_refined > 0 || r.volume_labels_off > 0) {
     std::snprintf(line, sizeof line, "volume guard: %lld labels refined for their volume (more than %.3g%% off the image's interpolated labels), %lld still off, %lld vertices added\n",
                   static_cast<long long>(r.volume_labels_refined), 100 * r.volume_tolerance, static_cast<long long>(r.volume_labels_off),
@@ -157,6 +165,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"cell_size_mm", o.cell_size_mm},
                      {"radius_edge", o.radius_edge},
                      {"min_size_mm", o.min_size_mm},
+                     {"junction_distance_mm", o.junction_distance_mm},
                      {"boundary_sliver_angle_deg", o.boundary_sliver_angle_deg},
                      {"volume_tolerance", o.volume_tolerance ? nlohmann::ordered_json(*o.volume_tolerance) : nlohmann::ordered_json(nullptr)},
                      {"max_vertices", o.max_vertices},
@@ -181,6 +190,7 @@ std::string to_json(const MeshRunReport& r) {
                    {"cell_size_mm", bound_json(r.cell_size_mm)},
                    {"radius_edge", r.radius_edge},
                    {"min_size_mm", r.min_size_mm},
+                   {"junction_distance_mm", bound_json(r.junction_distance_mm)},
                    {"boundary_sliver_angle_deg", bound_json(r.boundary_sliver_angle_deg)},
                    {"size_field", r.size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.size_field)},
                    {"facet_size_field", r.facet_size_field.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.facet_size_field)}};
@@ -208,6 +218,9 @@ std::string to_json(const MeshRunReport& r) {
                      {"split_below_min_size", r.components_split_below_min_size},
                      {"split_insertions", r.insertions_split},
                      {"per_label", per_label}};
+  j["junctions"] = {{"edges", r.junction_edges}, {"edges_far_before", r.junction_edges_far_before}, {"edges_far", r.junction_edges_far},
+                    {"edges_unlocated", r.junction_edges_unlocated},
+                    {"insertions", r.insertions_junction}};
   nlohmann::ordered_json offsets = nlohmann::ordered_json::object(), errors = nlohmann::ordered_json::object();
   for (const auto& [label, offset] : r.volume_offsets) offsets[std::to_string(label)] = offset;
   for (const auto& [label, error] : r.oracle_volume_errors) errors[std::to_string(label)] = error;

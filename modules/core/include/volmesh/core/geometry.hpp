@@ -48,6 +48,10 @@ struct Mat3 {
 // Rotation by `angle_rad` about the unit vector `axis` (Rodrigues' formula).
 Mat3 rotation(Vec3 axis, double angle_rad);
 
+// Two unit vectors u, w with (unit, u, w) a right-handed orthonormal frame: the axes of the plane
+// perpendicular to `unit` (a unit vector).
+void perpendicular_axes(Vec3 unit, Vec3& u, Vec3& w);
+
 struct ImageGeometry {
   std::array<std::int64_t, 3> size{0, 0, 0};  // voxels along i, j, k
   Vec3 spacing_mm{1, 1, 1};                   // distance between voxel centres along i, j, k

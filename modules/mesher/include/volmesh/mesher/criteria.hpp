@@ -41,6 +41,14 @@ struct RefineCriteria {
   // like R3's bad cells: their circumcentre, or by R3.2 the surface ball it encroaches. 0 = off (the
   // paper's rules only); the volmesh command uses 10.
   double boundary_sliver_angle_deg = 0;
+  // Junction curves, where three labels or more meet: a junction edge (an edge of restricted facets of
+  // three label pairs or more) whose midpoint or end lies farther than this from the true curve gets the
+  // curve's point near it inserted (not within half this distance of a vertex), for a few rounds. 0 = off
+  // (the volmesh command's default): on a label map the curves wiggle at the voxels' scale, and following
+  // them costs. JHU atlas at the command's defaults, 0.5 mm: junction edges that far 2,705 -> 775 of
+  // 8,152, vertices 81,570 -> 98,144, refinement 6.0 -> 13.1 s; brodmann, 1 mm: refinement 28 -> 55 s,
+  // 28% more vertices.
+  double junction_distance_mm = 0;
   double min_size_mm = 0;         // safety: elements this small are not refined further (reported)
   std::int64_t max_vertices = 5'000'000;  // safety: refinement stops here (reported)
   // Safety: the manifold repair inserts points, then refinement resumes; after this many rounds it stops

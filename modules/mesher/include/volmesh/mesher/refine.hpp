@@ -79,6 +79,11 @@ struct RefineStats {
   // The volume guard (RefineCriteria::volume_tolerance): labels whose facet distance it tightened, labels
   // still off their grid volume by more than the tolerance at the end, and the vertices its rounds added.
   std::int64_t volume_labels_refined = 0, volume_labels_off = 0, insertions_volume = 0;
+  // The junction guard (RefineCriteria::junction_distance_mm): edges where three labels or more meet
+  // (facets of three label pairs) at the end of refinement, those farther than the junction distance from
+  // the true curve before the guard and at the end, those with no curve point found near them at the end,
+  // and the curve points it inserted.
+  std::int64_t junction_edges = 0, junction_edges_far_before = 0, junction_edges_far = 0, junction_edges_unlocated = 0, insertions_junction = 0;
   std::int64_t skipped_min_size = 0;   // restricted facets and cells left violating a criterion by min_size_mm
   std::vector<MinSizeSpot> min_size_spots;  // where, the 20 fullest 5 mm cells, fullest first
   bool hit_max_vertices = false;

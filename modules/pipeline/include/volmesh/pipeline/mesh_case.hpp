@@ -50,6 +50,7 @@ struct MeshOptions {
   std::string preset = "default";  // coarse | default | fine
   double facet_angle_deg = 30, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 2;
   double min_size_mm = 0;  // 0: a tenth of the smallest spacing
+  double junction_distance_mm = 0;  // RefineCriteria::junction_distance_mm (0: off)
   // Refine tets with four surface vertices below this smallest dihedral angle (0: off); see
   // RefineCriteria::boundary_sliver_angle_deg. 10 deg: skull-S min dihedral after pumping 5.4 -> 8.8 deg,
   // liver 3.5 -> 7.2 deg, for 0.6% and 1.3% more vertices (measured).
@@ -100,6 +101,7 @@ struct MeshRunReport {
   // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
   // left unrefined.
   double facet_angle_deg = 0, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 0, min_size_mm = 0;
+  double junction_distance_mm = 0;
   double boundary_sliver_angle_deg = 0;
   std::string size_field, facet_size_field;
   std::int64_t skipped_min_size = 0;
@@ -113,6 +115,10 @@ struct MeshRunReport {
   // the sampling could resolve, or only at necks thinner than the minimum size), and the surface points
   // inserted at their necks (RefineStats).
   std::int64_t components_split = 0, components_split_left = 0, components_split_below_min_size = 0, insertions_split = 0;
+  // The junction guard (RefineStats): edges where three labels or more meet, those farther than the
+  // junction distance from the true curve before the guard and at the end, those with no curve point found
+  // near them, points inserted.
+  std::int64_t junction_edges = 0, junction_edges_far_before = 0, junction_edges_far = 0, junction_edges_unlocated = 0, insertions_junction = 0;
   // The volume guard (RefineStats): labels refined for their volume, still off at the end, vertices added.
   double volume_tolerance = 0;
   std::int64_t volume_labels_refined = 0, volume_labels_off = 0, insertions_volume = 0;
