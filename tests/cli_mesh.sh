@@ -259,6 +259,14 @@ expect_refused junction-distance-negative 64 "junction-distance" -- mesh "$work/
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
 make_field "$work/negative.nrrd" -1
 expect_refused negative-size-field 65 "sizes must be positive" -- mesh "$data/skull_2.9.inr" --iso 2.9 --size-field "$work/negative.nrrd" -o "$work/refused/x.vtu"
+# Files of one run that are one file: refused before any work, the input untouched.
+input_sum=$(md5sum < "$work/halves.nrrd")
+expect_refused report-is-input 64 "the report would overwrite the input" -- mesh "$work/halves.nrrd" -o "$work/refused/a.vtu" --report "$work/halves.nrrd"
+[ "$(md5sum < "$work/halves.nrrd")" = "$input_sum" ] || fail "report-is-input: the input changed"
+expect_refused report-is-output 64 "the report and output .*a.vtu are the same file" -- mesh "$work/halves.nrrd" -o "$work/refused/a.vtu" --report "$work/refused/../refused/a.vtu"
+expect_refused faces-is-output 64 "output .*x.faces.vtu and the faces file of .*x.vtu are the same file" -- mesh "$work/halves.nrrd" -o "$work/refused/x.vtu" -o "$work/refused/x.faces.vtu"
+mkdir "$work/folder.vtu"
+expect_refused output-is-folder 73 "it is a folder" -- mesh "$work/halves.nrrd" -o "$work/folder.vtu"
 expect_refused missing-folder 73 "does not exist" -- mesh "$data/skull_2.9.inr" --iso 2.9 -o "$work/nofolder/x.vtu"
 
 finish

@@ -219,6 +219,7 @@ int main(int argc, char** argv) {
       mesh_options.manifold_fix = !no_manifold_fix;
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());
+      mesh_options.report = report_path;
       volmesh::install_interrupt_handlers();
       volmesh::ConsoleReporter console(quiet ? volmesh::ConsoleReporter::Mode::Quiet : volmesh::ConsoleReporter::Mode::Auto);
       const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options, console);

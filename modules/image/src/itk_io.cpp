@@ -18,10 +18,12 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -166,8 +168,53 @@ void check_metaimage_payload(const fs::path& path, std::uint64_t needed_bytes) {
                                         " bytes of voxels, the file holds " + std::to_string(stored));
 }
 
-// NIfTI-1 and -2 (.nii, .nii.gz): the stored voxel bytes must all be there, and floating-point voxels finite.
-void check_nifti_payload(const fs::path& path, std::uint64_t voxel_count) {
+// NRRD: teem formats its parse errors into fixed buffers of about a kilobyte, so a header field line of
+// about 950 characters or more ("type:", "kinds:", "units:", "data file:", ... measured) aborted the
+// process ("buffer overflow detected"). No valid field needs half that (space directions at full double
+// precision: about 250); key/value pairs (":=") and comments are stored whole and are not limited. Read
+// before ITK sees the file, without reading a runaway line whole.
+void check_nrrd_header(const fs::path& path) {
+  constexpr std::size_t kMaxFieldLine = 512;
+  constexpr std::size_t kMaxHeaderBytes = 1 << 20;
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::size_t read = 0;
+  for (int number = 1; in && read < kMaxHeaderBytes; ++number) {
+    line.clear();
+    char c;
+    while (in.get(c) && c != '\n' && line.size() <= kMaxFieldLine) line.push_back(c);
+    read += line.size() + 1;
+    if (number == 1) {
+      if (line.compare(0, 4, "NRRD") != 0) return;  // not NRRD: ITK says so
+      continue;
+    }
+    if (line.empty() || line == "\r") return;  // the end of the header
+    if (line.size() <= kMaxFieldLine || line[0] == '#' || line.find(":=") != std::string::npos) {
+      if (line.size() > kMaxFieldLine)
+        while (in.get(c) && c != '\n') ++read;  // the rest of a long comment or key/value line
+      continue;
+    }
+    const std::string field = line.substr(0, std::min<std::size_t>(line.find(':'), 40));
+    throw Error(ErrorCode::BadData, path.string() + ": NRRD header line " + std::to_string(number) + " (\"" + field + "\") is longer than " +
+                                        std::to_string(kMaxFieldLine) + " characters: not a valid field");
+  }
+}
+
+// The NIfTI-1 or -2 header fields volmesh checks, in the host's byte order.
+struct NiftiHeader {
+  int version = 1;       // 1 (348-byte header) or 2 (540)
+  bool swap = false;     // stored in the other byte order
+  std::string magic;     // "n+1", "ni1", "n+2", "ni2", or what the file has there
+  std::int64_t dims = 0;                // dim[0]
+  std::array<double, 8> pixdim{};       // pixdim[0..7]
+  int datatype = 0, bitpix = 0;
+  std::uint64_t vox_offset = 0;
+  int qform_code = 0, sform_code = 0;
+  std::array<double, 6> quaternion{};   // quatern_b, c, d, qoffset_x, y, z
+  std::array<double, 12> srow{};        // srow_x, srow_y, srow_z
+};
+
+NiftiHeader read_nifti_header(const fs::path& path) {
   const std::string source = path.string();
   gzFile in = gzopen(source.c_str(), "rb");
   if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
@@ -177,46 +224,108 @@ void check_nifti_payload(const fs::path& path, std::uint64_t voxel_count) {
   } closer{in};
   unsigned char header[540];
   if (gzread(in, header, 348) != 348) throw Error(ErrorCode::BadData, source + ": truncated NIfTI header");
+  NiftiHeader h;
   std::int32_t sizeof_hdr;
   std::memcpy(&sizeof_hdr, header, 4);
-  const auto swapped = [](std::int32_t v) { return static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(v))); };
-  const bool swap = sizeof_hdr != 348 && sizeof_hdr != 540;
-  if (swap) sizeof_hdr = swapped(sizeof_hdr);
-  const auto get = [&](std::size_t at, std::size_t n) {
+  h.swap = sizeof_hdr != 348 && sizeof_hdr != 540;
+  if (h.swap) sizeof_hdr = static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
+  if (sizeof_hdr != 348 && sizeof_hdr != 540)
+    throw Error(ErrorCode::BadData, source + ": not a NIfTI file (header size field is " + std::to_string(sizeof_hdr) + ")");
+  h.version = sizeof_hdr == 348 ? 1 : 2;
+  if (h.version == 2 && gzread(in, header + 348, 540 - 348) != 540 - 348) throw Error(ErrorCode::BadData, source + ": truncated NIfTI-2 header");
+  const auto bytes = [&](std::size_t at, std::size_t n) {
     std::uint64_t v = 0;
     unsigned char b[8];
     std::memcpy(b, header + at, n);
-    if (swap) std::reverse(b, b + n);
+    if (h.swap) std::reverse(b, b + n);
     std::memcpy(&v, b, n);
     return v;
   };
-  std::uint64_t vox_offset;
-  int datatype, bitpix;
-  if (sizeof_hdr == 348) {
-    const std::uint32_t bits = static_cast<std::uint32_t>(get(108, 4));
-    float offset;
-    std::memcpy(&offset, &bits, 4);
-    vox_offset = static_cast<std::uint64_t>(offset);
-    datatype = static_cast<std::int16_t>(get(70, 2));
-    bitpix = static_cast<std::int16_t>(get(72, 2));
-  } else if (sizeof_hdr == 540) {
-    if (gzread(in, header + 348, 540 - 348) != 540 - 348) throw Error(ErrorCode::BadData, source + ": truncated NIfTI-2 header");
-    vox_offset = get(168, 8);
-    datatype = static_cast<std::int16_t>(get(12, 2));
-    bitpix = static_cast<std::int16_t>(get(14, 2));
+  const auto int16 = [&](std::size_t at) { return static_cast<std::int16_t>(bytes(at, 2)); };
+  const auto real = [&](std::size_t at, std::size_t n) {
+    const std::uint64_t v = bytes(at, n);
+    if (n == 8) {
+      double d;
+      std::memcpy(&d, &v, 8);
+      return d;
+    }
+    const std::uint32_t v32 = static_cast<std::uint32_t>(v);
+    float f;
+    std::memcpy(&f, &v32, 4);
+    return static_cast<double>(f);
+  };
+  if (h.version == 1) {
+    h.magic = std::string(reinterpret_cast<const char*>(header + 344), strnlen(reinterpret_cast<const char*>(header + 344), 4));
+    h.dims = int16(40);
+    h.datatype = int16(70);
+    h.bitpix = int16(72);
+    for (int i = 0; i < 8; ++i) h.pixdim[i] = real(76 + 4 * i, 4);
+    const double offset = real(108, 4);
+    h.vox_offset = std::isfinite(offset) && offset > 0 ? static_cast<std::uint64_t>(offset) : 0;
+    h.qform_code = int16(252);
+    h.sform_code = int16(254);
+    for (int i = 0; i < 6; ++i) h.quaternion[i] = real(256 + 4 * i, 4);
+    for (int i = 0; i < 12; ++i) h.srow[i] = real(280 + 4 * i, 4);
   } else {
-    throw Error(ErrorCode::BadData, source + ": not a NIfTI file (header size field is " + std::to_string(sizeof_hdr) + ")");
+    h.magic = std::string(reinterpret_cast<const char*>(header + 4), strnlen(reinterpret_cast<const char*>(header + 4), 4));
+    h.datatype = int16(12);
+    h.bitpix = int16(14);
+    h.dims = static_cast<std::int64_t>(bytes(16, 8));
+    for (int i = 0; i < 8; ++i) h.pixdim[i] = real(104 + 8 * i, 8);
+    h.vox_offset = bytes(168, 8);
+    h.qform_code = static_cast<std::int32_t>(bytes(344, 4));
+    h.sform_code = static_cast<std::int32_t>(bytes(348, 4));
+    for (int i = 0; i < 6; ++i) h.quaternion[i] = real(352 + 8 * i, 8);
+    for (int i = 0; i < 12; ++i) h.srow[i] = real(400 + 8 * i, 8);
   }
-  if (vox_offset == 0) return;  // a .hdr/.img pair: the data is in another file
-  const std::uint64_t header_bytes = sizeof_hdr == 348 ? 348 : 540;
+  return h;
+}
+
+// What ITK and niftilib would accept in silence or abort on: a .nii without NIfTI's magic (read as
+// Analyze 7.5, whose orientation is undefined), a bit depth that disagrees with the voxel type (3/4 of the
+// buffer left unread for float32 with bitpix 8), a voxel spacing of 0 or NaN (silently 1 mm), and a
+// non-finite orientation (sform NaN: vnl aborts the process).
+void check_nifti_header(const fs::path& path, const NiftiHeader& h) {
+  const std::string source = path.string();
+  if (h.magic != (h.version == 1 ? "n+1" : "n+2") && h.magic != (h.version == 1 ? "ni1" : "ni2"))
+    throw Error(ErrorCode::BadData, source + ": not a NIfTI file (no NIfTI-" + std::to_string(h.version) + " magic in the header)");
+  static const std::map<int, std::pair<int, const char*>> kBits = {
+      {2, {8, "uint8"}},     {4, {16, "int16"}},    {8, {32, "int32"}},     {16, {32, "float32"}},  {64, {64, "float64"}},
+      {256, {8, "int8"}},    {512, {16, "uint16"}}, {768, {32, "uint32"}},  {1024, {64, "int64"}}, {1280, {64, "uint64"}}};
+  const auto bits = kBits.find(h.datatype);
+  if (bits != kBits.end() && bits->second.first != h.bitpix)
+    throw Error(ErrorCode::BadData, source + ": NIfTI datatype " + std::to_string(h.datatype) + " (" + bits->second.second + ") has " +
+                                        std::to_string(bits->second.first) + " bits per voxel, the header says bitpix " + std::to_string(h.bitpix));
+  for (std::int64_t a = 1; a <= std::min<std::int64_t>(h.dims, 3); ++a)
+    if (!(std::isfinite(h.pixdim[a]) && h.pixdim[a] > 0))
+      throw Error(ErrorCode::BadData, source + ": voxel spacing (pixdim 1-3) " + to_string(Vec3{h.pixdim[1], h.pixdim[2], h.pixdim[3]}) +
+                                          " mm: each must be finite and > 0");
+  if (h.qform_code > 0)
+    for (const double q : h.quaternion)
+      if (!std::isfinite(q)) throw Error(ErrorCode::BadData, source + ": the qform orientation has a non-finite value (NaN or infinite)");
+  if (h.sform_code > 0)
+    for (const double v : h.srow)
+      if (!std::isfinite(v)) throw Error(ErrorCode::BadData, source + ": the sform orientation (srow_x, srow_y, srow_z) has a non-finite value (NaN or infinite)");
+}
+
+// NIfTI-1 and -2 (.nii, .nii.gz): the stored voxel bytes must all be there, and floating-point voxels finite.
+void check_nifti_payload(const fs::path& path, const NiftiHeader& h, std::uint64_t voxel_count) {
+  const std::string source = path.string();
+  if (h.vox_offset == 0) return;  // a .hdr/.img pair: the data is in another file
+  gzFile in = gzopen(source.c_str(), "rb");
+  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
+  struct Closer {
+    gzFile f;
+    ~Closer() { gzclose(f); }
+  } closer{in};
   std::vector<unsigned char> chunk(1 << 20);
-  for (std::uint64_t skip = vox_offset - std::min(vox_offset, header_bytes); skip > 0;) {
+  for (std::uint64_t skip = h.vox_offset; skip > 0;) {
     const unsigned n = static_cast<unsigned>(std::min<std::uint64_t>(skip, chunk.size()));
     if (gzread(in, chunk.data(), n) != static_cast<int>(n)) throw Error(ErrorCode::BadData, source + ": truncated file: ends inside the NIfTI header extensions");
     skip -= n;
   }
-  const std::uint64_t width = static_cast<std::uint64_t>(bitpix) / 8, needed = voxel_count * width;
-  const bool is_float32 = datatype == 16, is_float64 = datatype == 64;
+  const std::uint64_t width = static_cast<std::uint64_t>(h.bitpix) / 8, needed = voxel_count * width;
+  const bool is_float32 = h.datatype == 16, is_float64 = h.datatype == 64;
   std::uint64_t got = 0, non_finite = 0;
   chunk.resize((1 << 20) / width * width);
   while (got < needed) {
@@ -227,7 +336,7 @@ void check_nifti_payload(const fs::path& path, std::uint64_t voxel_count) {
       for (int at = 0; at + static_cast<int>(width) <= r; at += static_cast<int>(width)) {
         unsigned char b[8];
         std::memcpy(b, chunk.data() + at, width);
-        if (swap) std::reverse(b, b + width);
+        if (h.swap) std::reverse(b, b + width);
         double v;
         if (is_float32) {
           float f;
@@ -255,6 +364,13 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
   if (!io->CanReadFile(source.c_str()))
     throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(image_format(path))) + " file");
   io->SetFileName(source);
+  const ImageFormat format = image_format(path);
+  if (format == ImageFormat::Nrrd) check_nrrd_header(path);
+  std::optional<NiftiHeader> nifti;
+  if (format == ImageFormat::Nifti) {
+    nifti = read_nifti_header(path);
+    check_nifti_header(path, *nifti);
+  }
   try {
     io->ReadImageInformation();
   } catch (const itk::ExceptionObject& e) {
@@ -265,10 +381,9 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
   geometry.validate(source);
   check_allocation(geometry, type, options.max_bytes, source);
 
-  const ImageFormat format = image_format(path);
   if (format == ImageFormat::MetaImage)
     check_metaimage_payload(path, static_cast<std::uint64_t>(geometry.voxel_count()) * byte_size(type));
-  if (format == ImageFormat::Nifti) check_nifti_payload(path, static_cast<std::uint64_t>(geometry.voxel_count()));
+  if (nifti) check_nifti_payload(path, *nifti, static_cast<std::uint64_t>(geometry.voxel_count()));
 
   Volume volume(geometry, type);
   const unsigned dims = io->GetNumberOfDimensions();

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <map>
 #include <random>
@@ -259,6 +260,66 @@ TEST(BadInput, ZeroAndNegativeSpacing) {
                          " 1\nencoding: raw\n\n" + std::string(8, '\1'));
     expect_error([&] { read_volume(nrrd); }, ErrorCode::BadData, nrrd.string(), "spacing");
   }
+}
+
+// teem formats its parse errors into buffers of about a kilobyte: an overlong field line aborted the
+// process ("buffer overflow detected"). Each such field is refused in one line; a long comment or
+// key/value pair is read as before.
+TEST(BadInput, OverlongNrrdFieldLineIsRefusedNotACrash) {
+  const fs::path folder = fresh_folder("nrrd_long");
+  const std::string x(975, 'x'), body(8, '\1');
+  const std::map<std::string, std::string> fields = {{"type", "type: " + x},
+                                                     {"kinds", "kinds: " + x + " domain domain"},
+                                                     {"units", "units: \"" + x + "\" \"mm\" \"mm\""},
+                                                     {"datafile", "data file: " + x}};
+  for (const auto& [name, line] : fields) {
+    const fs::path path = folder / (name + ".nrrd");
+    const std::string type = name == "type" ? "" : "type: uchar\n";
+    write_text(path, "NRRD0004\n" + type + "dimension: 3\nsizes: 2 2 2\n" + line + "\nencoding: raw\n\n" + body);
+    expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "is longer than 512 characters");
+  }
+  const fs::path kept = folder / "comments.nrrd";
+  write_text(kept, "NRRD0004\n# " + std::string(5000, 'c') + "\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nnote:=" + std::string(5000, 'v') +
+                       "\nencoding: raw\n\n" + body);
+  EXPECT_EQ(read_volume(kept).value(7), 1);
+}
+
+// NIfTI headers that niftilib and ITK accept in silence or abort on, each refused in one line: a NaN in the
+// sform (vnl aborted the process) or the qform, a spacing of 0 or NaN (read as 1 mm), a bit depth that
+// disagrees with the datatype (3/4 of a float32 buffer never read), a .nii without NIfTI's magic (read as
+// Analyze 7.5).
+TEST(BadInput, DamagedNiftiHeaderIsRefusedNotACrash) {
+  const fs::path folder = fresh_folder("nifti_header");
+  const fs::path good = folder / "good.nii";
+  write_volume(ramp<float>(test_geometry(), 1, 0), good);
+  std::string bytes;
+  {
+    std::ifstream in(good, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto put = [](std::string& b, std::size_t at, const void* value, std::size_t n) { b.replace(at, n, static_cast<const char*>(value), n); };
+  const float nan = std::numeric_limits<float>::quiet_NaN(), zero = 0;
+  const std::int16_t one = 1, bitpix8 = 8;
+  struct Damage {
+    const char* name;
+    std::function<void(std::string&)> apply;
+    const char* says;
+  };
+  const std::vector<Damage> damages = {
+      {"sform_nan", [&](std::string& b) { put(b, 254, &one, 2); put(b, 280 + 12, &nan, 4); }, "sform orientation"},
+      {"qform_nan", [&](std::string& b) { put(b, 252, &one, 2); put(b, 256, &nan, 4); }, "qform orientation"},
+      {"pixdim_zero", [&](std::string& b) { put(b, 76 + 4 * 2, &zero, 4); }, "voxel spacing"},
+      {"pixdim_nan", [&](std::string& b) { put(b, 76 + 4 * 1, &nan, 4); }, "voxel spacing"},
+      {"bitpix", [&](std::string& b) { put(b, 72, &bitpix8, 2); }, "bitpix 8"},
+      {"magic", [&](std::string& b) { put(b, 344, "xyz", 4); }, "no NIfTI-1 magic"}};
+  for (const Damage& d : damages) {
+    std::string damaged = bytes;
+    d.apply(damaged);
+    const fs::path path = folder / (std::string(d.name) + ".nii");
+    write_text(path, damaged);
+    expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), d.says);
+  }
+  EXPECT_EQ(read_volume(good).geometry().size, test_geometry().size);
 }
 
 TEST(BadInput, NonOrthonormalDirection) {

@@ -144,15 +144,40 @@ std::vector<MeshFormat> output_formats(const MeshOptions& options) {
   return formats;
 }
 
-// Refuses unknown extensions and missing folders before any work; returns each output's format.
-std::vector<MeshFormat> check_outputs(const MeshOptions& options) {
+// Refuses unknown extensions, missing folders, outputs that are folders, and any two files of the run
+// that are one (an output, a .vtu's .faces.vtu, the report, the input): writing one would overwrite the
+// other, the input lost with exit 0. All before any work; returns each output's format.
+std::vector<MeshFormat> check_outputs(const std::filesystem::path& input, const MeshOptions& options) {
+  namespace fs = std::filesystem;
   if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "no output: give an output mesh file (.vtu .msh .mesh .inp .stl .ply)");
+  std::vector<std::pair<fs::path, std::string>> written;  // each file the run writes, and what it is
   for (const auto& out : options.outputs) {
-    mesh_format_for(out);
-    const std::filesystem::path folder = out.parent_path().empty() ? "." : out.parent_path();
+    const MeshFormat format = mesh_format_for(out);
+    const fs::path folder = out.parent_path().empty() ? "." : out.parent_path();
     std::error_code ec;
-    if (!std::filesystem::is_directory(folder, ec))
+    if (!fs::is_directory(folder, ec))
       throw Error(ErrorCode::CannotCreateOutput, out.string() + ": cannot write, folder " + folder.string() + " does not exist");
+    written.emplace_back(out, "output " + out.string());
+    if (format == MeshFormat::Vtu) written.emplace_back(fs::path(out).replace_extension(".faces.vtu"), "the faces file of " + out.string());
+  }
+  written.emplace_back(options.report.empty() ? default_report_path(options) : options.report, "the report");
+  // Compared by absolute, normalised path (symbolic links resolved where they exist), and by file identity
+  // against the input.
+  const auto key = [](const fs::path& p) {
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(fs::absolute(p), ec);
+    return ec ? fs::absolute(p).lexically_normal() : canonical;
+  };
+  std::error_code ec;
+  const bool input_exists = fs::exists(input, ec);
+  for (std::size_t i = 0; i < written.size(); ++i) {
+    const auto& [path, what] = written[i];
+    if (fs::is_directory(path, ec)) throw Error(ErrorCode::CannotCreateOutput, path.string() + ": cannot write " + what + ": it is a folder");
+    if (input_exists && (fs::equivalent(input, path, ec) || key(input) == key(path)))
+      throw Error(ErrorCode::InvalidArgument, path.string() + ": " + what + " would overwrite the input; choose another name");
+    for (std::size_t j = 0; j < i; ++j)
+      if (key(written[j].first) == key(path))
+        throw Error(ErrorCode::InvalidArgument, path.string() + ": " + what + " and " + written[j].second + " are the same file; choose another name");
   }
   return output_formats(options);
 }
@@ -367,7 +392,7 @@ std::filesystem::path default_report_path(const MeshOptions& options) {
 }
 
 MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
-  const std::vector<MeshFormat> formats = check_outputs(options);
+  const std::vector<MeshFormat> formats = check_outputs(input, options);
   const PresetFactors preset = preset_factors(options.preset);
   if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
     throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");

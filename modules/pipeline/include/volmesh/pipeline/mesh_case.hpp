@@ -84,6 +84,9 @@ struct MeshOptions {
   bool perturb = true;
   int threads = 0;  // 0: all cores. Recorded in the report; refinement and pumping are sequential today.
   std::vector<std::filesystem::path> outputs;  // format from each extension
+  // Where the caller will write the report (empty: default_report_path): run_mesh refuses, before any
+  // work, a report path that is the input or one of the files the outputs make.
+  std::filesystem::path report;
   // Forced formats (parse_mesh_format names: msh22, msh41-binary, ...), each applied to the outputs with
   // its extension; one that matches no output is refused.
   std::vector<std::string> formats;
