@@ -81,6 +81,11 @@ done
   || fail "--volumeTolerance --junctionDistance --skipPerturbation: exit $?: $(tail -1 "$work/all.err")"
 [ -s "$work/all.vtu" ] || fail "--volumeTolerance --junctionDistance --skipPerturbation: no .vtu"
 
+# A negative size is refused naming the module's flag (it was silently replaced by the preset's value).
+err=$("$module" --inputLabelMap "$work/seg.nrrd" --facetSize -1 "$work/neg.vtu" 2>&1 >/dev/null); rc=$?
+[ $rc -eq 64 ] && grep -q -- "--facetSize -1 must be > 0" <<<"$err" || fail "--facetSize -1: exit $rc: $err"
+[ ! -e "$work/neg.vtu" ] || fail "--facetSize -1 wrote a mesh"
+
 # Refused: no input, two inputs, an unknown flag (exit 64, one line, no output).
 for args in "" "--inputLabelMap $work/seg.nrrd --inputVolume $work/seg.nrrd" "--inputLabelMap $work/seg.nrrd --bogus 1"; do
   # shellcheck disable=SC2086

@@ -3,6 +3,8 @@
 // 73 cannot create output, 75 temporary failure).
 #include <CLI/CLI.hpp>
 
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -113,12 +115,28 @@ int main(int argc, char** argv) {
   mesh->add_option("--smooth", mesh_options.smooth_sigma_mm, "Label maps: Gaussian smoothing of the labels, sigma in mm (0: none)");
   mesh->add_option("--min-component-voxels", mesh_options.min_component_voxels,
                    "Label maps: fragments of fewer voxels take their neighbours' label before meshing (default 0: keep all)");
+  // Given on the command line, a size is a positive number of mm (the library's 0, "the preset's value",
+  // is what leaving the option out means), and the radius-edge bound at least 1.
+  const CLI::Validator positive_mm(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return *end == '\0' && std::isfinite(v) && v > 0 ? std::string() : "must be a positive number of mm, got " + text;
+      },
+      "MM > 0");
+  const CLI::Validator at_least_one(
+      [](std::string& text) {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        return *end == '\0' && std::isfinite(v) && v >= 1 ? std::string() : "must be a number >= 1 (no tetrahedron meets a bound below 1), got " + text;
+      },
+      "B >= 1");
   mesh->add_option("--facet-angle", mesh_options.facet_angle_deg, "Smallest boundary triangle angle, degrees (default 30)");
-  mesh->add_option("--facet-size", mesh_options.facet_size_mm, "Largest surface Delaunay ball radius, mm (default 1.5 x spacing)");
-  mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.25 x spacing)");
-  mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)");
-  mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)");
-  mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further (default 0.1 x spacing)");
+  mesh->add_option("--facet-size", mesh_options.facet_size_mm, "Largest surface Delaunay ball radius, mm (default 1.5 x spacing)")->check(positive_mm);
+  mesh->add_option("--facet-distance", mesh_options.facet_distance_mm, "Largest distance to the true surface, mm (default 0.25 x spacing)")->check(positive_mm);
+  mesh->add_option("--cell-size", mesh_options.cell_size_mm, "Largest tetrahedron circumradius, mm (default 2 x spacing)")->check(positive_mm);
+  mesh->add_option("--radius-edge", mesh_options.radius_edge, "Largest circumradius / shortest edge of a tetrahedron (default 2)")->check(at_least_one);
+  mesh->add_option("--min-size", mesh_options.min_size_mm, "Elements smaller than this (mm) are not refined further (default 0.1 x spacing)")->check(positive_mm);
   mesh->add_option("--junction-distance", mesh_options.junction_distance_mm,
                    "Label maps: largest distance of an edge where three labels meet from the true junction curve, mm; curve points are "
                    "inserted where it is farther (default 0: not checked)");

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
@@ -397,6 +398,14 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
     throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");
   if (options.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads", std::to_string(options.threads) + " must be >= 0");
+  // Sizes: 0 is the preset's value; a negative or NaN one was silently replaced by it.
+  for (const auto& [value, parameter] : {std::pair{options.facet_size_mm, "facet_size_mm"}, std::pair{options.facet_distance_mm, "facet_distance_mm"},
+                                          std::pair{options.cell_size_mm, "cell_size_mm"}, std::pair{options.min_size_mm, "min_size_mm"}})
+    if (!(std::isfinite(value) && value >= 0)) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%g must be > 0 mm (0: the preset's value)", value);
+      throw Error(ErrorCode::InvalidArgument, parameter, text);
+    }
   if (options.min_component_voxels < 0)
     throw Error(ErrorCode::InvalidArgument, "min_component_voxels", std::to_string(options.min_component_voxels) + " must be >= 0");
   if (options.min_component_voxels > 0 && options.iso)
