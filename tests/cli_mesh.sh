@@ -261,6 +261,14 @@ for bad in "--facet-size -1" "--facet-size 0" "--facet-size nan" "--facet-distan
   # shellcheck disable=SC2086
   expect_refused "option $bad" 64 "^volmesh: usage error: ${bad%% *}: must be" -- mesh "$work/fragments.nrrd" $bad -o "$work/refused/x.vtu"
 done
+python3 - "$work/big-label.nrrd" <<'PY'
+import struct, sys
+values = [0] * 216
+values[100] = 3000000000
+with open(sys.argv[1], "wb") as f:
+    f.write(b"NRRD0004\ntype: uint32\ndimension: 3\nsizes: 6 6 6\nencoding: raw\nendian: little\n\n" + struct.pack("<216I", *values))
+PY
+expect_refused label-beyond-int32 65 "label 3000000000 is outside the label values" -- mesh "$work/big-label.nrrd" -o "$work/refused/x.vtu"
 expect_refused junction-distance-negative 64 "junction-distance" -- mesh "$work/fragments.nrrd" --junction-distance -1 -o "$work/refused/x.vtu"
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"
 make_field "$work/negative.nrrd" -1

@@ -115,6 +115,12 @@ void check_label_map(const Volume& volume, const std::string& source) {
                                                 " image is not a label map; give an isovalue to mesh it as grey levels");
   const auto [lo, hi] = value_range(volume);
   if (lo == 0 && hi == 0) throw Error(ErrorCode::BadData, source + ": label map is empty (every voxel is 0), nothing to mesh");
+  // Labels are 32-bit signed in the mesh and its formats: a uint32 label of 2^31 or more became a negative
+  // number and ended as an internal error.
+  const double last = static_cast<double>(std::numeric_limits<std::int32_t>::max()), first = static_cast<double>(std::numeric_limits<std::int32_t>::min());
+  if (hi > last || lo < first)
+    throw Error(ErrorCode::BadData, source + ": label " + number(hi > last ? hi : lo) + " is outside the label values volmesh meshes (" + number(first) +
+                                        " to " + number(last) + ")");
 }
 
 }  // namespace volmesh

@@ -388,6 +388,16 @@ TEST(BadInput, AllZeroLabelMap) {
                "ct.nrrd", "not a label map");
 }
 
+// A uint32 label of 2^31 or more does not fit the mesh's 32-bit signed labels: it ended as an internal
+// error (exit 70, "cannot create std::vector larger than max_size()").
+TEST(BadInput, LabelBeyondInt32IsRefused) {
+  Volume big(test_geometry(), ScalarType::UInt32);
+  std::get<std::vector<std::uint32_t>>(big.storage())[5] = 3000000000u;
+  expect_error([&] { check_label_map(big, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd", "label 3000000000 is outside");
+  std::get<std::vector<std::uint32_t>>(big.storage())[5] = 2147483647u;
+  check_label_map(big, "seg.nrrd");
+}
+
 TEST(BadInput, IsovalueOutsideRange) {
   const Volume v = ramp<float>(test_geometry(), 0.5, 1.0);  // values 1 .. 49
   EXPECT_NO_THROW(check_isovalue(v, 2.9, "ct.nrrd"));

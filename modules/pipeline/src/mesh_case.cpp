@@ -15,6 +15,7 @@
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/sha256.hpp"
 #include "volmesh/image/filters.hpp"
+#include "volmesh/image/summary.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
@@ -229,6 +230,7 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     auto volume = std::make_unique<Volume>(read_volume(input, read));
     report.input_sha256 = sha256_of_path(input);
     report.geometry = volume->geometry();
+    if (!options.iso && is_integer(volume->type())) check_label_map(*volume, report.input);
     if (options.min_component_voxels > 0) {
       if (!is_integer(volume->type())) throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps: " + report.input + " holds floating-point values");
       for (const auto& [value, d] : drop_small_components(*volume, options.min_component_voxels)) report.dropped_components[static_cast<Label>(value)] = d;
