@@ -168,6 +168,36 @@ void check_metaimage_payload(const fs::path& path, std::uint64_t needed_bytes) {
                                         " bytes of voxels, the file holds " + std::to_string(stored));
 }
 
+// NRRD fields that teem and ITK take in silence or mangle: sizes that are not positive integers (-20 gave
+// "axis 1 size is zero!", 2^63 - 1 and 23-digit sizes wrapped past the memory guard), a NaN spacing on an
+// axis (read as 1 mm), a byte skip below -1 (-1 means "the data ends the file"; -5 shifted the voxels).
+void check_nrrd_field(const fs::path& path, int number, const std::string& line) {
+  const auto colon = line.find(':');
+  if (colon == std::string::npos) return;
+  const std::string key = line.substr(0, colon);
+  std::istringstream values(line.substr(colon + 1));
+  const auto refuse = [&](const std::string& token, const std::string& why) {
+    throw Error(ErrorCode::BadData, path.string() + ": NRRD header line " + std::to_string(number) + " (\"" + key + "\"): " + token + " " + why);
+  };
+  int axis = 0;
+  for (std::string token; values >> token;) {
+    ++axis;
+    if (key == "sizes") {
+      const bool digits = !token.empty() && token.size() <= 10 && std::all_of(token.begin(), token.end(), [](char d) { return d >= '0' && d <= '9'; });
+      if (!digits || std::stoll(token) < 1 || std::stoll(token) > std::numeric_limits<std::int32_t>::max())
+        refuse(token, "is not a size (1 to 2147483647 voxels along axis " + std::to_string(axis) + ")");
+    } else if (key == "spacings") {
+      char* end = nullptr;
+      const double v = std::strtod(token.c_str(), &end);
+      if (*end != '\0' || !std::isfinite(v)) refuse(token, "is not a spacing: axis " + std::to_string(axis) + " has no finite voxel spacing");
+    } else if (key == "byte skip" || key == "byteskip") {
+      char* end = nullptr;
+      const long long v = std::strtoll(token.c_str(), &end, 10);
+      if (*end != '\0' || v < -1) refuse(token, "is not a byte skip (-1: the data ends the file, else 0 or more bytes)");
+    }
+  }
+}
+
 // NRRD: teem formats its parse errors into fixed buffers of about a kilobyte, so a header field line of
 // about 950 characters or more ("type:", "kinds:", "units:", "data file:", ... measured) aborted the
 // process ("buffer overflow detected"). No valid field needs half that (space directions at full double
@@ -192,6 +222,8 @@ void check_nrrd_header(const fs::path& path) {
     if (line.size() <= kMaxFieldLine || line[0] == '#' || line.find(":=") != std::string::npos) {
       if (line.size() > kMaxFieldLine)
         while (in.get(c) && c != '\n') ++read;  // the rest of a long comment or key/value line
+      else if (line[0] != '#' && line.find(":=") == std::string::npos)
+        check_nrrd_field(path, number, line);
       continue;
     }
     const std::string field = line.substr(0, std::min<std::size_t>(line.find(':'), 40));

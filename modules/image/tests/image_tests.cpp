@@ -284,6 +284,30 @@ TEST(BadInput, OverlongNrrdFieldLineIsRefusedNotACrash) {
   EXPECT_EQ(read_volume(kept).value(7), 1);
 }
 
+// NRRD fields that teem and ITK took in silence or mangled, each refused naming the field: sizes that are
+// not positive integers (-20: "axis 1 size is zero!"; 2^63 - 1, 23 digits and 2^40 wrapped or skipped the
+// memory guard), a NaN spacing (read as 1 mm), a byte skip below -1 (shifted the voxels). -1 and finite
+// spacings still read.
+TEST(BadInput, NrrdFieldsTheReaderWouldMangleAreRefused) {
+  const fs::path folder = fresh_folder("nrrd_fields");
+  const std::string body(8, '\1');
+  const std::vector<std::pair<std::string, std::string>> bad = {{"sizes: 2 -20 2", "-20 is not a size"},
+                                                                {"sizes: 9223372036854775807 1 1", "is not a size"},
+                                                                {"sizes: 12345678901234567890123 1 1", "is not a size"},
+                                                                {"sizes: 1099511627776 1 1", "is not a size"},
+                                                                {"sizes: 2 2 2\nspacings: 1 nan 1", "axis 2 has no finite voxel spacing"},
+                                                                {"sizes: 2 2 2\nbyte skip: -5", "-5 is not a byte skip"}};
+  int n = 0;
+  for (const auto& [fields, says] : bad) {
+    const fs::path path = folder / ("bad" + std::to_string(++n) + ".nrrd");
+    write_text(path, "NRRD0004\ntype: uchar\ndimension: 3\n" + fields + "\nencoding: raw\n\n" + body);
+    expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), says);
+  }
+  const fs::path good = folder / "good.nrrd";
+  write_text(good, "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nspacings: 1 0.5 2\nbyte skip: -1\nencoding: raw\n\n" + body);
+  EXPECT_EQ(read_volume(good).geometry().spacing_mm.y, 0.5);
+}
+
 // NIfTI headers that niftilib and ITK accept in silence or abort on, each refused in one line: a NaN in the
 // sform (vnl aborted the process) or the qform, a spacing of 0 or NaN (read as 1 mm), a bit depth that
 // disagrees with the datatype (3/4 of a float32 buffer never read), a .nii without NIfTI's magic (read as
