@@ -20,8 +20,12 @@ AtomicOutput::AtomicOutput(fs::path target) : target_(std::move(target)) {
   if (!fs::is_directory(folder, ec))
     throw Error(ErrorCode::CannotCreateOutput,
                 target_.string() + ": cannot write, folder " + folder.string() + " does not exist");
-  temporary_ = folder / (".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-" +
-                         target_.filename().string());
+  // The target's name keeps its end (writers read the format off the extension), cut at the front so that
+  // the temporary's name fits where the target's does: a legal 250-character name failed with the prefix.
+  const std::string prefix = ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) + "-";
+  const std::string name = target_.filename().string();
+  constexpr std::size_t kMaxName = 255;  // NAME_MAX of Linux file systems, bytes
+  temporary_ = folder / (prefix + (prefix.size() + name.size() <= kMaxName ? name : name.substr(prefix.size() + name.size() - kMaxName)));
 }
 
 AtomicOutput::~AtomicOutput() {

@@ -166,6 +166,23 @@ TEST(AtomicOutput, CommitRenamesTemporaryOntoTarget) {
   EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1);
 }
 
+// A target name of 250 bytes is legal; its temporary's name must be too (the prefix made it 270: the write
+// failed). The temporary keeps the extension.
+TEST(AtomicOutput, LongestLegalNameIsWritten) {
+  const fs::path folder = fresh_folder("long_name");
+  const fs::path target = folder / (std::string(243, 'm') + ".nii.gz");
+  {
+    AtomicOutput out(target);
+    EXPECT_LE(out.temporary().filename().string().size(), 255u);
+    EXPECT_EQ(out.temporary().string().substr(out.temporary().string().size() - 7), ".nii.gz");
+    std::ofstream(out.temporary()) << "data";
+    EXPECT_TRUE(fs::exists(out.temporary()));
+    out.commit();
+  }
+  EXPECT_TRUE(fs::exists(target));
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1);
+}
+
 TEST(AtomicOutput, FailureBeforeCommitLeavesNothing) {
   const fs::path folder = fresh_folder("abort");
   try {
