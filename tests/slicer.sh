@@ -86,6 +86,10 @@ err=$("$module" --inputLabelMap "$work/seg.nrrd" --facetSize -1 "$work/neg.vtu" 
 [ $rc -eq 64 ] && grep -q -- "--facetSize -1 must be > 0" <<<"$err" || fail "--facetSize -1: exit $rc: $err"
 [ ! -e "$work/neg.vtu" ] || fail "--facetSize -1 wrote a mesh"
 
+# --help and --version answer (they were refused as "needs a value").
+"$module" --help | grep -q "^usage: VolmeshTetMesh" || fail "--help: no usage line"
+"$module" --version | grep -Eq "^VolmeshTetMesh [0-9]" || fail "--version: $("$module" --version 2>&1)"
+
 # Refused: no input, two inputs, an unknown flag (exit 64, one line, no output).
 for args in "" "--inputLabelMap $work/seg.nrrd --inputVolume $work/seg.nrrd" "--inputLabelMap $work/seg.nrrd --bogus 1"; do
   # shellcheck disable=SC2086

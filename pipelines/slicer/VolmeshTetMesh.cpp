@@ -257,7 +257,7 @@ CommandLine parse(int argc, char** argv) {
     if (eq != std::string::npos) {
       value = name.substr(eq + 1);
       name = name.substr(0, eq);
-    } else if (name == "xml") {
+    } else if (name == "xml" || name == "help" || name == "version") {
       value = "true";
     } else if (is_boolean(name)) {
       // A bare flag means true; an explicit true/false (other SEM runners) is taken as given.
@@ -299,10 +299,21 @@ int run(int argc, char** argv) {
     std::fputs(module_xml().c_str(), stdout);
     return 0;
   }
+  if (flag(line, "version")) {
+    std::printf("VolmeshTetMesh %s\n", std::string(volmesh::volmesh_version()).c_str());
+    return 0;
+  }
+  if (flag(line, "help")) {
+    std::fputs("VolmeshTetMesh: the volmesh tetrahedral mesher as a 3D Slicer CLI module.\n"
+               "usage: VolmeshTetMesh (--inputLabelMap SEG | --inputVolume IMAGE --isovalue V) [options] OUT.vtu\n"
+               "--xml prints the module description, with every option, its default and its range; --version the version.\n",
+               stdout);
+    return 0;
+  }
   static const char* kKnown[] = {"inputLabelMap", "inputVolume", "isovalue", "insideBelow", "labels", "preset", "facetSize",
                                  "facetDistance", "cellSize", "radiusEdge", "facetAngle", "smooth", "junctionDistance",
                                  "volumeTolerance", "skipPumping", "skipPerturbation",
-                                 "returnparameterfile", "processinformationaddress"};
+                                 "returnparameterfile", "processinformationaddress", "help", "version"};
   for (const auto& [name, value] : line.values)
     if (std::find(std::begin(kKnown), std::end(kKnown), name) == std::end(kKnown))
       throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "unknown parameter --" + name + " (see --xml)");
