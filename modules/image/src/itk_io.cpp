@@ -23,10 +23,12 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <optional>
 #include <regex>
 #include <set>
 #include <sstream>
+#include <type_traits>
 
 #include "io_detail.hpp"
 #include "itk_message.hpp"
@@ -232,6 +234,14 @@ void check_nrrd_header(const fs::path& path) {
   }
 }
 
+// A file read through zlib (plain or gzip-compressed), closed when the handle goes.
+using GzInput = std::unique_ptr<std::remove_pointer_t<gzFile>, int (*)(gzFile)>;
+GzInput open_gz(const std::string& source) {
+  gzFile in = gzopen(source.c_str(), "rb");
+  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
+  return GzInput(in, gzclose);
+}
+
 // The NIfTI-1 or -2 header fields volmesh checks, in the host's byte order.
 struct NiftiHeader {
   int version = 1;       // 1 (348-byte header) or 2 (540)
@@ -248,12 +258,8 @@ struct NiftiHeader {
 
 NiftiHeader read_nifti_header(const fs::path& path) {
   const std::string source = path.string();
-  gzFile in = gzopen(source.c_str(), "rb");
-  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
-  struct Closer {
-    gzFile f;
-    ~Closer() { gzclose(f); }
-  } closer{in};
+  const GzInput file = open_gz(source);
+  gzFile in = file.get();
   unsigned char header[540];
   if (gzread(in, header, 348) != 348) throw Error(ErrorCode::BadData, source + ": truncated NIfTI header");
   NiftiHeader h;
@@ -344,12 +350,8 @@ void check_nifti_header(const fs::path& path, const NiftiHeader& h) {
 void check_nifti_payload(const fs::path& path, const NiftiHeader& h, std::uint64_t voxel_count) {
   const std::string source = path.string();
   if (h.vox_offset == 0) return;  // a .hdr/.img pair: the data is in another file
-  gzFile in = gzopen(source.c_str(), "rb");
-  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
-  struct Closer {
-    gzFile f;
-    ~Closer() { gzclose(f); }
-  } closer{in};
+  const GzInput file = open_gz(source);
+  gzFile in = file.get();
   std::vector<unsigned char> chunk(1 << 20);
   for (std::uint64_t skip = h.vox_offset; skip > 0;) {
     const unsigned n = static_cast<unsigned>(std::min<std::uint64_t>(skip, chunk.size()));
