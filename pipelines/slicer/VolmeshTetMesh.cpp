@@ -8,12 +8,12 @@
 //
 // Slicer hands over images as files in LPS (NRRD) and reads the .vtu back; the mesh carries field data
 // SPACE = "LPS", so the model lands on the image.
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -242,6 +242,19 @@ struct CommandLine {
   std::vector<std::string> positional;
 };
 
+// The parameters the description declares (its long flags) and the runner's own: one list, so that a
+// parameter declared is a parameter accepted (volumeTolerance and skipPerturbation were declared in the
+// description and refused as unknown by a second, hand-kept list).
+std::set<std::string> known_parameters() {
+  std::set<std::string> known = {"returnparameterfile", "processinformationaddress", "help", "version"};
+  const std::string xml = module_xml(), open = "<longflag>", close = "</longflag>";
+  for (auto at = xml.find(open); at != std::string::npos; at = xml.find(open, at)) {
+    at += open.size();
+    known.insert(xml.substr(at, xml.find(close, at) - at));
+  }
+  return known;
+}
+
 bool is_boolean(const std::string& name) { return name == "insideBelow" || name == "skipPumping" || name == "skipPerturbation"; }
 
 CommandLine parse(int argc, char** argv) {
@@ -310,12 +323,9 @@ int run(int argc, char** argv) {
                stdout);
     return 0;
   }
-  static const char* kKnown[] = {"inputLabelMap", "inputVolume", "isovalue", "insideBelow", "labels", "preset", "facetSize",
-                                 "facetDistance", "cellSize", "radiusEdge", "facetAngle", "smooth", "junctionDistance",
-                                 "volumeTolerance", "skipPumping", "skipPerturbation",
-                                 "returnparameterfile", "processinformationaddress", "help", "version"};
+  const std::set<std::string> known = known_parameters();
   for (const auto& [name, value] : line.values)
-    if (std::find(std::begin(kKnown), std::end(kKnown), name) == std::end(kKnown))
+    if (!known.count(name))
       throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "unknown parameter --" + name + " (see --xml)");
   const std::string labels = text(line, "inputLabelMap"), scalars = text(line, "inputVolume");
   if (labels.empty() == scalars.empty())
