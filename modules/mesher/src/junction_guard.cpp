@@ -18,6 +18,12 @@
 
 namespace volmesh::mesher {
 
+namespace {
+
+// A point where three labels meet near m, in the plane through m perpendicular to the unit vector
+// `direction`, within the square of half-side `radius_mm` centred on m, to `tolerance_mm`; none if no cell
+// of a 5 x 5 lattice on that square has three labels at its corners (or the search loses the curve
+// between the samples further down). Only the oracle's labels are asked, so it works for every oracle.
 std::optional<Vec3> junction_near(const Oracle& oracle, Vec3 m, Vec3 direction, double radius_mm, double tolerance_mm) {
   Vec3 u, w;
   perpendicular_axes(direction, u, w);
@@ -57,8 +63,6 @@ std::optional<Vec3> junction_near(const Oracle& oracle, Vec3 m, Vec3 direction, 
     side *= 0.5;
   }
 }
-
-namespace {
 
 // The point of a junction curve near x: in the plane perpendicular to the edge, within twice the junction
 // distance first (so that the nearest curve is the one found), then four times. A short edge across the

@@ -106,20 +106,14 @@ std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCri
 // The junction curves, where three labels or more meet (the triple lines of an atlas, the rim where two
 // tissues meet the background): the restricted facets give them as the edges of facets of three label
 // pairs or more. Each such edge whose midpoint lies farther than `distance_mm` from the true curve gets
-// the point of the curve found near its midpoint, and so does each of its ends that is that far
-// (junction_near). `edges` junction edges were examined, `far` of them were that far (the points are
-// theirs, in a fixed order, each once), `unlocated` of them had no curve point found near one of the three.
+// the point of the curve found near its midpoint (through the oracle), and so does each of its ends that
+// is that far. `edges` junction edges were examined, `far` of them were that far (the points are theirs,
+// in a fixed order, each once), `unlocated` of them had no curve point found near one of the three.
 struct JunctionScan {
   std::vector<Vec3> points;
   std::int64_t edges = 0, far = 0, unlocated = 0;
 };
 JunctionScan junction_points(const Complex& complex, double distance_mm);
-
-// A point where three labels meet near m, in the plane through m perpendicular to the unit vector
-// `direction`, within the square of half-side `radius_mm` centred on m, to `tolerance_mm`; none if no cell
-// of a 5 x 5 lattice on that square has three labels at its corners (or the search loses the curve
-// between the samples further down). Only the oracle's labels are asked, so it works for every oracle.
-std::optional<Vec3> junction_near(const Oracle& oracle, Vec3 m, Vec3 direction, double radius_mm, double tolerance_mm);
 
 // Whether a small component of a label is in the mesh: one of its grid points lies in a cell of its label.
 bool component_present(const Complex& complex, const LabelComponent& component, Cell& hint);

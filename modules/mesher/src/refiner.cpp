@@ -48,7 +48,7 @@ class Refiner final : public Inserter {
     const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
     reporter_.progress("refine", 1, std::to_string(vertices) + " vertices");
     if (criteria_.min_size_mm > 0) stats.skipped_min_size = left_by_min_size(stats.min_size_spots);
-    if (criteria_.junction_distance_mm > 0 && complex_.oracle().labels().size() >= 2) {
+    if (follows_junctions()) {
       // The junction edges as refinement leaves them (the guards after the junction guard move some).
       const JunctionScan last = junction_points(complex_, criteria_.junction_distance_mm);
       stats.junction_edges = last.edges;
@@ -125,9 +125,11 @@ class Refiner final : public Inserter {
   // curve point a minimum size away from a vertex made facets and cells refined down to that size (JHU
   // atlas: 81,600 -> 131,800 vertices, with a junction edge in six still far). The rounds stop when one
   // brings less than a tenth of the far edges in. Before the volume guard, which measures the result.
+  // Asked for, and possible: three label pairs need two labels besides the outside.
+  bool follows_junctions() const { return criteria_.junction_distance_mm > 0 && complex_.oracle().labels().size() >= 2; }
+
   void guard_junctions(RefineStats& stats) {
-    // Three label pairs need two labels besides the outside.
-    if (criteria_.junction_distance_mm <= 0 || complex_.oracle().labels().size() < 2) return;
+    if (!follows_junctions()) return;
     std::int64_t previous_far = std::numeric_limits<std::int64_t>::max();
     for (int round = 0;; ++round) {
       const JunctionScan scan = junction_points(complex_, criteria_.junction_distance_mm);
