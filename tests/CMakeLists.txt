@@ -18,6 +18,13 @@ add_test(NAME cli.stats COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stats.sh $<
 set_tests_properties(cli.stats PROPERTIES FIXTURES_REQUIRED reader_meshes)
 add_test(NAME cli.mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME cli.front COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_front.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
+# DICOM series of a ball phantom, regular, tilted or with a slice missing (written by the test itself).
+find_package(GDCM REQUIRED)
+add_executable(write_test_dicom readers/write_test_dicom.cpp)
+target_link_libraries(write_test_dicom PRIVATE volmesh::image gdcmMSFF)
+target_include_directories(write_test_dicom PRIVATE ${CMAKE_SOURCE_DIR}/modules/image/tests)
+target_include_directories(write_test_dicom SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
+add_test(NAME cli.dicom COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dicom.sh $<TARGET_FILE:volmesh> $<TARGET_FILE:write_test_dicom>)
 add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_batch.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME slicer.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slicer.sh $<TARGET_FILE:VolmeshTetMesh> $<TARGET_FILE:volmesh>)
 add_test(NAME workflow.snakemake COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/snakemake.sh $<TARGET_FILE:volmesh> ${CMAKE_SOURCE_DIR})

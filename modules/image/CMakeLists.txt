@@ -6,11 +6,13 @@ find_package(GDCM REQUIRED)
 find_package(ZLIB REQUIRED)
 
 volmesh_module(image
-  SOURCES src/volume.cpp src/io.cpp src/inr.cpp src/summary.cpp src/itk_io.cpp src/filters.cpp
+  SOURCES src/volume.cpp src/io.cpp src/inr.cpp src/summary.cpp src/itk_io.cpp src/dicom_geometry.cpp src/filters.cpp
   DEPS volmesh::core
   PRIVATE_DEPS ${ITK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
 target_include_directories(volmesh_image SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIRS})
 
 if(VOLMESH_TESTS)
-  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image)
+  # GDCM directly too: the DICOM tests damage the tags of series they wrote.
+  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image gdcmMSFF)
+  target_include_directories(image_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 endif()

@@ -81,16 +81,19 @@ int main(int argc, char** argv) {
   CLI::App* info = app.add_subcommand("info", "Print an image's geometry, value range and labels");
   info->add_option("IMAGE", image, "Image file (.nrrd .nhdr .nii .nii.gz .mha .mhd .inr .inr.gz) or DICOM folder")->required();
   info->add_option("--series", inspect.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
+  info->add_flag("--dicom-resample", inspect.dicom_resample, "DICOM: resample a series whose slices are not a regular grid (gantry tilt, uneven or missing slices) instead of refusing it");
   info->add_option("--as", meaning, "Read values as grey levels or labels (default: auto)")
       ->check(CLI::IsMember({"auto", "grey", "labels"}));
   info->add_option("--iso", iso, "Grey-level isovalue to check against the value range");
   info->add_flag("--json", json, "Print the summary as JSON");
 
-  std::string convert_input, convert_output, convert_series;
+  std::string convert_input, convert_output;
+  volmesh::ConvertOptions convert_options;
   CLI::App* convert = app.add_subcommand("convert", "Write an image in another format, e.g. a huge label map as an OpenVDB sparse grid (.vdb)");
   convert->add_option("INPUT", convert_input, "Image file or DICOM folder")->required();
   convert->add_option("OUTPUT", convert_output, "Output image: .vdb .nrrd .nii .nii.gz .mha .inr .inr.gz")->required();
-  convert->add_option("--series", convert_series, "DICOM SeriesInstanceUID when the folder holds several");
+  convert->add_option("--series", convert_options.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
+  convert->add_flag("--dicom-resample", convert_options.dicom_resample, "DICOM: resample a series whose slices are not a regular grid (gantry tilt, uneven or missing slices) instead of refusing it");
 
   volmesh::MeshOptions mesh_options;
   std::string mesh_input, inside = "above", report_path;
@@ -112,6 +115,7 @@ int main(int argc, char** argv) {
   mesh->add_option("--inside", inside, "Grey level: the object is above or below the isovalue")->check(CLI::IsMember({"above", "below"}));
   mesh->add_option("--labels", label_list, "Label maps: the labels to mesh (default: all non-zero)")->delimiter(',');
   mesh->add_option("--series", mesh_options.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
+  mesh->add_flag("--dicom-resample", mesh_options.dicom_resample, "DICOM: resample a series whose slices are not a regular grid (gantry tilt, uneven or missing slices) instead of refusing it");
   mesh->add_option("--smooth", mesh_options.smooth_sigma_mm, "Label maps: Gaussian smoothing of the labels, sigma in mm (0: none)");
   mesh->add_option("--min-component-voxels", mesh_options.min_component_voxels,
                    "Label maps: fragments of fewer voxels take their neighbours' label before meshing (default 0: keep all)");
@@ -217,7 +221,7 @@ int main(int argc, char** argv) {
       const volmesh::ImageReport report = volmesh::inspect_image(image, inspect);
       std::cout << (json ? volmesh::to_json(report) : volmesh::to_text(report));
     }
-    if (convert->parsed()) volmesh::convert_image(convert_input, convert_output, convert_series);
+    if (convert->parsed()) volmesh::convert_image(convert_input, convert_output, convert_options);
     if (mesh->parsed()) {
       for (const std::string& item : label_sizes) {
         const auto eq = item.find('=');

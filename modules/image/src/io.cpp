@@ -63,12 +63,12 @@ ImageFormat image_format(const fs::path& path) {
                                       ".inr.gz, or a DICOM folder)");
 }
 
-Volume read_volume(const fs::path& path, const ReadOptions& options) {
+Volume read_volume(const fs::path& path, const ReadOptions& options, ReadNotes* notes) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file or folder");
   switch (image_format(path)) {
     case ImageFormat::Inr: return detail::read_inr(path, options);
-    case ImageFormat::DicomSeries: return detail::read_dicom_series(path, options);
+    case ImageFormat::DicomSeries: return detail::read_dicom_series(path, options, notes);
     case ImageFormat::Nrrd:
     case ImageFormat::Nifti:
     case ImageFormat::MetaImage: return detail::read_itk(path, options);

@@ -18,6 +18,6 @@ void write_inr(const Volume& volume, const std::filesystem::path& path, bool gzi
 Volume read_itk(const std::filesystem::path& path, const ReadOptions& options);
 void write_itk(const Volume& volume, const std::filesystem::path& path);
 
-Volume read_dicom_series(const std::filesystem::path& folder, const ReadOptions& options);
+Volume read_dicom_series(const std::filesystem::path& folder, const ReadOptions& options, ReadNotes* notes);
 
 }  // namespace volmesh::detail

@@ -2,6 +2,7 @@
 // ITK types stay in this file; ITK and GDCM exceptions are translated to volmesh::Error here, in one line
 // that starts with the path.
 #include <gdcmDirectory.h>
+#include <gdcmReader.h>
 #include <gdcmScanner.h>
 #include <gdcmTrace.h>
 #include <gdcmUIDGenerator.h>
@@ -30,6 +31,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "dicom_geometry.hpp"
 #include "io_detail.hpp"
 #include "itk_message.hpp"
 #include "volmesh/core/atomic_file.hpp"
@@ -472,7 +474,9 @@ void write_itk(const Volume& volume, const fs::path& path) {
 namespace {
 
 const gdcm::Tag kSeriesUid(0x0020, 0x000e), kDescription(0x0008, 0x103e), kModality(0x0008, 0x0060),
-    kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011);
+    kRows(0x0028, 0x0010), kColumns(0x0028, 0x0011), kPosition(0x0020, 0x0032), kOrientation(0x0020, 0x0037),
+    kPixelSpacing(0x0028, 0x0030), kSamplesPerPixel(0x0028, 0x0002), kBitsAllocated(0x0028, 0x0100),
+    kFrames(0x0028, 0x0008), kPixelData(0x7fe0, 0x0010);
 
 std::string trimmed(std::string s) {
   // DICOM pads values to even length with spaces or NUL.
@@ -492,7 +496,9 @@ void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
   if (!fs::is_directory(folder, ec)) throw Error(ErrorCode::NoInput, source + ": no such folder");
   gdcm::Directory directory;
   directory.Load(source, false);
-  for (const gdcm::Tag& tag : {kSeriesUid, kDescription, kModality, kRows, kColumns}) scanned.scanner.AddTag(tag);
+  for (const gdcm::Tag& tag : {kSeriesUid, kDescription, kModality, kRows, kColumns, kPosition, kOrientation, kPixelSpacing,
+                               kSamplesPerPixel, kBitsAllocated, kFrames})
+    scanned.scanner.AddTag(tag);
   if (!scanned.scanner.Scan(directory.GetFilenames()))
     throw Error(ErrorCode::BadData, source + ": cannot scan the folder for DICOM files");
   for (const std::string& file : directory.GetFilenames()) {
@@ -502,6 +508,8 @@ void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
   }
   if (scanned.files_by_uid.empty())
     throw Error(ErrorCode::BadData, source + ": folder holds no DICOM image file with a SeriesInstanceUID");
+  // Sorted by name, so that what is checked first (and named in a message) does not depend on the file system.
+  for (auto& [uid, files] : scanned.files_by_uid) std::sort(files.begin(), files.end());
 }
 
 std::string tag_value(const gdcm::Scanner& scanner, const std::string& file, const gdcm::Tag& tag) {
@@ -532,14 +540,50 @@ std::string series_list(const std::vector<DicomSeriesInfo>& series) {
   return s.str();
 }
 
+// Every slice holds all its pixels: GDCM reads a PixelData element cut short without a word, and ITK fills
+// the rest with zeros. Checked for native (uncompressed) transfer syntaxes, where the length is known; a
+// cut compressed stream fails in the decoder.
+void check_pixel_data(const gdcm::Scanner& scanner, const std::string& file, std::int64_t columns, std::int64_t rows) {
+  gdcm::Reader reader;
+  reader.SetFileName(file.c_str());
+  if (!reader.ReadUpToTag(kPixelData, {kPixelData}))
+    throw Error(ErrorCode::BadData, file + ": DICOM file ends before its pixel data");
+  const gdcm::TransferSyntax& syntax = reader.GetFile().GetHeader().GetDataSetTransferSyntax();
+  if (syntax.IsEncapsulated()) return;
+  const auto number = [&](const gdcm::Tag& tag, std::int64_t fallback) {
+    const std::string text = tag_value(scanner, file, tag);
+    return text.empty() ? fallback : std::strtoll(text.c_str(), nullptr, 10);
+  };
+  const std::int64_t bits = number(kBitsAllocated, 16), samples = number(kSamplesPerPixel, 1), frames = number(kFrames, 1);
+  const std::uint64_t needed = static_cast<std::uint64_t>(columns * rows) * static_cast<std::uint64_t>(std::max<std::int64_t>(samples, 1)) *
+                               static_cast<std::uint64_t>(std::max<std::int64_t>(frames, 1)) * static_cast<std::uint64_t>((std::max<std::int64_t>(bits, 1) + 7) / 8);
+  // The reader stops at the start of the element's value, having skipped it.
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(file, ec);
+  const std::uint64_t start = reader.GetStreamCurrentPosition();
+  if (ec || size < start + needed)
+    throw Error(ErrorCode::BadData, file + ": pixel data cut short: " + std::to_string(needed) + " bytes needed for " + std::to_string(columns) +
+                                        "x" + std::to_string(rows) + " pixels, " + std::to_string(size > start ? size - start : 0) + " in the file");
+}
+
+// ITK's series reader warns on stderr that the slices are uneven, which a resampled series is by design.
+struct QuietItk {
+  bool was = itk::Object::GetGlobalWarningDisplay();
+  QuietItk() { itk::Object::GlobalWarningDisplayOff(); }
+  ~QuietItk() { itk::Object::SetGlobalWarningDisplay(was); }
+};
+
+// The series' pixels, slice k from files[k]. A regular stack keeps ITK's geometry (its position, orientation
+// and spacing, as read before these checks existed); an irregular one is resampled onto stack.grid.
 template <class T>
 Volume read_series_as(const std::vector<std::string>& files, const std::string& source, const ReadOptions& options,
-                      ScalarType type) {
+                      ScalarType type, const DicomStack& stack) {
   using Image = itk::Image<T, 3>;
   auto reader = itk::ImageSeriesReader<Image>::New();
   auto io = itk::GDCMImageIO::New();
   reader->SetImageIO(io);
   reader->SetFileNames(files);
+  const QuietItk quiet;
   try {
     reader->UpdateOutputInformation();
   } catch (const itk::ExceptionObject& e) {
@@ -554,6 +598,10 @@ Volume read_series_as(const std::vector<std::string>& files, const std::string& 
     g.origin_mm[static_cast<int>(a)] = info->GetOrigin()[a];
     for (unsigned r = 0; r < 3; ++r) g.direction.m[r][a] = info->GetDirection()[r][a];
   }
+  if (!stack.irregular.empty()) {
+    g.spacing_mm = {1, 1, 1};  // the pixels only: the grid is stack.grid
+    check_allocation(stack.grid, ScalarType::Float32, options.max_bytes, source);
+  }
   g.validate(source);
   check_allocation(g, type, options.max_bytes, source);
   try {
@@ -562,12 +610,13 @@ Volume read_series_as(const std::vector<std::string>& files, const std::string& 
     throw Error(ErrorCode::BadData, source + ": cannot read DICOM series: " + itk_message(e));
   }
   const T* pixels = reader->GetOutput()->GetBufferPointer();
-  return Volume(g, std::vector<T>(pixels, pixels + g.voxel_count()));
+  Volume volume(g, std::vector<T>(pixels, pixels + g.voxel_count()));
+  return stack.irregular.empty() ? volume : resample_stack(stack, volume);
 }
 
 }  // namespace
 
-Volume read_dicom_series(const fs::path& folder, const ReadOptions& options) {
+Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
   const std::string source = folder.string();
   ScannedFolder scanned;
   scan_folder(folder, scanned);
@@ -592,20 +641,23 @@ Volume read_dicom_series(const fs::path& folder, const ReadOptions& options) {
       throw Error(ErrorCode::BadData, source + ": slices of different sizes in series " + uid + ": " + unsorted.front() +
                                           " is " + cols0 + "x" + rows0 + ", " + file + " is " + cols + "x" + rows);
   }
+  const std::int64_t columns = std::strtoll(cols0.c_str(), nullptr, 10), rows = std::strtoll(rows0.c_str(), nullptr, 10);
+  if (columns < 1 || rows < 1)
+    throw Error(ErrorCode::BadData, unsorted.front() + ": Columns (0028,0011) \"" + cols0 + "\" and Rows (0028,0010) \"" + rows0 + "\" must be >= 1");
 
-  // ITK sorts the slices along the normal of their orientation by ImagePositionPatient.
-  auto names = itk::GDCMSeriesFileNames::New();
-  names->SetUseSeriesDetails(false);
-  names->SetDirectory(source);
+  // The patient's geometry comes first: a missing, duplicate or sheared slice is found before any voxel
+  // is read, and named.
+  std::vector<DicomSliceTags> tags;
+  for (const std::string& file : unsorted)
+    tags.push_back({file, tag_value(scanned.scanner, file, kPosition), tag_value(scanned.scanner, file, kOrientation),
+                    tag_value(scanned.scanner, file, kPixelSpacing)});
+  const DicomStack stack = dicom_stack(tags, columns, rows, source);
+  if (!stack.irregular.empty() && !options.dicom_resample)
+    throw Error(ErrorCode::BadData, source + ": " + stack.irregular + "; --dicom-resample reads the series onto a regular grid");
+  if (!stack.irregular.empty() && notes) notes->resampled = stack.irregular;
   std::vector<std::string> files;
-  try {
-    files = names->GetFileNames(uid);
-  } catch (const itk::ExceptionObject& e) {
-    throw Error(ErrorCode::BadData, source + ": cannot sort DICOM series " + uid + ": " + itk_message(e));
-  }
-  if (files.size() != unsorted.size())
-    throw Error(ErrorCode::BadData, source + ": series " + uid + " has " + std::to_string(unsorted.size()) +
-                                        " files but only " + std::to_string(files.size()) + " could be ordered into a volume");
+  for (const std::size_t i : stack.order) files.push_back(unsorted[i]);
+  for (const std::string& file : files) check_pixel_data(scanned.scanner, file, columns, rows);
 
   // The pixel type after rescale (slope/intercept): CT comes out in Hounsfield units.
   auto probe = itk::GDCMImageIO::New();
@@ -620,14 +672,14 @@ Volume read_dicom_series(const fs::path& folder, const ReadOptions& options) {
                                         std::to_string(probe->GetNumberOfComponents()) + " components per pixel)");
   const ScalarType type = from_itk(probe->GetComponentType(), source);
   switch (type) {
-    case ScalarType::UInt8: return read_series_as<std::uint8_t>(files, source, options, type);
-    case ScalarType::Int8: return read_series_as<std::int8_t>(files, source, options, type);
-    case ScalarType::UInt16: return read_series_as<std::uint16_t>(files, source, options, type);
-    case ScalarType::Int16: return read_series_as<std::int16_t>(files, source, options, type);
-    case ScalarType::UInt32: return read_series_as<std::uint32_t>(files, source, options, type);
-    case ScalarType::Int32: return read_series_as<std::int32_t>(files, source, options, type);
-    case ScalarType::Float32: return read_series_as<float>(files, source, options, type);
-    case ScalarType::Float64: return read_series_as<double>(files, source, options, type);
+    case ScalarType::UInt8: return read_series_as<std::uint8_t>(files, source, options, type, stack);
+    case ScalarType::Int8: return read_series_as<std::int8_t>(files, source, options, type, stack);
+    case ScalarType::UInt16: return read_series_as<std::uint16_t>(files, source, options, type, stack);
+    case ScalarType::Int16: return read_series_as<std::int16_t>(files, source, options, type, stack);
+    case ScalarType::UInt32: return read_series_as<std::uint32_t>(files, source, options, type, stack);
+    case ScalarType::Int32: return read_series_as<std::int32_t>(files, source, options, type, stack);
+    case ScalarType::Float32: return read_series_as<float>(files, source, options, type, stack);
+    case ScalarType::Float64: return read_series_as<double>(files, source, options, type, stack);
   }
   throw Error(ErrorCode::Internal, source + ": unhandled DICOM pixel type");
 }

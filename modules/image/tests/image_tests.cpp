@@ -8,12 +8,15 @@
 #include <map>
 #include <random>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/image/filters.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/image/summary.hpp"
+
+#include "dicom_tags.hpp"
 
 namespace volmesh {
 namespace {
@@ -122,6 +125,198 @@ TEST(DicomSeries, RoundTripKeepsGeometryAndHounsfieldUnits) {
   expect_same_geometry(back.geometry(), original.geometry(), 1e-6);
   ASSERT_EQ(back.voxel_count(), original.voxel_count());
   for (std::int64_t n = 0; n < original.voxel_count(); ++n) ASSERT_EQ(back.value(n), original.value(n)) << "voxel " << n;
+}
+
+// ------------------------------------------------------------------------------- DICOM geometry
+// A series is a stack of slices, each placed by its own tags. Damaged or unusual stacks are made by
+// rewriting the tags of a regular series, the way a scanner or an anonymiser would have left them.
+
+// A 32 x 24 x 6 series (rotated, anisotropic) whose voxel values are linear in the index: 10 i + 3 j + 100 k.
+ImageGeometry stack_geometry() {
+  ImageGeometry g = test_geometry();
+  g.size = {32, 24, 6};
+  return g;
+}
+
+Volume linear_stack(const ImageGeometry& g) {
+  std::vector<std::int16_t> v(static_cast<std::size_t>(g.voxel_count()));
+  std::size_t n = 0;
+  for (std::int64_t k = 0; k < g.size[2]; ++k)
+    for (std::int64_t j = 0; j < g.size[1]; ++j)
+      for (std::int64_t i = 0; i < g.size[0]; ++i) v[n++] = static_cast<std::int16_t>(10 * i + 3 * j + 100 * k);
+  return Volume(g, std::move(v));
+}
+
+fs::path write_stack(const std::string& name) {
+  const fs::path folder = fresh_folder(name) / "series";
+  write_dicom_series(linear_stack(stack_geometry()), folder);
+  return folder;
+}
+
+fs::path slice_file(const fs::path& folder, int k) {
+  return folder / ("slice" + std::to_string(100000 + k).substr(1) + ".dcm");
+}
+
+std::string ds_list(std::initializer_list<double> values) {
+  std::ostringstream s;
+  s.precision(10);
+  for (const double v : values) s << (s.tellp() > 0 ? "\\" : "") << v;
+  return s.str();
+}
+
+std::string position_text(Vec3 p) { return ds_list({p.x, p.y, p.z}); }
+
+void set_tag(const fs::path& file, std::uint16_t group, std::uint16_t element, const std::string& value) {
+  ASSERT_TRUE(test_support::set_dicom_tag(file, group, element, value)) << file;
+}
+
+void set_position(const fs::path& file, Vec3 p) { set_tag(file, 0x0020, 0x0032, position_text(p)); }
+
+Vec3 slice_origin(int k) { return stack_geometry().index_to_world({0, 0, static_cast<double>(k)}); }
+
+TEST(DicomGeometry, MissingSliceIsRefusedNamingItsNeighbours) {
+  const fs::path folder = write_stack("dicom_missing");
+  fs::remove(slice_file(folder, 3));
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "1 slice missing between");
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "slice00002.dcm");
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "slice00004.dcm");
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "2.25 mm apart");
+}
+
+TEST(DicomGeometry, UnevenSliceSpacingIsRefused) {
+  const fs::path folder = write_stack("dicom_uneven");
+  const Vec3 normal = stack_geometry().direction.column(2);
+  set_position(slice_file(folder, 3), slice_origin(3) + 0.6 * normal);
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "uneven slice spacing");
+}
+
+TEST(DicomGeometry, DuplicatePositionIsRefusedEvenWhenResampling) {
+  const fs::path folder = write_stack("dicom_duplicate");
+  set_position(slice_file(folder, 3), slice_origin(2));
+  ReadOptions resample;
+  resample.dicom_resample = true;
+  for (const ReadOptions& options : {ReadOptions{}, resample})
+    for (const std::string& fragment : {std::string("are at the same position"), slice_file(folder, 2).string(), slice_file(folder, 3).string()})
+      expect_error([&] { read_volume(folder, options); }, ErrorCode::BadData, folder.string(), fragment);
+}
+
+TEST(DicomGeometry, AllSlicesAtOnePositionAreRefused) {
+  const fs::path folder = write_stack("dicom_flat");
+  for (int k = 0; k < 6; ++k) set_position(slice_file(folder, k), slice_origin(0));
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "all 6 slices are at one position");
+}
+
+// Gantry tilt: each slice shifted along its column direction by k dz tan(15 deg), orientation unchanged.
+void tilt(const fs::path& folder, double angle_deg) {
+  const ImageGeometry g = stack_geometry();
+  const Vec3 column = g.direction.column(1);
+  for (int k = 0; k < 6; ++k)
+    set_position(slice_file(folder, k), slice_origin(k) + (k * g.spacing_mm.z * std::tan(angle_deg * kPi / 180)) * column);
+}
+
+TEST(DicomGeometry, GantryTiltIsRefused) {
+  const fs::path folder = write_stack("dicom_tilt");
+  tilt(folder, 15);
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "gantry tilt 15 deg");
+}
+
+TEST(DicomGeometry, OrientationChangingWithinTheSeriesIsRefused) {
+  const fs::path folder = write_stack("dicom_orientation");
+  const Mat3 turned = rotation({0, 0, 1}, 0.1) * stack_geometry().direction;
+  const Vec3 r = turned.column(0), c = turned.column(1);
+  set_tag(slice_file(folder, 4), 0x0020, 0x0037, ds_list({r.x, r.y, r.z, c.x, c.y, c.z}));
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, slice_file(folder, 4).string(), "the orientation changes within the series");
+}
+
+// ITK read a non-orthogonal or all-zero orientation as the identity, without a word.
+TEST(DicomGeometry, OrientationThatIsNotTwoOrthogonalUnitVectorsIsRefused) {
+  for (const char* orientation : {"1\\0\\0\\0.6\\0.8\\0", "0\\0\\0\\0\\0\\0", "1\\0\\0\\0\\1", "1\\0\\0\\0\\1\\nan"}) {
+    const fs::path folder = write_stack("dicom_axes");
+    for (int k = 0; k < 6; ++k) set_tag(slice_file(folder, k), 0x0020, 0x0037, orientation);
+    try {
+      read_volume(folder);
+      ADD_FAILURE() << orientation << " accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+      EXPECT_NE(std::string(e.what()).find("ImageOrientationPatient (0020,0037)"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(DicomGeometry, PixelSpacingThatIsNotPositiveIsRefused) {
+  for (const char* spacing : {"0\\0", "-1\\1", "1"}) {
+    const fs::path folder = write_stack("dicom_spacing");
+    for (int k = 0; k < 6; ++k) set_tag(slice_file(folder, k), 0x0028, 0x0030, spacing);
+    expect_error([&] { read_volume(folder); }, ErrorCode::BadData, slice_file(folder, 0).string(), "PixelSpacing (0028,0030)");
+  }
+}
+
+// GDCM read a slice whose PixelData lacks its last bytes, and ITK filled them with zeros.
+TEST(DicomGeometry, TruncatedPixelDataIsRefused) {
+  const fs::path folder = write_stack("dicom_truncated");
+  const fs::path cut = slice_file(folder, 2);
+  fs::resize_file(cut, fs::file_size(cut) - 300);
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, cut.string(), "pixel data cut short");
+}
+
+// Resampled, a tilted stack is the same linear field on an orthogonal grid: every grid point inside two
+// slices' footprints has the value the sheared stack puts there.
+TEST(DicomGeometry, TiltedSeriesIsResampledOntoAnOrthogonalGridOnRequest) {
+  const fs::path folder = write_stack("dicom_tilt_resample");
+  tilt(folder, 15);
+  ReadOptions options;
+  options.dicom_resample = true;
+  ReadNotes notes;
+  const Volume v = read_volume(folder, options, &notes);
+  EXPECT_NE(notes.resampled.find("gantry tilt 15 deg"), std::string::npos) << notes.resampled;
+  const ImageGeometry s = stack_geometry(), g = v.geometry();
+  EXPECT_EQ(v.type(), ScalarType::Float32);
+  expect_same_geometry(ImageGeometry{g.size, s.spacing_mm, g.origin_mm, s.direction}, g, 1e-6);  // axes and steps kept
+  EXPECT_EQ(g.size[0], 32);
+  EXPECT_EQ(g.size[2], 6);
+  const double shift = s.spacing_mm.z * std::tan(15 * kPi / 180);
+  EXPECT_EQ(g.size[1], 24 + static_cast<std::int64_t>(std::ceil(5 * shift / s.spacing_mm.y - 1e-6)));
+  const Vec3 r = s.direction.column(0), c = s.direction.column(1), n = s.direction.column(2);
+  const Vec3 axis = slice_origin(1) + shift * c - slice_origin(0);  // from one slice's first pixel to the next's
+  std::int64_t checked = 0;
+  for (std::int64_t k = 0; k < g.size[2]; ++k)
+    for (std::int64_t j = 0; j < g.size[1]; ++j)
+      for (std::int64_t i = 0; i < g.size[0]; ++i) {
+        const Vec3 p = g.index_to_world({static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)});
+        const double kappa = dot(p - slice_origin(0), n) / s.spacing_mm.z;
+        const Vec3 base = slice_origin(0) + kappa * axis;
+        const double u = dot(p - base, r) / s.spacing_mm.x, w = dot(p - base, c) / s.spacing_mm.y;
+        // Inside both neighbouring slices' footprints: the interpolation is exact for a linear field.
+        const double below = w + (kappa - std::floor(kappa)) * shift / s.spacing_mm.y, above = below - shift / s.spacing_mm.y;
+        if (u < 0 || u > 31 || std::min(below, above) < -1e-9 || std::max(below, above) > 23 + 1e-9) continue;
+        ++checked;
+        ASSERT_NEAR(v.value(v.linear_index(i, j, k)), 10 * u + 3 * w + 100 * kappa, 1e-3) << i << " " << j << " " << k;
+      }
+  EXPECT_GT(checked, 6 * 32 * 10);
+}
+
+// A missing slice, resampled: the grid keeps the series' slice distance and the gap is interpolated.
+TEST(DicomGeometry, MissingSliceIsInterpolatedOnRequest) {
+  const fs::path folder = write_stack("dicom_missing_resample");
+  fs::remove(slice_file(folder, 3));
+  ReadOptions options;
+  options.dicom_resample = true;
+  ReadNotes notes;
+  const Volume v = read_volume(folder, options, &notes);
+  EXPECT_NE(notes.resampled.find("1 slice missing"), std::string::npos) << notes.resampled;
+  expect_same_geometry(v.geometry(), stack_geometry(), 1e-6);
+  const Volume original = linear_stack(stack_geometry());
+  for (std::int64_t n = 0; n < v.voxel_count(); ++n) ASSERT_NEAR(v.value(n), original.value(n), 1e-3) << "voxel " << n;
+}
+
+// The checks leave a regular series as it was read before them.
+TEST(DicomGeometry, RegularSeriesIsReadUnchanged) {
+  const fs::path folder = write_stack("dicom_regular");
+  ReadNotes notes;
+  const Volume v = read_volume(folder, {}, &notes);
+  EXPECT_TRUE(notes.resampled.empty());
+  expect_same_geometry(v.geometry(), stack_geometry(), 1e-6);
+  expect_same_voxels(v, linear_stack(stack_geometry()));
 }
 
 // ----------------------------------------------------------------------------------------- real data

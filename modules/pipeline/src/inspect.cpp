@@ -26,7 +26,7 @@ std::string triple(Vec3 v, int digits) { return fixed(v.x, digits) + " " + fixed
 
 }  // namespace
 
-void convert_image(const std::filesystem::path& input, const std::filesystem::path& output, const std::string& dicom_series_uid) {
+void convert_image(const std::filesystem::path& input, const std::filesystem::path& output, const ConvertOptions& options) {
   std::string name = output.filename().string();
   for (char& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   const auto ends_with = [&](std::string_view ext) { return name.size() > ext.size() && name.compare(name.size() - ext.size(), ext.size(), ext) == 0; };
@@ -35,7 +35,8 @@ void convert_image(const std::filesystem::path& input, const std::filesystem::pa
   if (!vdb && !ends_with(".nrrd") && !ends_with(".nii") && !ends_with(".nii.gz") && !ends_with(".mha") && !ends_with(".inr") && !ends_with(".inr.gz"))
     throw Error(ErrorCode::InvalidArgument, output.string() + ": cannot write this image format (expected .vdb .nrrd .nii .nii.gz .mha .inr .inr.gz)");
   ReadOptions read;
-  read.dicom_series_uid = dicom_series_uid;
+  read.dicom_series_uid = options.dicom_series_uid;
+  read.dicom_resample = options.dicom_resample;
   const Volume volume = read_volume(input, read);
   if (vdb) write_vdb(volume, output, "image");
   else write_volume(volume, output);
@@ -57,10 +58,13 @@ ImageReport inspect_image(const std::filesystem::path& path, const InspectOption
   }
   ReadOptions read;
   read.dicom_series_uid = options.dicom_series_uid;
-  const Volume volume = read_volume(path, read);
+  read.dicom_resample = options.dicom_resample;
+  ReadNotes notes;
+  const Volume volume = read_volume(path, read, &notes);
   ImageReport report;
   report.path = path.string();
   report.format = std::string(format_name(image_format(path)));
+  report.resampled = notes.resampled;
   VoxelMeaning meaning = options.meaning;
   if (options.iso) meaning = VoxelMeaning::Grey;  // an isovalue says the values are grey levels
   report.summary = summarize(volume, meaning);
@@ -81,6 +85,7 @@ std::string to_text(const ImageReport& r) {
   const ImageGeometry& g = s.geometry;
   std::ostringstream out;
   out << "file:       " << r.path << " (" << r.format << ")\n";
+  if (!r.resampled.empty()) out << "resampled:  onto a regular grid: " << r.resampled << "\n";
   out << "size:       " << g.size[0] << " x " << g.size[1] << " x " << g.size[2] << " voxels\n";
   out << "spacing:    " << triple(g.spacing_mm, 6) << " mm\n";
   out << "origin:     " << triple(g.origin_mm, 6) << " mm (LPS)\n";
@@ -116,6 +121,7 @@ std::string to_json(const ImageReport& r) {
   nlohmann::ordered_json j;
   j["path"] = r.path;
   j["format"] = r.format;
+  if (!r.resampled.empty()) j["resampled"] = r.resampled;
   j["size"] = g.size;
   j["spacing_mm"] = {g.spacing_mm.x, g.spacing_mm.y, g.spacing_mm.z};
   j["origin_mm"] = {g.origin_mm.x, g.origin_mm.y, g.origin_mm.z};

@@ -226,8 +226,12 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
   } else {
     ReadOptions read;
     read.dicom_series_uid = options.dicom_series_uid;
+    read.dicom_resample = options.dicom_resample;
+    ReadNotes notes;
     // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
-    auto volume = std::make_unique<Volume>(read_volume(input, read));
+    auto volume = std::make_unique<Volume>(read_volume(input, read, &notes));
+    report.input_resampled = notes.resampled;
+    if (!notes.resampled.empty()) reporter.log(LogLevel::Info, report.input + ": resampled onto a regular grid: " + notes.resampled);
     report.input_sha256 = sha256_of_path(input);
     report.geometry = volume->geometry();
     if (!options.iso && is_integer(volume->type())) check_label_map(*volume, report.input);

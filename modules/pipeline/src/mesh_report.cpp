@@ -43,6 +43,7 @@ std::string to_text(const MeshRunReport& r) {
                 static_cast<long long>(r.insertions_manifold), r.manifold_rounds, static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at the vertex limit)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
                 static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.perturb_s, r.write_s);
   std::string text = line;
+  if (!r.input_resampled.empty()) text += "input resampled onto a regular grid: " + r.input_resampled + "\n";
   if (r.manifold_fix && r.manifold_fix->tets_relabelled > 0) {
     std::snprintf(line, sizeof line, "manifold fix: %lld tets relabelled at %lld edges and %lld vertices in %d rounds; %lld non-manifold edges and %lld pinched vertices left\n",
                   static_cast<long long>(r.manifold_fix->tets_relabelled), static_cast<long long>(r.manifold_fix->edges_fixed),
@@ -136,6 +137,7 @@ std::string to_json(const MeshRunReport& r) {
   j["volmesh_version"] = std::string(volmesh_version());
   j["input"] = r.input;
   j["input_sha256"] = r.input_sha256;
+  j["input_resampled"] = r.input_resampled.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.input_resampled);
   const ImageGeometry& g = r.geometry;
   nlohmann::ordered_json direction = nlohmann::ordered_json::array();
   for (const auto& row : g.direction.m) direction.push_back({row[0], row[1], row[2]});
@@ -155,6 +157,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"labels", o.labels},
                      {"tissues", path_or_null(o.tissues)},
                      {"series", o.dicom_series_uid},
+                     {"dicom_resample", o.dicom_resample},
                      {"smooth_sigma_mm", o.smooth_sigma_mm},
                      {"min_component_voxels", o.min_component_voxels},
                      {"sparse", o.sparse},

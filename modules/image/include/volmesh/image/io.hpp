@@ -37,9 +37,20 @@ struct ReadOptions {
   std::string dicom_series_uid;
   // Largest voxel buffer, in bytes, a reader may allocate; 0 means this machine's physical memory.
   std::uint64_t max_bytes = 0;
+  // DICOM: a series whose slices are not a regular grid (a missing slice, uneven spacing, a gantry tilt) is
+  // refused, naming the first offending file. When set, it is instead resampled (linear interpolation, float32
+  // voxels) onto an orthogonal grid along its slice normal that covers every slice, the way 3D Slicer's
+  // acquisition-geometry regularisation does. Duplicate positions, changing orientations and damaged tags are
+  // refused either way.
+  bool dicom_resample = false;
 };
 
-Volume read_volume(const std::filesystem::path& path, const ReadOptions& options = {});
+// What a reader did beyond decoding the file, for the run's report.
+struct ReadNotes {
+  std::string resampled;  // DICOM: why the series was resampled onto a regular grid; empty when it was not
+};
+
+Volume read_volume(const std::filesystem::path& path, const ReadOptions& options = {}, ReadNotes* notes = nullptr);
 
 // Writes `volume` in the format of `path`'s extension (.nrrd, .nii, .nii.gz, .mha, .inr, .inr.gz). The
 // two-file forms .nhdr and .mhd are refused: their header names the data file, which an atomic rename breaks.

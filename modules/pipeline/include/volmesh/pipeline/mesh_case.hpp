@@ -26,6 +26,7 @@ std::string_view volmesh_version() noexcept;
 
 struct MeshOptions {
   std::string dicom_series_uid;       // DICOM folders with several series
+  bool dicom_resample = false;        // DICOM: resample an irregular stack (tilt, uneven or missing slices) instead of refusing it
   std::optional<double> iso;          // grey level: mesh {value > iso} (or < with inside_above = false)
   bool inside_above = true;
   std::vector<Label> labels;          // label maps: which labels (empty: all non-zero, or the tissues file's)
@@ -98,6 +99,7 @@ std::filesystem::path default_report_path(const MeshOptions& options);
 struct MeshRunReport {
   std::string input;
   std::string input_sha256;  // of the file, or of every file of a DICOM folder (sha256_of_path)
+  std::string input_resampled;  // DICOM with dicom_resample: why the series was resampled (empty: read as stored)
   ImageGeometry geometry;
   bool sparse_oracle = false;  // which oracle --sparse chose
   MeshOptions options;       // as given (the criteria below are as used)
