@@ -490,6 +490,11 @@ struct ScannedFolder {
   std::map<std::string, std::vector<std::string>> files_by_uid;  // only files that carry a series UID
 };
 
+std::string tag_value(const gdcm::Scanner& scanner, const std::string& file, const gdcm::Tag& tag) {
+  const char* value = scanner.GetValue(file.c_str(), tag);
+  return value ? trimmed(value) : std::string();
+}
+
 void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
   const std::string source = folder.string();
   std::error_code ec;
@@ -503,18 +508,15 @@ void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
     throw Error(ErrorCode::BadData, source + ": cannot scan the folder for DICOM files");
   for (const std::string& file : directory.GetFilenames()) {
     if (!scanned.scanner.IsKey(file.c_str())) continue;
+    // Objects without pixel rows (structured reports, presentation states, key-object selections) share
+    // the folder with the images but are no slice of any volume.
     const char* uid = scanned.scanner.GetValue(file.c_str(), kSeriesUid);
-    if (uid) scanned.files_by_uid[trimmed(uid)].push_back(file);
+    if (uid && !tag_value(scanned.scanner, file, kRows).empty()) scanned.files_by_uid[trimmed(uid)].push_back(file);
   }
   if (scanned.files_by_uid.empty())
     throw Error(ErrorCode::BadData, source + ": folder holds no DICOM image file with a SeriesInstanceUID");
   // Sorted by name, so that what is checked first (and named in a message) does not depend on the file system.
   for (auto& [uid, files] : scanned.files_by_uid) std::sort(files.begin(), files.end());
-}
-
-std::string tag_value(const gdcm::Scanner& scanner, const std::string& file, const gdcm::Tag& tag) {
-  const char* value = scanner.GetValue(file.c_str(), tag);
-  return value ? trimmed(value) : std::string();
 }
 
 std::vector<DicomSeriesInfo> series_of(const ScannedFolder& scanned) {

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <initializer_list>
 #include <string>
 
 namespace volmesh::test_support {
@@ -22,6 +23,18 @@ inline bool set_dicom_tag(const std::filesystem::path& file, std::uint16_t group
   gdcm::DataElement e = data.GetDataElement(gdcm::Tag(group, element));
   e.SetByteValue(value.data(), static_cast<std::uint32_t>(value.size()));
   data.Replace(e);
+  gdcm::Writer writer;
+  writer.SetFile(reader.GetFile());
+  writer.SetFileName(file.c_str());
+  return writer.Write();
+}
+
+// Removes tags from `file` (a slice made into a non-image object by removing its pixels, say).
+inline bool remove_dicom_tags(const std::filesystem::path& file, std::initializer_list<gdcm::Tag> tags) {
+  gdcm::Reader reader;
+  reader.SetFileName(file.c_str());
+  if (!reader.Read()) return false;
+  for (const gdcm::Tag& tag : tags) reader.GetFile().GetDataSet().Remove(tag);
   gdcm::Writer writer;
   writer.SetFile(reader.GetFile());
   writer.SetFileName(file.c_str());

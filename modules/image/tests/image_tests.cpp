@@ -259,6 +259,20 @@ TEST(DicomGeometry, TruncatedPixelDataIsRefused) {
   expect_error([&] { read_volume(folder); }, ErrorCode::BadData, cut.string(), "pixel data cut short");
 }
 
+// A structured report (no pixels) beside a series made the folder hold "two series", and alone it failed
+// as a slice without pixel data: it is no image, and not counted as one.
+TEST(DicomGeometry, ObjectsWithoutPixelsAreNotSlices) {
+  const fs::path folder = write_stack("dicom_report");
+  const fs::path report = folder / "report.dcm";
+  fs::copy_file(slice_file(folder, 0), report);
+  ASSERT_TRUE(test_support::remove_dicom_tags(report, {gdcm::Tag(0x0028, 0x0010), gdcm::Tag(0x0028, 0x0011), gdcm::Tag(0x7fe0, 0x0010)}));
+  set_tag(report, 0x0020, 0x000e, "1.2.826.0.1.3680043.2.1125.99");
+  set_tag(report, 0x0008, 0x0060, "SR");
+  expect_same_voxels(read_volume(folder), linear_stack(stack_geometry()));
+  for (int k = 0; k < 6; ++k) fs::remove(slice_file(folder, k));
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "holds no DICOM image file");
+}
+
 // Resampled, a tilted stack is the same linear field on an orthogonal grid: every grid point inside two
 // slices' footprints has the value the sheared stack puts there.
 TEST(DicomGeometry, TiltedSeriesIsResampledOntoAnOrthogonalGridOnRequest) {
