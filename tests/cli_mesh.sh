@@ -268,6 +268,9 @@ values[100] = 3000000000
 with open(sys.argv[1], "wb") as f:
     f.write(b"NRRD0004\ntype: uint32\ndimension: 3\nsizes: 6 6 6\nencoding: raw\nendian: little\n\n" + struct.pack("<216I", *values))
 PY
+# Spacings a damaged header gives (10^4 between axes): the refinement ran past 360,000 vertices in 100 s.
+sed 's/^spacings: 1 1 1$/spacings: 1 1 0.0001/' "$work/lost.nrrd" >"$work/flat.nrrd"
+expect_refused anisotropy 65 "flat.nrrd: voxel spacing 1 x 1 x 0.0001 mm: one axis 1e\+04 times another" -- mesh "$work/flat.nrrd" -o "$work/refused/x.vtu"
 expect_refused label-beyond-int32 65 "label 3000000000 is outside the label values" -- mesh "$work/big-label.nrrd" -o "$work/refused/x.vtu"
 expect_refused junction-distance-negative 64 "junction-distance" -- mesh "$work/fragments.nrrd" --junction-distance -1 -o "$work/refused/x.vtu"
 expect_refused bad-label-size 64 "expected LABEL=MM" -- mesh "$data/liver.inr.gz" --label-size 127:3 -o "$work/refused/x.vtu"

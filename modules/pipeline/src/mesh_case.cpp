@@ -269,6 +269,20 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
   return oracle;
 }
 
+// Voxels a thousand times longer along one axis than another come from no scanner (thick-slice MR reaches
+// about 30): such spacings are a damaged header, and meshing them runs away, since an object a thousandth of
+// a voxel thick needs elements that thin (a 10^4 ratio ran past 360,000 vertices in 100 s).
+void check_anisotropy(Vec3 spacing, const std::string& input) {
+  constexpr double kMaxAnisotropy = 1000;
+  const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
+  if (largest > kMaxAnisotropy * smallest) {
+    char text[160];
+    std::snprintf(text, sizeof text, ": voxel spacing %g x %g x %g mm: one axis %.3g times another (more than %g), a damaged header?",
+                  spacing.x, spacing.y, spacing.z, largest / smallest, kMaxAnisotropy);
+    throw Error(ErrorCode::BadData, input + text);
+  }
+}
+
 // The refinement criteria: the options as given, unset sizes derived from the spacing and the object's size.
 RefineCriteria refine_criteria(const MeshOptions& options, const PresetFactors& preset, Vec3 spacing, const Oracle& oracle, const SizeFields& fields) {
   const double largest = std::max({spacing.x, spacing.y, spacing.z}), smallest = std::min({spacing.x, spacing.y, spacing.z});
@@ -436,6 +450,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   // A label map meshed to a volume tolerance gets an oracle whose labels have their voxels' volumes.
   const bool preserve_volumes = !options.iso && options.volume_tolerance.value_or(preset.volume_tolerance) > 0;
   const std::unique_ptr<Oracle> oracle = read_oracle(input, options, labels, preserve_volumes, report, reporter);
+  check_anisotropy(report.geometry.spacing_mm, report.input);
   const RefineCriteria criteria = refine_criteria(options, preset, report.geometry.spacing_mm, *oracle, size_fields);
   PumpCriteria pump_criteria;
   pump_criteria.target = options.pump_target_angle_deg;
