@@ -18,6 +18,21 @@ endif()
 
 option(VOLMESH_TESTS "Build the GoogleTest suites" ON)
 option(VOLMESH_BENCH "Build the benchmarks (pipelines/bench)" OFF)
+option(VOLMESH_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(VOLMESH_FUZZ "Build the libFuzzer targets of pipelines/fuzz (clang; with the sanitizers)" OFF)
+
+# Sanitizers apply to every target, the modules included: a reader's overflow is found where it happens.
+if(VOLMESH_SANITIZE OR VOLMESH_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(VOLMESH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VOLMESH_FUZZ needs clang: -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage feedback for the fuzzer from all of volmesh's code, not only the target's.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # Tests find the bundled images and the shared data through these paths.
@@ -60,6 +75,7 @@ add_subdirectory(modules/mesher)
 add_subdirectory(modules/pipeline)
 add_subdirectory(pipelines/cli)
 add_subdirectory(pipelines/slicer)
+add_subdirectory(pipelines/fuzz)
 if(VOLMESH_BENCH)
   add_subdirectory(pipelines/bench)
 endif()
