@@ -10,6 +10,14 @@ volmesh_module(image
   DEPS volmesh::core
   PRIVATE_DEPS ${ITK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
 target_include_directories(volmesh_image SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIRS})
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # Debian's ITK 5.2 was configured with gcc: its generated itk_compiler_detection.h stops with "Unsupported
+  # compiler" for any other. Clang speaks the GNU dialect those headers test for, so the two files that
+  # include ITK tell them they are gcc 5 (new enough for ITK's feature tests, old enough that glibc's
+  # headers use no attribute clang lacks); only the clang fuzz build (pipelines/fuzz) needs this.
+  set_source_files_properties(src/itk_io.cpp src/filters.cpp PROPERTIES
+                              COMPILE_OPTIONS "-U__clang__;-D__GNUC__=5;-D__GNUC_MINOR__=0;-Wno-builtin-macro-redefined")
+endif()
 
 if(VOLMESH_TESTS)
   # GDCM directly too: the DICOM tests damage the tags of series they wrote.
