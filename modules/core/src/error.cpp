@@ -48,6 +48,23 @@ std::string one_line(std::string_view text) {
   return out;
 }
 
+std::string printable_excerpt(std::string_view bytes, std::size_t max_bytes) {
+  static const char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size() && i < max_bytes; ++i) {
+    const auto c = static_cast<unsigned char>(bytes[i]);
+    if (c >= 0x20 && c < 0x7f && c != '\\') {
+      out += static_cast<char>(c);
+    } else {
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    }
+  }
+  if (bytes.size() > max_bytes) out += "...";
+  return out;
+}
+
 Error::Error(ErrorCode code, const std::string& message) : std::runtime_error(one_line(message)), code_(code) {}
 
 Error::Error(ErrorCode code, std::string parameter, const std::string& problem)

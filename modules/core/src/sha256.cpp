@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 
 namespace volmesh {
 
@@ -107,6 +108,7 @@ std::string sha256_hex(std::string_view bytes) {
 }
 
 std::string sha256_of_path(const std::filesystem::path& path) {
+  check_input_file(path);
   std::error_code ec;
   if (!std::filesystem::is_directory(path, ec)) return file_digest(path);
   std::vector<std::filesystem::path> files;

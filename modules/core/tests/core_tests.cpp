@@ -1,15 +1,20 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/geometry.hpp"
+#include "volmesh/core/input_file.hpp"
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/core/sha256.hpp"
 
@@ -55,6 +60,14 @@ TEST(Error, AParameterIsNamedByEachFrontEnd) {
   EXPECT_TRUE(plain.parameter().empty());
   EXPECT_EQ(plain.message_naming("--x"), "a.nrrd: truncated");
   EXPECT_STREQ(plain.renamed("y").what(), "a.nrrd: truncated");
+}
+
+// A message quoting a binary file must not send its bytes to the terminal (an ESC starts a control
+// sequence); the excerpt is cut, and a backslash is escaped too so that "\x1b" cannot be forged.
+TEST(Error, PrintableExcerptEscapesControlBytesAndCuts) {
+  EXPECT_EQ(printable_excerpt("1 liver"), "1 liver");
+  EXPECT_EQ(printable_excerpt(std::string_view("a\0b\x1b[2J\t\\\xff", 10)), "a\\x00b\\x1b[2J\\x09\\x5c\\xff");
+  EXPECT_EQ(printable_excerpt(std::string(100, 'x'), 40), std::string(40, 'x') + "...");
 }
 
 TEST(Reporter, NullReporterNeverCancels) {
@@ -239,6 +252,62 @@ TEST(Sha256, FolderDigestFollowsContentNotListingOrder) {
   }
   fs::remove_all(a);
   fs::remove_all(b);
+}
+
+// check_input_file must refuse, by stat() alone, what would block a reader: a FIFO with no writer blocked
+// `volmesh mesh` and `volmesh batch` (hashing its inputs) forever. alarm() turns a hang into a failure.
+void expect_refused(const fs::path& path, const fs::path& named, const std::string& kind) {
+  alarm(10);
+  try {
+    check_input_file(path);
+    ADD_FAILURE() << path << " accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::NoInput);
+    EXPECT_NE(std::string(e.what()).find(named.string() + ": is " + kind), std::string::npos) << e.what();
+  }
+  try {
+    sha256_of_path(path);
+    ADD_FAILURE() << path << " hashed";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::NoInput);
+  }
+  alarm(0);
+}
+
+TEST(InputFile, FifoSocketAndDeviceAreRefusedWithoutOpening) {
+  const fs::path folder = fresh_folder("special");
+  const fs::path fifo = folder / "p.nrrd";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  expect_refused(fifo, fifo, "a named pipe (FIFO)");
+  // A symbolic link is followed: to a FIFO refused (naming the link given), to a regular file fine.
+  fs::create_symlink(fifo, folder / "link.nrrd");
+  expect_refused(folder / "link.nrrd", folder / "link.nrrd", "a named pipe (FIFO)");
+  expect_refused("/dev/null", "/dev/null", "a character device");
+  const fs::path socket_path = folder / "s.nrrd";
+  const int fd = socket(AF_UNIX, SOCK_STREAM, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", socket_path.c_str());
+  ASSERT_EQ(bind(fd, reinterpret_cast<const sockaddr*>(&address), sizeof address), 0);
+  expect_refused(socket_path, socket_path, "a socket");
+  close(fd);
+
+  const fs::path file = folder / "a.nrrd";
+  std::ofstream(file) << "NRRD0004\n";
+  fs::create_symlink(file, folder / "good_link.nrrd");
+  EXPECT_NO_THROW(check_input_file(file));
+  EXPECT_NO_THROW(check_input_file(folder / "good_link.nrrd"));
+  EXPECT_NO_THROW(check_input_file(folder / "missing.nrrd"));  // the reader says "no such file"
+}
+
+// A DICOM folder is read file by file: a FIFO among its files is refused, naming that file.
+TEST(InputFile, FolderHoldingAFifoIsRefusedNamingIt) {
+  const fs::path folder = fresh_folder("dicom_fifo");
+  std::ofstream(folder / "0001.dcm") << "slice";
+  std::ofstream(folder / "0002.dcm") << "slice";
+  EXPECT_NO_THROW(check_input_file(folder));
+  ASSERT_EQ(mkfifo((folder / "0003.dcm").c_str(), 0600), 0);
+  expect_refused(folder, folder / "0003.dcm", "a named pipe (FIFO) in the folder " + folder.string());
 }
 
 }  // namespace

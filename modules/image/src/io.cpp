@@ -7,6 +7,7 @@
 
 #include "io_detail.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 
 namespace volmesh {
 
@@ -66,6 +67,7 @@ ImageFormat image_format(const fs::path& path) {
 Volume read_volume(const fs::path& path, const ReadOptions& options) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file or folder");
+  check_input_file(path);
   switch (image_format(path)) {
     case ImageFormat::Inr: return detail::read_inr(path, options);
     case ImageFormat::DicomSeries: return detail::read_dicom_series(path, options);

@@ -34,6 +34,7 @@
 #include "itk_message.hpp"
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 #include "volmesh/image/summary.hpp"
 
 namespace volmesh::detail {
@@ -729,6 +730,7 @@ void write_series_as(const Volume& volume, const std::vector<T>& voxels, const f
 namespace volmesh {
 
 std::vector<DicomSeriesInfo> list_dicom_series(const std::filesystem::path& folder) {
+  check_input_file(folder);
   detail::ScannedFolder scanned;
   detail::scan_folder(folder, scanned);
   return detail::series_of(scanned);

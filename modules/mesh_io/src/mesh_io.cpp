@@ -7,6 +7,7 @@
 #include "formats.hpp"
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 
 namespace volmesh {
 
@@ -122,6 +123,7 @@ void write_surface(const TetMesh& mesh, const fs::path& path, std::optional<std:
 TetMesh read_mesh(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file");
+  check_input_file(path);
   const std::string ext = lower_extension(path);
   if (ext == ".vtu") return detail::read_vtu(path);
   if (ext == ".msh") return detail::read_msh(path);

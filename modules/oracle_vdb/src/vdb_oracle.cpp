@@ -15,6 +15,7 @@
 
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 #include "volmesh/image/summary.hpp"
 #include "volmesh/oracle/detail/cell_oracles.hpp"
 
@@ -358,6 +359,7 @@ openvdb::GridBase::Ptr read_grid(const std::filesystem::path& path, const std::s
   const std::string source = path.string();
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
+  check_input_file(path);
   try {
     openvdb::io::File file(source);
     file.open();

@@ -53,4 +53,9 @@ class Error : public std::runtime_error {
 // Folds a possibly multi-line third-party message into one line: trims each line, joins with "; ".
 std::string one_line(std::string_view text);
 
+// The first `max_bytes` bytes of `bytes`, safe to print on a terminal: every byte outside printable ASCII
+// (control characters, NUL, escape sequences, non-ASCII) as \xNN, and "..." when cut. For messages that
+// quote what a file or an argument holds, which may be binary.
+std::string printable_excerpt(std::string_view bytes, std::size_t max_bytes = 40);
+
 }  // namespace volmesh

@@ -29,7 +29,8 @@ class Sha256 {
 std::string sha256_hex(std::string_view bytes);
 
 // A file's digest; for a folder (a DICOM series), the digest of every regular file below it in path order,
-// each as its relative path, a NUL byte and its content digest. Throws Error(NoInput) if unreadable.
+// each as its relative path, a NUL byte and its content digest. Throws Error(NoInput) if unreadable, or if
+// it is a FIFO or a device, or a folder holding one (check_input_file), which reading would block on.
 std::string sha256_of_path(const std::filesystem::path& path);
 
 }  // namespace volmesh
