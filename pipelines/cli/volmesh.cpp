@@ -142,7 +142,7 @@ int main(int argc, char** argv) {
                    "inserted where it is farther (default 0: not checked)");
   std::vector<std::string> label_sizes;
   mesh->add_option("--label-size", label_sizes, "Per-label size bound, LABEL=MM (comma-separated list)")->delimiter(',');
-  mesh->add_option("--size-field", mesh_options.size_field, "Image of size bounds in mm (same frame as the input)");
+  mesh->add_option("--size-field", mesh_options.size_field, "3-D image of size bounds in mm, in the patient frame, over the input");
   mesh->add_flag("--lipschitz", mesh_options.lipschitz_size_field, "Replace --size-field by its 1-Lipschitz lift (smooth grading)");
   mesh->add_option("--facet-size-field", mesh_options.facet_size_field, "Image of facet sizes in mm only (no bound inside)");
   mesh->add_flag("--no-facet-distance", mesh_options.no_facet_distance, "No facet distance bound (instead of the default)");
@@ -293,7 +293,10 @@ int main(int argc, char** argv) {
     std::cerr << "volmesh: error: " << e.message_naming(flag_of(e.parameter())) << "\n";
     return volmesh::exit_status(e.code());
   } catch (const std::bad_alloc&) {
-    std::cerr << "volmesh: error: out of memory\n";
+    // Named after the file the command works on: in a log of many runs, "out of memory" alone says nothing.
+    const std::string& subject = info->parsed() ? image : convert->parsed() ? convert_input : mesh->parsed() ? mesh_input : batch->parsed() ? batch_source : mesh_path;
+    std::cerr << "volmesh: error: " << subject << ": out of memory (" << app.get_subcommands().front()->get_name()
+              << " needs more memory than this process may use; retrying with more may work)\n";
     return volmesh::exit_status(volmesh::ErrorCode::Temporary);
   } catch (const std::exception& e) {
     std::cerr << "volmesh: internal error: " << volmesh::one_line(e.what()) << "\n";

@@ -13,6 +13,7 @@
 #include <exception>
 #include <fstream>
 #include <map>
+#include <new>
 #include <set>
 #include <sstream>
 #include <string>
@@ -364,7 +365,15 @@ int run(int argc, char** argv) {
   std::fflush(stdout);
   volmesh::install_interrupt_handlers();
   SlicerReporter reporter;
-  const volmesh::MeshRunReport report = volmesh::run_mesh(labels.empty() ? scalars : labels, options, reporter);
+  const std::string input = labels.empty() ? scalars : labels;
+  const volmesh::MeshRunReport report = [&] {
+    try {
+      return volmesh::run_mesh(input, options, reporter);
+    } catch (const std::bad_alloc&) {
+      // Named after the image: Slicer's error log shows this line alone.
+      throw volmesh::Error(volmesh::ErrorCode::Temporary, input + ": out of memory (meshing it needs more memory than this process may use)");
+    }
+  }();
   const std::string params = text(line, "returnparameterfile");
   if (!params.empty()) {
     std::ostringstream out;

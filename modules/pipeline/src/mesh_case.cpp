@@ -3,16 +3,19 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <sstream>
 
 #include "image_oracle.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 #include "volmesh/core/sha256.hpp"
 #include "volmesh/image/filters.hpp"
 #include "volmesh/image/summary.hpp"
@@ -58,8 +61,16 @@ struct SizeImage {
   }
 };
 
-SizeImage read_size_field(const std::filesystem::path& path, bool lipschitz) {
+// `parameter`: the option that gave it (size_field, facet_size_field), named in the refusals.
+SizeImage read_size_field(const std::filesystem::path& path, bool lipschitz, const std::string& parameter) {
   const Volume v = read_volume(path);
+  // A 2-D image (read as one slice) or a single slice has no extent across it: the sizes it would give
+  // there are its one slice's, extruded, which is not a field of the volume.
+  const auto& size = v.geometry().size;
+  if (size[0] < 2 || size[1] < 2 || size[2] < 2)
+    throw Error(ErrorCode::InvalidArgument, parameter,
+                path.string() + " is not a 3-D image (" + std::to_string(size[0]) + "x" + std::to_string(size[1]) + "x" + std::to_string(size[2]) +
+                    " voxels): a size field needs 2 voxels or more along each axis");
   SizeImage field{v.geometry(), std::vector<float>(static_cast<std::size_t>(v.voxel_count()))};
   v.visit([&](const auto& voxels) { std::transform(voxels.begin(), voxels.end(), field.sizes.begin(), [](auto x) { return static_cast<float>(x); }); });
   const auto smallest = std::min_element(field.sizes.begin(), field.sizes.end());
@@ -85,11 +96,24 @@ double peak_rss_mib() {
 }
 
 std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
-  std::ifstream in(path);
+  check_input_file(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::NoInput, path.string() + ": cannot read the tissues file");
   std::map<Label, std::string> names;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
+    const std::string where = path.string() + ":" + std::to_string(number) + ": ";
+    // A binary file given by mistake: its bytes would reach the terminal in a message, and its names the
+    // outputs; only an escaped excerpt around the first control byte is shown.
+    const auto control = std::find_if(line.begin(), line.end(), [](unsigned char c) { return (c < 0x20 && c != '\t' && c != '\r') || c == 0x7f; });
+    if (control != line.end()) {
+      const auto column = static_cast<std::size_t>(control - line.begin());
+      const std::size_t from = column > 20 ? column - 20 : 0;
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(*control));
+      throw Error(ErrorCode::BadData, where + "not a text table of LABEL NAME lines: control byte " + byte + " at column " + std::to_string(column + 1) +
+                                          " (\"" + (from > 0 ? "..." : "") + printable_excerpt(std::string_view(line).substr(from), 40) + "\")");
+    }
     line = line.substr(0, line.find('#'));
     std::replace(line.begin(), line.end(), ',', ' ');
     std::istringstream fields(line);
@@ -97,12 +121,12 @@ std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
     std::string name;
     if (!(fields >> label)) {
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      throw Error(ErrorCode::BadData, path.string() + ":" + std::to_string(number) + ": expected LABEL NAME, got \"" + line + "\"");
+      throw Error(ErrorCode::BadData, where + "expected LABEL NAME, got \"" + printable_excerpt(line, 60) + "\"");
     }
     if (!(fields >> name) || label <= 0 || label > 65535)
-      throw Error(ErrorCode::BadData, path.string() + ":" + std::to_string(number) + ": expected a label in 1..65535 and a name");
+      throw Error(ErrorCode::BadData, where + "expected a label in 1..65535 and a name");
     if (!names.emplace(static_cast<Label>(label), name).second)
-      throw Error(ErrorCode::BadData, path.string() + ":" + std::to_string(number) + ": label " + std::to_string(label) + " listed twice");
+      throw Error(ErrorCode::BadData, where + "label " + std::to_string(label) + " listed twice");
   }
   if (names.empty()) throw Error(ErrorCode::BadData, path.string() + ": no tissue listed");
   return names;
@@ -192,9 +216,105 @@ SizeFields read_size_fields(const MeshOptions& options) {
   if (!options.size_field.empty() && !options.facet_size_field.empty())
     throw Error(ErrorCode::InvalidArgument, "facet_size_field", "and a size field are both given: give one of them");
   SizeFields fields;
-  if (!options.size_field.empty()) fields.cells_and_facets = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field));
-  if (!options.facet_size_field.empty()) fields.facets_only = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false));
+  if (!options.size_field.empty())
+    fields.cells_and_facets = std::make_shared<const SizeImage>(read_size_field(options.size_field, options.lipschitz_size_field, "size_field"));
+  if (!options.facet_size_field.empty()) fields.facets_only = std::make_shared<const SizeImage>(read_size_field(options.facet_size_field, false, "facet_size_field"));
   return fields;
+}
+
+// The corners of an image's voxel box (voxel centres +- half a spacing) in the world.
+std::array<Vec3, 8> box_corners(const ImageGeometry& g) {
+  std::array<Vec3, 8> corners;
+  for (int c = 0; c < 8; ++c) {
+    Vec3 index;
+    for (int a = 0; a < 3; ++a) index[a] = (c >> a) & 1 ? static_cast<double>(g.size[static_cast<std::size_t>(a)]) - 0.5 : -0.5;
+    corners[static_cast<std::size_t>(c)] = g.index_to_world(index);
+  }
+  return corners;
+}
+
+// "x 1.5..20 y -3..7 z 0..12 mm": the world-axis extent of an image's voxel box, for messages.
+std::string world_extent(const ImageGeometry& g) {
+  const std::array<Vec3, 8> corners = box_corners(g);
+  std::string text;
+  for (int a = 0; a < 3; ++a) {
+    double lo = corners[0][a], hi = lo;
+    for (const Vec3& p : corners) lo = std::min(lo, p[a]), hi = std::max(hi, p[a]);
+    char range[80];
+    std::snprintf(range, sizeof range, "%s%c %.4g..%.4g", a ? " " : "", "xyz"[a], lo, hi);
+    text += range;
+  }
+  return text + " mm";
+}
+
+// Whether `inner`'s corners, in `outer`'s index frame, lie all inside `outer`'s voxel box (`all`), or
+// their bounding box misses it altogether (`none`; a separating plane along one of outer's faces). 1e-3
+// voxel of slack: a field on the image's own grid covers it exactly, up to rounding.
+struct CornerTest {
+  bool all = true, none = false;
+};
+CornerTest corners_in(const ImageGeometry& inner, const ImageGeometry& outer) {
+  constexpr double kSlackVox = 1e-3;
+  CornerTest test;
+  for (int a = 0; a < 3; ++a) {
+    const double lo_box = -0.5 - kSlackVox, hi_box = static_cast<double>(outer.size[static_cast<std::size_t>(a)]) - 0.5 + kSlackVox;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const Vec3& p : box_corners(inner)) {
+      const double u = outer.world_to_index(p)[a];
+      lo = std::min(lo, u);
+      hi = std::max(hi, u);
+    }
+    test.all = test.all && lo >= lo_box && hi <= hi_box;
+    test.none = test.none || hi < lo_box || lo > hi_box;
+  }
+  return test;
+}
+
+// A size field must lie over the image: beyond its box its border's sizes hold (SizeImage::at), so a field
+// elsewhere (another patient's frame, a wrong origin) would bound the whole mesh by its border alone.
+// Refused when the boxes are apart (tested along both images' faces, which finds every separation of two
+// boxes except along an edge-edge direction: those rare near-misses are only warned about); a warning when
+// the field covers part of the image, with the share of the image's box it covers.
+void check_size_field_covers(const SizeImage& field, const std::filesystem::path& path, const std::string& parameter, const ImageGeometry& image,
+                             const std::string& input, const std::function<void(const std::string&)>& warn) {
+  const CornerTest image_in_field = corners_in(image, field.geometry), field_in_image = corners_in(field.geometry, image);
+  if (image_in_field.none || field_in_image.none)
+    throw Error(ErrorCode::InvalidArgument, parameter,
+                path.string() + " does not overlap the image " + input + ": the size field spans " + world_extent(field.geometry) + ", the image " + world_extent(image));
+  if (image_in_field.all) return;
+  constexpr int kSamples = 20;  // per axis: the share is given to about 5%
+  int inside = 0;
+  for (int k = 0; k < kSamples; ++k)
+    for (int j = 0; j < kSamples; ++j)
+      for (int i = 0; i < kSamples; ++i) {
+        Vec3 index;
+        const int ijk[3] = {i, j, k};
+        for (int a = 0; a < 3; ++a) index[a] = (ijk[a] + 0.5) / kSamples * static_cast<double>(image.size[static_cast<std::size_t>(a)]) - 0.5;
+        const Vec3 u = field.geometry.world_to_index(image.index_to_world(index));
+        bool in = true;
+        for (int a = 0; a < 3; ++a) in = in && u[a] >= -0.5 && u[a] <= static_cast<double>(field.geometry.size[static_cast<std::size_t>(a)]) - 0.5;
+        inside += in;
+      }
+  char share[16];
+  std::snprintf(share, sizeof share, "%.0f%%", 100.0 * inside / (kSamples * kSamples * kSamples));
+  warn(std::string(parameter == "size_field" ? "the size field " : "the facet size field ") + path.string() + " covers only part (about " + share + ") of the image " + input +
+       "; beyond it its border's sizes hold (size field " + world_extent(field.geometry) + ", image " + world_extent(image) + ")");
+}
+
+// A per-label size for a label that is not meshed would bound nothing: a typo (7 for 17) or a label of
+// another segmentation, given without a word. Checked against the labels the oracle meshes.
+void check_label_sizes(const MeshOptions& options, const Oracle& oracle, const MeshRunReport& report) {
+  const std::vector<Label> meshed = oracle.labels();
+  for (const auto& [label, size_mm] : options.label_size_mm) {
+    if (std::binary_search(meshed.begin(), meshed.end(), label)) continue;
+    std::string list;
+    for (const Label l : meshed) list += (list.empty() ? "" : ", ") + std::to_string(l);
+    const bool in_image = report.image_components.count(label) > 0;
+    char given[64];
+    std::snprintf(given, sizeof given, "%d=%g", label, size_mm);
+    throw Error(ErrorCode::InvalidArgument, "label_size_mm",
+                std::string(given) + ": label " + std::to_string(label) + (in_image ? " is not among the selected labels (" : " is not in the image " + report.input + " (labels meshed: ") + list + ")");
+  }
 }
 
 // Reads the input into its oracle, recording the input's hash, geometry, which oracle and the times.
@@ -432,6 +552,9 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   // A label map meshed to a volume tolerance gets an oracle whose labels have their voxels' volumes.
   const bool preserve_volumes = !options.iso && options.volume_tolerance.value_or(preset.volume_tolerance) > 0;
   const std::unique_ptr<Oracle> oracle = read_oracle(input, options, labels, preserve_volumes, report, reporter);
+  if (size_fields.cells_and_facets) check_size_field_covers(*size_fields.cells_and_facets, options.size_field, "size_field", report.geometry, report.input, warn);
+  if (size_fields.facets_only) check_size_field_covers(*size_fields.facets_only, options.facet_size_field, "facet_size_field", report.geometry, report.input, warn);
+  check_label_sizes(options, *oracle, report);
   const RefineCriteria criteria = refine_criteria(options, preset, report.geometry.spacing_mm, *oracle, size_fields);
   PumpCriteria pump_criteria;
   pump_criteria.target = options.pump_target_angle_deg;

@@ -31,7 +31,7 @@ struct MeshOptions {
   std::vector<Label> labels;          // label maps: which labels (empty: all non-zero, or the tissues file's)
   // A label -> tissue table: lines "LABEL NAME" or "LABEL,NAME" (a 3D Slicer colour table's "LABEL NAME R G
   // B A" too; '#' starts a comment). Selects those labels unless `labels` is given, and names them in the
-  // outputs (physical groups, element sets, surfaces).
+  // outputs (physical groups, element sets, surfaces). A file with control bytes (a binary file) is refused.
   std::filesystem::path tissues;
   double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
   // Label maps: fragments (face-connected components) of fewer voxels than this take their neighbours'
@@ -63,7 +63,9 @@ struct MeshOptions {
   std::int64_t max_vertices = 5'000'000;
   // Sizing (section 6.1), bounding both facet and cell sizes where smaller than the constants: per label
   // (mm), and an image of sizes in mm in the patient frame (trilinear, clamped at its border), optionally
-  // replaced by its 1-Lipschitz lift so the mesh grades smoothly.
+  // replaced by its 1-Lipschitz lift so the mesh grades smoothly. A label not meshed is refused, and so is
+  // a size field that is not 3-D (2 voxels or more per axis) or does not overlap the input; one that covers
+  // part of it is warned about.
   std::map<Label, double> label_size_mm;
   std::filesystem::path size_field;
   bool lipschitz_size_field = false;
