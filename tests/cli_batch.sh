@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # volmesh batch: a manifest of 4 cases with one corrupt gives 3 meshes and one failure in the summary; a
 # rerun does no work; a case killed with kill -9 half-way leaves nothing that looks finished and the rerun
-# completes it; a folder of images is a manifest too; a SLURM-style single case writes no summary.
+# completes it; a folder of images is a manifest too; a SLURM-style single case writes no summary; FIFOs,
+# byte order marks, case ids and options that would break the run's folder.
 set -u
 volmesh=$1
 data=$2
@@ -87,6 +88,30 @@ grep -q "timed out after 1 s" "$work/timeout/summary.csv" || fail "--timeout: no
 "$volmesh" batch "$work/cases.csv" --out "$work/array" --case-index 2 >/dev/null 2>&1 || fail "--case-index 2: exit $?"
 [ -s "$work/array/beta/done.json" ] && [ ! -e "$work/array/alpha" ] && [ ! -e "$work/array/summary.csv" ] || fail "--case-index ran other cases or wrote a summary"
 "$volmesh" batch "$work/cases.csv" --out "$work/array" --case-index 5 >/dev/null 2>&1; [ $? -eq 64 ] || fail "--case-index 5 of 4 not refused"
+# Numbered from 1: 0 (a job array numbered from 0) ran every case in each task.
+err=$("$volmesh" batch "$work/cases.csv" --out "$work/index0" --case-index 0 2>&1); rc=$?
+[ $rc -eq 64 ] && grep -q -- "--case-index 0: cases are numbered 1 to 4" <<<"$err" || fail "--case-index 0: exit $rc: $err"
+[ ! -e "$work/index0" ] || fail "--case-index 0 ran cases: $(ls "$work/index0")"
+
+# A manifest saved by a spreadsheet as "CSV UTF-8" starts with a byte order mark: read as if it had none.
+printf '\xef\xbb\xbfcase_id,input\nbom,in/a.nrrd\n' >"$work/bom.csv"
+"$volmesh" batch "$work/bom.csv" --out "$work/bom" >/dev/null 2>&1 || fail "manifest with a byte order mark: exit $?"
+[ -s "$work/bom/bom/done.json" ] || fail "manifest with a byte order mark: the case did not run"
+
+# A FIFO for the manifest, or for a case's input, blocked the batch before any case started (hashing its
+# inputs): the manifest is refused, the case fails alone and the others run.
+mkfifo "$work/fifo.csv" "$work/in/fifo.nrrd"
+err=$(timeout 20 "$volmesh" batch "$work/fifo.csv" --out "$work/fifo_manifest" 2>&1); rc=$?
+[ $rc -eq 66 ] && grep -q "fifo.csv: is a named pipe" <<<"$err" || fail "FIFO manifest: exit $rc (124: it blocked): $err"
+printf 'case_id,input\nfifo,in/fifo.nrrd\ngood,in/a.nrrd\n' >"$work/fifo_case.csv"
+timeout 60 "$volmesh" batch "$work/fifo_case.csv" --out "$work/fifo_case" >/dev/null 2>&1; rc=$?
+[ $rc -eq 1 ] || fail "FIFO case input: exit $rc, expected 1 (124: it blocked)"
+python3 - "$work/fifo_case/summary.csv" <<'PY' || fail "FIFO case input: summary $(cat "$work/fifo_case/summary.csv")"
+import csv, sys
+rows = {r["case_id"]: r for r in csv.DictReader(open(sys.argv[1]))}
+assert rows["fifo"]["status"] == "failed" and rows["fifo"]["exit_code"] == "66" and "fifo.nrrd: is a named pipe" in rows["fifo"]["error"], rows["fifo"]
+assert rows["good"]["status"] == "ok", rows["good"]
+PY
 
 # Bad manifests: one line naming the file (and line), exit 65 / 66.
 printf 'case_id,image\nx,a.nrrd\n' >"$work/nohdr.csv"
@@ -97,5 +122,39 @@ err=$("$volmesh" batch "$work/dup.csv" --out "$work/bad" 2>&1); rc=$?
 [ $rc -eq 65 ] && grep -q "dup.csv:3.*twice" <<<"$err" || fail "duplicate id: exit $rc: $err"
 err=$("$volmesh" batch "$work/none.csv" --out "$work/bad" 2>&1); rc=$?
 [ $rc -eq 66 ] || fail "missing manifest: exit $rc: $err"
+# Case ids that cannot be a case's folder: the run's own summary files (a folder summary.csv made the
+# summary unwritable after every case ran), hidden names, names two only by letter case, control bytes
+# (echoed raw before); each refused naming the manifest's line, before any work.
+bad_id() {  # bad_id NAME ID PATTERN
+  printf 'case_id,input\nok,in/a.nrrd\n%s,in/b.nrrd\n' "$2" >"$work/$1.csv"
+  err=$("$volmesh" batch "$work/$1.csv" --out "$work/bad" 2>&1); rc=$?
+  [ $rc -eq 65 ] && grep -Eq -- "$1.csv:3: $3" <<<"$err" || fail "case id $1: exit $rc: $(cat -v <<<"$err")"
+  LC_ALL=C grep -q $'[\x01-\x08\x0b-\x1f\x7f]' <<<"$err" && fail "case id $1: raw control bytes: $(cat -v <<<"$err")"
+}
+bad_id summary_csv summary.csv "case_id summary.csv is taken by the run's summary"
+bad_id summary_json SUMMARY.json "case_id SUMMARY.json is taken by the run's summary"
+bad_id summary summary "case_id summary is taken"
+bad_id hidden .tmp-1-x "case_id .tmp-1-x must not start with '.'"
+bad_id dotdot .. "case_id \\.\\. must not start with '.'"
+bad_id slash a/b 'case_id "a/b" must be letters'
+bad_id control $'x\x1b[2Jy' 'case_id "x\\x1b\[2Jy" must be letters'
+bad_id letter_case OK "case_id OK and ok \(line 2\) differ only in letter case"
+mkdir "$work/summary_folder"
+cp "$work/in/a.nrrd" "$work/summary_folder/summary.nrrd"
+err=$("$volmesh" batch "$work/summary_folder" --out "$work/bad" 2>&1); rc=$?
+[ $rc -eq 65 ] && grep -q "summary.nrrd: its name makes no valid case id: case_id summary is taken" <<<"$err" || fail "folder with summary.nrrd: exit $rc: $err"
+# Options that set an output or the report would have every case write one file (./x.vtu, each case
+# overwriting the last): refused among the run-wide options (64) and a case's own (65, naming the line).
+for args in "-o x.vtu" "--output=x.vtu" "-ox.vtu" "--report r.json"; do
+  err=$(cd "$work" && "$volmesh" batch "$work/cases.csv" --out "$work/bad" -- $args 2>&1); rc=$?
+  [ $rc -eq 64 ] && grep -q "batch: ${args%% *} among the options for every case would have each case write the same file" <<<"$err" || fail "-- $args: exit $rc: $err"
+done
+[ -z "$(cd "$work" && ls x.vtu* r.json 2>/dev/null)" ] || fail "run-wide output options wrote $(cd "$work" && ls x.vtu* r.json)"
+printf 'case_id,input,options\nok,in/a.nrrd,\nout,in/b.nrrd,--preset coarse -o x.vtu\n' >"$work/case_output.csv"
+printf 'case_id,input,report\nout,in/b.nrrd,r.json\n' >"$work/case_report.csv"
+err=$("$volmesh" batch "$work/case_output.csv" --out "$work/bad" 2>&1); rc=$?
+[ $rc -eq 65 ] && grep -q "case_output.csv:3: option -o is not for a case" <<<"$err" || fail "a case's -o: exit $rc: $err"
+err=$("$volmesh" batch "$work/case_report.csv" --out "$work/bad" 2>&1); rc=$?
+[ $rc -eq 65 ] && grep -q "case_report.csv:2: option --report is not for a case" <<<"$err" || fail "a case's report column: exit $rc: $err"
 [ ! -e "$work/bad" ] || fail "a refused manifest created the output folder"
 finish

@@ -178,8 +178,8 @@ int main(int argc, char** argv) {
   batch->add_option("--timeout", batch_options.timeout_s, "Stop a case after this many seconds and mark it failed (default: none)");
   batch->add_option("--pattern", batch_patterns, "Folder input: file name patterns (default *.nrrd *.nhdr *.nii *.nii.gz *.mha *.mhd *.inr *.inr.gz)");
   batch->add_option("-o,--output", batch_outputs, "Output file names inside each case folder (default mesh.vtu)");
-  int case_index = 0;
-  batch->add_option("--case-index", case_index, "Run only the N-th case (1-based; a SLURM array task) and write no run summary");
+  std::optional<int> case_index;
+  batch->add_option("--case-index", case_index, "Run only the N-th case (1-based: 1 to the number of cases; a SLURM array task) and write no run summary");
 
   std::string mesh_path, svg_path;
   bool stats_json = false, strict = false;
@@ -252,11 +252,13 @@ int main(int argc, char** argv) {
       std::vector<volmesh::BatchCase> cases = std::filesystem::is_directory(batch_source, ec)
                                                         ? volmesh::scan_folder(batch_source, batch_patterns)
                                                         : volmesh::read_manifest(batch_source);
-      if (case_index != 0) {
-        if (case_index < 0 || case_index > static_cast<int>(cases.size()))
-          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument,
-                               "--case-index " + std::to_string(case_index) + ": the manifest has " + std::to_string(cases.size()) + " cases");
-        cases = {cases[static_cast<std::size_t>(case_index - 1)]};
+      if (case_index) {
+        // 0 (a job array numbered from 0) ran every case in each task before: it is refused like any other
+        // number outside 1..N.
+        if (*case_index < 1 || *case_index > static_cast<int>(cases.size()))
+          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "--case-index " + std::to_string(*case_index) + ": cases are numbered 1 to " +
+                                                                        std::to_string(cases.size()) + " (the manifest's order)");
+        cases = {cases[static_cast<std::size_t>(*case_index - 1)]};
         batch_options.write_summary = false;
       }
       batch_options.out = batch_out;

@@ -16,10 +16,10 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <set>
 #include <sstream>
 
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/input_file.hpp"
 #include "volmesh/core/sha256.hpp"
 #include "volmesh/mesh_io/report.hpp"
 #include "volmesh/pipeline/console.hpp"
@@ -60,10 +60,56 @@ std::vector<std::string> csv_fields(const std::string& line) {
   return fields;
 }
 
-bool valid_case_id(const std::string& id) {
-  if (id.empty() || id == "." || id == "..") return false;
-  return std::all_of(id.begin(), id.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-'; });
+std::string lower_case(std::string text) {
+  std::transform(text.begin(), text.end(), text.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return text;
 }
+
+// Why `id` cannot name a case's folder inside the output folder, or empty if it can. Only letters, digits,
+// '.', '_', '-' (no '/', no "..", no control bytes: the folder stays inside the output folder and the name
+// prints safely); not hidden (the run's temporaries are .tmp-*); not the run's own summary.csv and
+// summary.json, nor their stem "summary" (a case folder there breaks the summary, or passes for it).
+std::string case_id_problem(const std::string& id) {
+  const bool allowed = !id.empty() && std::all_of(id.begin(), id.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+  });
+  if (!allowed) return "case_id \"" + printable_excerpt(id) + "\" must be letters, digits, '.', '_' or '-'";
+  if (id.front() == '.') return "case_id " + id + " must not start with '.'";
+  constexpr std::size_t kMaxName = 255;  // NAME_MAX: the id is a folder's name
+  if (id.size() > kMaxName) return "case_id " + printable_excerpt(id) + " is longer than " + std::to_string(kMaxName) + " characters";
+  const std::string lower = lower_case(id);
+  if (lower == "summary" || lower == "summary.csv" || lower == "summary.json")
+    return "case_id " + id + " is taken by the run's summary (summary.csv and summary.json in the output folder)";
+  return "";
+}
+
+// Case ids seen so far, by their folder names as a case-insensitive file system (a macOS or Windows share
+// of the output folder) sees them: "P01" and "p01" would be one folder there.
+class CaseIds {
+ public:
+  // Why `id` clashes with one seen before, or empty; `where` says where it came from, for a later clash.
+  std::string clash(const std::string& id, const std::string& where) {
+    const auto [it, added] = seen_.emplace(lower_case(id), std::pair{id, where});
+    if (added) return "";
+    if (it->second.first == id) return "case_id " + id + " appears twice (also " + it->second.second + ")";
+    return "case_id " + id + " and " + it->second.first + " (" + it->second.second + ") differ only in letter case: one folder on a case-insensitive file system";
+  }
+
+ private:
+  std::map<std::string, std::pair<std::string, std::string>> seen_;
+};
+
+// The first argument that sets an output or the report of `volmesh mesh` ("-o", "-oX", "--output[=X]",
+// "--report[=X]"), or empty. Batch gives every case its outputs and report inside the case's folder; one
+// given again in the options would have every case write the same file, each overwriting the last.
+std::string output_argument(const std::vector<std::string>& args) {
+  for (const std::string& a : args)
+    if (a.rfind("-o", 0) == 0 || a == "--output" || a.rfind("--output=", 0) == 0 || a == "--report" || a.rfind("--report=", 0) == 0) return a;
+  return "";
+}
+
+constexpr const char* kBatchSetsOutputs =
+    "batch sets each case's outputs (volmesh batch -o NAME, written in the case's folder) and its report (report.json there)";
 
 std::vector<std::string> split_spaces(const std::string& text) {
   std::istringstream in(text);
@@ -169,12 +215,15 @@ void write_summaries(const fs::path& out, const BatchResult& result) {
 }  // namespace
 
 std::vector<BatchCase> read_manifest(const fs::path& csv) {
+  check_input_file(csv);
   std::ifstream in(csv);
   if (!in) throw Error(ErrorCode::NoInput, csv.string() + ": cannot read the manifest");
   std::string line;
   std::vector<std::string> header;
   int number = 0;
   while (header.empty() && std::getline(in, line)) {
+    // The UTF-8 byte order mark that spreadsheet programs (Excel's "CSV UTF-8") put before the header.
+    if (number == 0 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     ++number;
     if (line.find_first_not_of(" \t\r") != std::string::npos && line[line.find_first_not_of(" \t")] != '#') header = csv_fields(line);
   }
@@ -183,7 +232,7 @@ std::vector<BatchCase> read_manifest(const fs::path& csv) {
   if (id_col >= header.size() || input_col >= header.size())
     throw Error(ErrorCode::BadData, csv.string() + ":" + std::to_string(number) + ": the header must name columns case_id and input");
   std::vector<BatchCase> cases;
-  std::set<std::string> ids;
+  CaseIds ids;
   while (std::getline(in, line)) {
     ++number;
     const auto first = line.find_first_not_of(" \t\r");
@@ -194,8 +243,8 @@ std::vector<BatchCase> read_manifest(const fs::path& csv) {
       throw Error(ErrorCode::BadData, where + std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
     BatchCase c;
     c.id = fields[id_col];
-    if (!valid_case_id(c.id)) throw Error(ErrorCode::BadData, where + "case_id \"" + c.id + "\" must be letters, digits, '.', '_' or '-'");
-    if (!ids.insert(c.id).second) throw Error(ErrorCode::BadData, where + "case_id " + c.id + " appears twice");
+    if (const std::string problem = case_id_problem(c.id); !problem.empty()) throw Error(ErrorCode::BadData, where + problem);
+    if (const std::string clash = ids.clash(c.id, "line " + std::to_string(number)); !clash.empty()) throw Error(ErrorCode::BadData, where + clash);
     if (fields[input_col].empty()) throw Error(ErrorCode::BadData, where + "no input");
     c.input = fs::path(fields[input_col]).is_absolute() ? fs::path(fields[input_col]) : csv.parent_path() / fields[input_col];
     for (std::size_t k = 0; k < header.size(); ++k) {
@@ -209,6 +258,8 @@ std::vector<BatchCase> read_manifest(const fs::path& csv) {
       c.args.push_back(flag);
       if (fields[k] != "true") c.args.push_back(fields[k]);
     }
+    if (const std::string arg = output_argument(c.args); !arg.empty())
+      throw Error(ErrorCode::BadData, where + "option " + arg + " is not for a case: " + kBatchSetsOutputs);
     cases.push_back(std::move(c));
   }
   if (cases.empty()) throw Error(ErrorCode::BadData, csv.string() + ": no case listed");
@@ -230,11 +281,12 @@ std::vector<BatchCase> scan_folder(const fs::path& folder, const std::vector<std
   if (ec) throw Error(ErrorCode::NoInput, folder.string() + ": cannot list: " + ec.message());
   std::sort(found.begin(), found.end());
   std::vector<BatchCase> cases;
-  std::set<std::string> ids;
+  CaseIds ids;
   for (const fs::path& p : found) {
     BatchCase c{case_id_of(p.filename().string()), p, {}};
-    if (!valid_case_id(c.id)) throw Error(ErrorCode::BadData, p.string() + ": its name makes no valid case id (letters, digits, '.', '_', '-')");
-    if (!ids.insert(c.id).second) throw Error(ErrorCode::BadData, p.string() + ": case id " + c.id + " given by two files");
+    const std::string shown = printable_excerpt(p.string(), 1000);
+    if (const std::string problem = case_id_problem(c.id); !problem.empty()) throw Error(ErrorCode::BadData, shown + ": its name makes no valid case id: " + problem);
+    if (const std::string clash = ids.clash(c.id, "from " + p.filename().string()); !clash.empty()) throw Error(ErrorCode::BadData, shown + ": " + clash);
     cases.push_back(std::move(c));
   }
   if (cases.empty()) throw Error(ErrorCode::BadData, folder.string() + ": no file matches the patterns");
@@ -245,9 +297,13 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
   if (options.jobs < 1) throw Error(ErrorCode::InvalidArgument, "jobs", std::to_string(options.jobs) + " must be >= 1");
   if (!(options.timeout_s >= 0)) throw Error(ErrorCode::InvalidArgument, "timeout_s", "must be >= 0 seconds");
   if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "batch: no output name");
-  std::set<std::string> ids;
-  for (const BatchCase& c : cases)
-    if (!ids.insert(c.id).second) throw Error(ErrorCode::InvalidArgument, "batch: case id " + c.id + " appears twice");
+  if (const std::string arg = output_argument(options.args); !arg.empty())
+    throw Error(ErrorCode::InvalidArgument, "batch: " + arg + " among the options for every case would have each case write the same file: " + kBatchSetsOutputs);
+  CaseIds ids;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    if (const std::string problem = case_id_problem(cases[i].id); !problem.empty()) throw Error(ErrorCode::InvalidArgument, "batch: " + problem);
+    if (const std::string clash = ids.clash(cases[i].id, "case " + std::to_string(i + 1)); !clash.empty()) throw Error(ErrorCode::InvalidArgument, "batch: " + clash);
+  }
   std::error_code ec;
   fs::create_directories(options.out, ec);
   if (!fs::is_directory(options.out)) throw Error(ErrorCode::CannotCreateOutput, options.out.string() + ": cannot create the output folder");

@@ -19,7 +19,9 @@
 namespace volmesh {
 
 struct BatchCase {
-  std::string id;                 // a folder name: letters, digits, '.', '_', '-'
+  // A folder name: letters, digits, '.', '_', '-', not starting with '.', not "summary" (.csv, .json),
+  // unique even ignoring letter case.
+  std::string id;
   std::filesystem::path input;    // image file or DICOM folder
   std::vector<std::string> args;  // per-case options for `volmesh mesh` (before the run-wide ones)
 };
@@ -27,7 +29,9 @@ struct BatchCase {
 // A CSV manifest with a header row. Columns "case_id" and "input" are required (input paths relative to
 // the manifest's folder); an "options" column holds extra arguments separated by spaces; any other column
 // X gives "--X VALUE" (underscores become dashes; "true" gives the bare flag, empty or "false" nothing).
-// Quoted fields ("a, b") are allowed. Throws NoInput / BadData naming the file and line.
+// Quoted fields ("a, b") are allowed, and a UTF-8 byte order mark before the header. Throws NoInput /
+// BadData naming the file and line: a FIFO or device for a manifest, a case id that cannot name its folder
+// (BatchCase::id) or clashes with another's, and options that set an output or the report (-o, --report).
 std::vector<BatchCase> read_manifest(const std::filesystem::path& csv);
 
 // The images in a folder whose names match one of `patterns` ('*' and '?' wildcards, e.g. "*.nrrd"), in
@@ -62,7 +66,8 @@ struct BatchResult {
   bool interrupted = false;
 };
 
-// Runs the cases (duplicate ids are refused), writes the summaries atomically, and reports one progress
+// Runs the cases (ids are checked as read_manifest does; run-wide options that set an output or the
+// report are refused: every case would write that one file), writes the summaries atomically, and reports one progress
 // line per finished case. Throws Error for a bad option or an output folder that cannot be made.
 BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& options, Reporter& reporter);
 
