@@ -146,7 +146,7 @@ int main(int argc, char** argv) {
                    "inserted where it is farther (default 0: not checked)");
   std::vector<std::string> label_sizes;
   mesh->add_option("--label-size", label_sizes, "Per-label size bound, LABEL=MM (comma-separated list)")->delimiter(',');
-  mesh->add_option("--size-field", mesh_options.size_field, "Image of size bounds in mm (same frame as the input)");
+  mesh->add_option("--size-field", mesh_options.size_field, "3-D image of size bounds in mm, in the patient frame, over the input");
   mesh->add_flag("--lipschitz", mesh_options.lipschitz_size_field, "Replace --size-field by its 1-Lipschitz lift (smooth grading)");
   mesh->add_option("--facet-size-field", mesh_options.facet_size_field, "Image of facet sizes in mm only (no bound inside)");
   mesh->add_flag("--no-facet-distance", mesh_options.no_facet_distance, "No facet distance bound (instead of the default)");
@@ -182,8 +182,8 @@ int main(int argc, char** argv) {
   batch->add_option("--timeout", batch_options.timeout_s, "Stop a case after this many seconds and mark it failed (default: none)");
   batch->add_option("--pattern", batch_patterns, "Folder input: file name patterns (default *.nrrd *.nhdr *.nii *.nii.gz *.mha *.mhd *.inr *.inr.gz)");
   batch->add_option("-o,--output", batch_outputs, "Output file names inside each case folder (default mesh.vtu)");
-  int case_index = 0;
-  batch->add_option("--case-index", case_index, "Run only the N-th case (1-based; a SLURM array task) and write no run summary");
+  std::optional<int> case_index;
+  batch->add_option("--case-index", case_index, "Run only the N-th case (1-based: 1 to the number of cases; a SLURM array task) and write no run summary");
 
   std::string mesh_path, svg_path;
   bool stats_json = false, strict = false;
@@ -256,11 +256,13 @@ int main(int argc, char** argv) {
       std::vector<volmesh::BatchCase> cases = std::filesystem::is_directory(batch_source, ec)
                                                         ? volmesh::scan_folder(batch_source, batch_patterns)
                                                         : volmesh::read_manifest(batch_source);
-      if (case_index != 0) {
-        if (case_index < 0 || case_index > static_cast<int>(cases.size()))
-          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument,
-                               "--case-index " + std::to_string(case_index) + ": the manifest has " + std::to_string(cases.size()) + " cases");
-        cases = {cases[static_cast<std::size_t>(case_index - 1)]};
+      if (case_index) {
+        // 0 (a job array numbered from 0) ran every case in each task before: it is refused like any other
+        // number outside 1..N.
+        if (*case_index < 1 || *case_index > static_cast<int>(cases.size()))
+          throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "--case-index " + std::to_string(*case_index) + ": cases are numbered 1 to " +
+                                                                        std::to_string(cases.size()) + " (the manifest's order)");
+        cases = {cases[static_cast<std::size_t>(*case_index - 1)]};
         batch_options.write_summary = false;
       }
       batch_options.out = batch_out;
@@ -297,7 +299,10 @@ int main(int argc, char** argv) {
     std::cerr << "volmesh: error: " << e.message_naming(flag_of(e.parameter())) << "\n";
     return volmesh::exit_status(e.code());
   } catch (const std::bad_alloc&) {
-    std::cerr << "volmesh: error: out of memory\n";
+    // Named after the file the command works on: in a log of many runs, "out of memory" alone says nothing.
+    const std::string& subject = info->parsed() ? image : convert->parsed() ? convert_input : mesh->parsed() ? mesh_input : batch->parsed() ? batch_source : mesh_path;
+    std::cerr << "volmesh: error: " << subject << ": out of memory (" << app.get_subcommands().front()->get_name()
+              << " needs more memory than this process may use; retrying with more may work)\n";
     return volmesh::exit_status(volmesh::ErrorCode::Temporary);
   } catch (const std::exception& e) {
     std::cerr << "volmesh: internal error: " << volmesh::one_line(e.what()) << "\n";
