@@ -12,5 +12,5 @@ volmesh_module(image
 target_include_directories(volmesh_image SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIRS})
 
 if(VOLMESH_TESTS)
-  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image)
+  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image ZLIB::ZLIB)
 endif()

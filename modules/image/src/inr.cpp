@@ -172,12 +172,28 @@ Volume read_inr(const std::filesystem::path& path, const ReadOptions& options) {
   const bool little = parse_little_endian(fields, source);
   geometry.validate(source);
   check_allocation(geometry, type, options.max_bytes, source);
-
-  Volume volume(geometry, type);
   const std::size_t width = byte_size(type);
   const std::size_t bytes = static_cast<std::size_t>(geometry.voxel_count()) * width;
+  // A .inr.gz is one gzip stream, header included; gzdirect() says whether zlib reads the file as it is (a
+  // plain .inr, whose voxels follow the header).
+  std::error_code ec;
+  const std::uint64_t file_bytes = std::filesystem::file_size(path, ec);
+  if (!ec) {
+    if (gzdirect(in.file))
+      check_stored_bytes(bytes, file_bytes > header.size() ? file_bytes - header.size() : 0, StoredAs::Raw, width, source);
+    else
+      check_stored_bytes(bytes, file_bytes, StoredAs::Deflate, width, source);
+  }
+
+  Volume volume(geometry, type);
   auto* data = static_cast<unsigned char*>(volume.data());
-  const std::size_t got = read_all(in.file, data, bytes);
+  // All but the last voxel byte, then that one through gzread_final, which checks the end of a gzip stream.
+  std::size_t got = read_all(in.file, data, bytes - 1);
+  unsigned char last[2];
+  if (got == bytes - 1 && gzread_final(in.file, last, 1, source) == 1) {
+    data[bytes - 1] = last[0];
+    ++got;
+  }
   if (got != bytes)
     throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(bytes) +
                                         " bytes of voxels, the file holds " + std::to_string(got));

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <sstream>
 
 #include "io_detail.hpp"
@@ -107,6 +108,51 @@ void check_allocation(const ImageGeometry& geometry, ScalarType type, std::uint6
                                         " voxels of " + std::string(to_string(type)) + " (" + human_bytes(bytes) +
                                         "), more than the " + human_bytes(static_cast<double>(max_bytes)) +
                                         " this machine can hold");
+}
+
+void check_stored_bytes(std::uint64_t claimed_bytes, std::uint64_t stored_bytes, StoredAs stored_as,
+                        std::size_t voxel_width, const std::string& source) {
+  // Deflate's bound with 1 KiB to spare for the stream's own header and trailer; in long double so that no
+  // product overflows.
+  constexpr long double kDeflateRatio = 1032, kDeflateSlackBytes = 1024;
+  const long double stored = static_cast<long double>(stored_bytes);
+  long double capacity = stored;
+  std::string holds = "the file holds " + std::to_string(stored_bytes);
+  switch (stored_as) {
+    case StoredAs::Raw: break;
+    case StoredAs::Deflate:
+      capacity = stored * kDeflateRatio + kDeflateSlackBytes;
+      holds = "more than the " + std::to_string(stored_bytes) + " compressed bytes stored can hold (deflate expands at most 1032:1)";
+      break;
+    case StoredAs::Hex:
+      capacity = stored / 2;
+      holds = "more than the " + std::to_string(stored_bytes) + " hex digits stored can hold";
+      break;
+    case StoredAs::Text:
+      capacity = std::floor((stored + 1) / 2) * static_cast<long double>(voxel_width);
+      holds = "more than the " + std::to_string(stored_bytes) + " characters of numbers stored can hold";
+      break;
+  }
+  if (static_cast<long double>(claimed_bytes) > capacity)
+    throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(claimed_bytes) +
+                                        " bytes of voxels, " + holds);
+}
+
+std::size_t gzread_final(gzFile file, unsigned char* buffer, std::size_t size, const std::string& source) {
+  std::size_t done = 0;
+  int got = 0;
+  while (done <= size && (got = gzread(file, buffer + done, static_cast<unsigned>(std::min<std::size_t>(size + 1 - done, 1u << 30)))) > 0)
+    done += static_cast<std::size_t>(got);
+  // A stream cut short is not an error to gzread (the file may still be being written): it returns what
+  // came and leaves Z_BUF_ERROR in gzerror. Cut inside the data, the caller says how much is missing.
+  int code = Z_OK;
+  const char* why = gzerror(file, &code);
+  const bool cut = code == Z_BUF_ERROR;
+  if ((got >= 0 && !cut) || (cut && done < size)) return std::min(done, size);
+  std::string said = why ? why : "read error";
+  if (said.rfind(source + ": ", 0) == 0) said.erase(0, source.size() + 2);  // zlib names the file too
+  throw Error(ErrorCode::BadData, source + (cut ? ": compressed data ends early: the voxels are there, the end of the stream and its checksum are not"
+                                                : ": compressed data is damaged (zlib: " + said + ")"));
 }
 
 }  // namespace detail

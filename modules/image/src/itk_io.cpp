@@ -20,8 +20,10 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <memory>
 #include <optional>
@@ -123,51 +125,293 @@ ImageGeometry geometry_of(const itk::ImageIOBase& io, const std::string& source)
 // niftilib silently replaces NaN voxels by 0 and tolerates short files. These pre-checks read what the file
 // itself stores so that such files are refused instead of meshed.
 
-// MetaImage: the data of ElementDataFile = LOCAL starts after that line; compare what is stored with what
-// the header announces (CompressedDataSize for compressed data).
-void check_metaimage_payload(const fs::path& path, std::uint64_t needed_bytes) {
+// A header line read without reading a runaway line whole (LOCAL data follows the header, and a file with
+// no line break would be one line of gigabytes). False at the end of the file.
+bool read_header_line(std::istream& in, std::size_t max_chars, std::string& line, std::uint64_t& read) {
+  line.clear();
+  char c;
+  bool any = false;
+  while (in.get(c)) {
+    any = true;
+    ++read;
+    if (c == '\n') break;
+    line.push_back(c);
+    if (line.size() > max_chars) break;
+  }
+  return any;
+}
+
+std::string trimmed_field(const std::string& text) {
+  const auto a = text.find_first_not_of(" \t\r"), b = text.find_last_not_of(" \t\r");
+  return a == std::string::npos ? std::string() : text.substr(a, b - a + 1);
+}
+
+// A data file a header names: relative to the header's folder; missing is NoInput, naming it (MetaIO
+// printed "cannot open slice" and left the slice zero; teem's "couldn't open" was exit 65, as for a
+// damaged file).
+fs::path existing_data_file(const fs::path& header, const std::string& name) {
+  const fs::path file = fs::path(name).is_absolute() ? fs::path(name) : header.parent_path() / name;
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw Error(ErrorCode::NoInput, header.string() + ": data file " + file.string() + " is missing");
+  return file;
+}
+
+// More data files than any image has slices: a header naming more is refused before they are looked for.
+constexpr long long kMaxDataFiles = 1 << 20;
+
+// Both MetaIO and teem hand a file name pattern of the header to sprintf: it must hold one integer
+// conversion and nothing else sprintf would read.
+bool is_file_pattern(const std::string& pattern) {
+  static const std::regex one_integer(R"(^([^%]|%%)*%0?[0-9]{0,3}[diu]([^%]|%%)*$)");
+  return std::regex_match(pattern, one_integer);
+}
+
+std::string pattern_name(const std::string& pattern, long long number) {
+  char name[4096];
+  std::snprintf(name, sizeof name, pattern.c_str(), static_cast<int>(number));  // NOLINT: checked by is_file_pattern
+  return name;
+}
+
+// MetaImage (.mha, .mhd) as MetaIO reads it, checked before ITK sees the file. MetaIO prints its complaints
+// on std::cerr and goes on: a DimSize it cannot parse or a NaN spacing leaves its stream failed, so five
+// lines follow ("ElementType required and not defined", ...); a missing slice file of a LIST or pattern is
+// left zero; a compressed stream cut short is inflated as far as it goes (241 of 895 voxels meshed, no
+// word). Where the voxels are, as the header says:
+struct MetaImageLayout {
+  std::vector<fs::path> data_files;  // the header file itself for LOCAL data
+  bool local = false;
+  std::uint64_t local_offset = 0;    // LOCAL: where the data starts, after the ElementDataFile line
+  std::int64_t header_size = 0;      // HeaderSize: bytes skipped in each data file; -1: the data ends the file
+  bool binary = true, compressed = false;
+  std::optional<std::uint64_t> compressed_size;  // CompressedDataSize: bytes of the stream in each data file
+};
+
+MetaImageLayout read_metaimage_header(const fs::path& path) {
   const std::string source = path.string();
+  constexpr std::size_t kMaxLine = 499;  // MetaIO reads names and values into 500-character buffers
+  constexpr std::uint64_t kMaxHeaderBytes = 1 << 20;
   std::ifstream in(path, std::ios::binary);
-  std::map<std::string, std::string> fields;
+  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open file");
+  MetaImageLayout layout;
+  int dims = 0;
+  std::vector<long long> size;
+  bool has_type = false;
+  std::string data_file;
   std::string line;
-  std::uint64_t data_offset = 0;
-  while (std::getline(in, line)) {
-    const auto eq = line.find('=');
-    if (eq == std::string::npos) continue;
-    const auto trim = [](std::string t) {
-      const auto a = t.find_first_not_of(" \t\r"), b = t.find_last_not_of(" \t\r");
-      return a == std::string::npos ? std::string() : t.substr(a, b - a + 1);
+  std::uint64_t read = 0;
+  for (int number = 1; data_file.empty() && read < kMaxHeaderBytes && read_header_line(in, kMaxLine, line, read); ++number) {
+    const std::string where = source + ": MetaImage header line " + std::to_string(number);
+    if (line.size() > kMaxLine) throw Error(ErrorCode::BadData, where + " is longer than " + std::to_string(kMaxLine) + " characters");
+    if (std::any_of(line.begin(), line.end(), [](unsigned char c) { return c < 0x20 && c != '\t' && c != '\r'; }))
+      throw Error(ErrorCode::BadData, where + " holds control characters: not a MetaImage header");
+    if (trimmed_field(line).empty()) continue;
+    // MetaIO ends a name at '=' or ':' and skips every '=', ':' and blank after it; an empty value would
+    // make it read the next line as the value.
+    const auto separator = line.find_first_of("=:");
+    if (separator == std::string::npos) throw Error(ErrorCode::BadData, where + " is not a \"Name = value\" field");
+    const std::string key = trimmed_field(line.substr(0, separator));
+    const auto value_at = line.find_first_not_of("=: \t\r", separator);
+    const std::string value = value_at == std::string::npos ? std::string() : trimmed_field(line.substr(value_at));
+    const auto refuse = [&](const std::string& why) { throw Error(ErrorCode::BadData, where + " (" + key + " = " + value + "): " + why); };
+    if (value.empty()) refuse("no value");
+    std::vector<std::string> words;
+    {
+      std::istringstream w(value);
+      for (std::string word; w >> word;) words.push_back(word);
+    }
+    const auto integer = [](const std::string& word, long long low, long long high) {
+      const bool digits = !word.empty() && word.size() <= 10 &&
+                          std::all_of(word.begin() + (word[0] == '-'), word.end(), [](char d) { return d >= '0' && d <= '9'; }) &&
+                          word != "-";
+      return digits && std::stoll(word) >= low && std::stoll(word) <= high;
     };
-    const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
-    fields[key] = value;
-    if (key == "ElementDataFile") {
-      data_offset = static_cast<std::uint64_t>(in.tellg());
-      break;
+    const auto counted = [&](std::size_t count, const char* what) {
+      if (dims == 0) refuse("comes before NDims");
+      if (words.size() != count) refuse("needs " + std::to_string(count) + " " + what + " (NDims = " + std::to_string(dims) + ")");
+    };
+    const auto numbers = [&](std::size_t count) {
+      counted(count, "numbers");
+      for (const std::string& word : words) {
+        char* end = nullptr;
+        const double v = std::strtod(word.c_str(), &end);
+        if (*end != '\0' || !std::isfinite(v)) refuse(word + " is not a finite number");
+      }
+    };
+    if (key == "NDims") {
+      if (words.size() != 1 || !integer(words[0], 1, 10)) refuse("is not a number of dimensions (1 to 10)");
+      dims = static_cast<int>(std::stoll(words[0]));
+    } else if (key == "DimSize") {
+      counted(static_cast<std::size_t>(dims), "sizes");
+      for (const std::string& word : words) {
+        if (!integer(word, 1, std::numeric_limits<std::int32_t>::max())) refuse(word + " is not a size (1 to 2147483647 voxels)");
+        size.push_back(std::stoll(word));
+      }
+    } else if (key == "ElementSpacing" || key == "ElementSize" || key == "Offset" || key == "Position" || key == "Origin" ||
+               key == "CenterOfRotation") {
+      numbers(static_cast<std::size_t>(dims));
+    } else if (key == "TransformMatrix" || key == "Rotation" || key == "Orientation") {
+      numbers(static_cast<std::size_t>(dims * dims));
+    } else if (key == "ElementNumberOfChannels") {
+      if (words.size() != 1 || !integer(words[0], 1, 1 << 16)) refuse("is not a number of channels");
+    } else if (key == "HeaderSize") {
+      if (words.size() != 1 || !integer(words[0], -1, std::numeric_limits<std::int32_t>::max()))
+        refuse("is not a header size (bytes to skip, or -1: the data ends the file)");
+      layout.header_size = std::stoll(words[0]);
+    } else if (key == "CompressedDataSize") {
+      if (words.size() != 1 || !std::all_of(words[0].begin(), words[0].end(), [](char d) { return d >= '0' && d <= '9'; }) || words[0].size() > 18)
+        refuse("is not a number of bytes");
+      layout.compressed_size = std::stoull(words[0]);
+    } else if (key == "CompressedData" || key == "BinaryData") {
+      // MetaIO's own test: the first character.
+      (key == "CompressedData" ? layout.compressed : layout.binary) = value[0] == 'T' || value[0] == 't' || value[0] == '1';
+    } else if (key == "ElementType") {
+      has_type = true;
+    } else if (key == "ElementDataFile") {
+      data_file = value;
+      layout.local_offset = read;
     }
   }
-  const auto file = fields.find("ElementDataFile");
-  if (file == fields.end()) return;  // ITK's header parser reports this one
-  fs::path data = path;
-  std::uint64_t offset = data_offset;
-  if (file->second != "LOCAL") {
-    if (file->second.find_first_of("%* ") != std::string::npos || file->second == "LIST") return;  // slice lists
-    data = path.parent_path() / file->second;
-    offset = 0;
-    if (fields.count("HeaderSize")) offset = std::stoull(fields["HeaderSize"]);
+  if (data_file.empty()) throw Error(ErrorCode::BadData, source + ": MetaImage header has no ElementDataFile line (it must end the header)");
+  if (dims == 0 || size.empty() || !has_type)
+    throw Error(ErrorCode::BadData, source + ": MetaImage header lacks " + (dims == 0 ? "NDims" : size.empty() ? "DimSize" : "ElementType"));
+
+  if (data_file == "LOCAL" || data_file == "Local" || data_file == "local") {
+    layout.local = true;
+    layout.data_files.push_back(path);
+  } else if (data_file.compare(0, 4, "LIST") == 0) {
+    // The names follow, one per line, each file holding `file_dims` dimensions (default: all but the last).
+    std::istringstream words(data_file);
+    std::string list;
+    double given = 0;
+    words >> list >> given;
+    int file_dims = static_cast<int>(given);
+    if (file_dims <= 0 || file_dims > dims) file_dims = dims - 1;
+    long long files = 1;
+    for (int a = file_dims; a < dims; ++a) {
+      files *= size[static_cast<std::size_t>(a)];
+      if (files > kMaxDataFiles)
+        throw Error(ErrorCode::BadData, source + ": ElementDataFile = " + data_file + " would need more than " + std::to_string(kMaxDataFiles) + " data files");
+    }
+    std::string name;
+    while (static_cast<long long>(layout.data_files.size()) < files && std::getline(in, name))
+      if (!trimmed_field(name).empty()) layout.data_files.push_back(existing_data_file(path, trimmed_field(name)));
+    if (static_cast<long long>(layout.data_files.size()) < files)
+      throw Error(ErrorCode::BadData, source + ": ElementDataFile = LIST names " + std::to_string(layout.data_files.size()) + " data files, the image needs " +
+                                          std::to_string(files));
+  } else if (data_file.find('%') != std::string::npos) {
+    // "pattern first last step": MetaIO's defaults and its reading of the numbers, except that a step that is
+    // not positive is refused (MetaIO divided by a step of 0, and its loop never ended for a negative one).
+    std::vector<std::string> w;
+    {
+      std::istringstream words(data_file);
+      for (std::string word; words >> word;) w.push_back(word);
+    }
+    const long long slices = size.back();
+    if (slices > kMaxDataFiles)
+      throw Error(ErrorCode::BadData, source + ": ElementDataFile = " + data_file + " would need more than " + std::to_string(kMaxDataFiles) + " data files");
+    std::string pattern = w[0];
+    std::vector<std::string> n(w.begin() + 1, w.end());
+    if (w.size() >= 5) {
+      for (std::size_t i = 1; i + 3 < w.size(); ++i) pattern += " " + w[i];
+      n.assign(w.end() - 3, w.end());
+    }
+    for (const std::string& number : n)
+      if (number.empty() || number.size() > 9 || !std::all_of(number.begin() + (number[0] == '-'), number.end(), [](char d) { return d >= '0' && d <= '9'; }))
+        throw Error(ErrorCode::BadData, source + ": ElementDataFile = " + data_file + ": " + number + " is not a slice number");
+    if (!is_file_pattern(pattern))
+      throw Error(ErrorCode::BadData, source + ": ElementDataFile = " + data_file + ": " + pattern + " is not a file name pattern with one integer conversion (%d, %03d)");
+    long long first = 1, last = slices, step = 1;
+    if (n.size() >= 1) first = std::stoll(n[0]), last = first + slices - 1;
+    if (n.size() >= 2) last = std::stoll(n[1]), step = (last - first) / slices;
+    if (n.size() >= 3) step = std::stoll(n[2]);
+    if (step <= 0) throw Error(ErrorCode::BadData, source + ": ElementDataFile = " + data_file + ": the step between slice numbers must be positive");
+    last = std::min(last, first + (slices - 1) * step);
+    for (long long number = first; number <= last; number += step) layout.data_files.push_back(existing_data_file(path, pattern_name(pattern, number)));
+    if (static_cast<long long>(layout.data_files.size()) < slices)
+      throw Error(ErrorCode::BadData, source + ": ElementDataFile = " + data_file + " names " + std::to_string(layout.data_files.size()) +
+                                          " slice files, the image has " + std::to_string(slices) + " slices");
+  } else {
+    // MetaIO also tries the name with .gz and .Z, and then inflates it.
+    const fs::path file = fs::path(data_file).is_absolute() ? fs::path(data_file) : path.parent_path() / data_file;
+    std::error_code ec;
+    for (const char* extension : {".gz", ".Z"})
+      if (layout.data_files.empty() && !fs::is_regular_file(file, ec) && fs::is_regular_file(file.string() + extension, ec)) {
+        layout.data_files.push_back(file.string() + extension);
+        layout.compressed = true;
+      }
+    if (layout.data_files.empty()) layout.data_files.push_back(existing_data_file(path, data_file));
   }
-  std::error_code ec;
-  const std::uint64_t size = fs::file_size(data, ec);
-  if (ec) throw Error(ErrorCode::NoInput, source + ": data file " + data.string() + " is missing");
-  const bool compressed = fields.count("CompressedData") && (fields["CompressedData"] == "True" || fields["CompressedData"] == "true");
-  std::uint64_t expected = needed_bytes;
-  if (compressed) {
-    if (!fields.count("CompressedDataSize")) return;
-    expected = std::stoull(fields["CompressedDataSize"]);
+  return layout;
+}
+
+// Inflates `length` bytes of `file` from `offset` (zlib or gzip framing, as MetaIO takes them), keeping
+// none of it: the stream must hold `needed_bytes` and end with its checksum. MetaIO inflated a stream cut
+// short as far as it went and left the rest of the image zero, without a word, and never looked at the
+// checksum. A stream that goes on well past the image (MetaIO reads only its start) is not followed to its end.
+void check_deflate_stream(const std::string& source, const fs::path& file, std::uint64_t offset, std::uint64_t length, std::uint64_t needed_bytes) {
+  constexpr std::uint64_t kPastTheImageBytes = 1 << 20;
+  std::ifstream in(file, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(offset));
+  z_stream z{};
+  if (inflateInit2(&z, 15 + 32) != Z_OK) throw Error(ErrorCode::Temporary, source + ": out of memory for zlib");
+  const std::unique_ptr<z_stream, int (*)(z_streamp)> end(&z, inflateEnd);
+  std::vector<unsigned char> input(1 << 16), output(1 << 18);
+  std::uint64_t produced = 0, left = length;
+  int status = Z_OK;
+  while (status == Z_OK && produced < needed_bytes + kPastTheImageBytes) {
+    if (z.avail_in == 0) {
+      in.read(reinterpret_cast<char*>(input.data()), static_cast<std::streamsize>(std::min<std::uint64_t>(left, input.size())));
+      const auto got = static_cast<std::uint64_t>(in.gcount());
+      if (got == 0) break;
+      left -= got;
+      z.next_in = input.data();
+      z.avail_in = static_cast<uInt>(got);
+    }
+    z.next_out = output.data();
+    z.avail_out = static_cast<uInt>(output.size());
+    status = inflate(&z, Z_NO_FLUSH);
+    produced += output.size() - z.avail_out;
+    if (status == Z_BUF_ERROR) status = Z_OK;  // no progress possible without more input
   }
-  const std::uint64_t stored = size > offset ? size - offset : 0;
-  if (stored < expected)
-    throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(expected) + (compressed ? " compressed" : "") +
-                                        " bytes of voxels, the file holds " + std::to_string(stored));
+  if (status == Z_STREAM_END && produced >= needed_bytes) return;
+  if (status == Z_OK && produced >= needed_bytes + kPastTheImageBytes) return;
+  const std::string data = file.string() == source ? std::string() : " (data file " + file.string() + ")";
+  const std::string of = std::to_string(produced) + " of the " + std::to_string(needed_bytes) + " bytes of voxels the header announces";
+  if (status != Z_OK && status != Z_STREAM_END)
+    throw Error(ErrorCode::BadData, source + ": compressed data is corrupt" + data + " (zlib: " + (z.msg ? z.msg : "error " + std::to_string(status)) + ")");
+  if (status == Z_STREAM_END) throw Error(ErrorCode::BadData, source + ": compressed data holds only " + of + data);
+  throw Error(ErrorCode::BadData, source + ": compressed data ends early" + data + ": it inflates to " + of +
+                                      (produced >= needed_bytes ? ", and its end and checksum are missing" : ""));
+}
+
+// Before the voxel buffer is allocated: does every data file hold its share of the `needed_bytes`?
+void check_metaimage_payload(const fs::path& path, const MetaImageLayout& layout, std::uint64_t needed_bytes, std::size_t voxel_width) {
+  const std::string source = path.string();
+  const std::uint64_t per_file = needed_bytes / layout.data_files.size();
+  for (const fs::path& file : layout.data_files) {
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(file, ec);
+    if (ec) throw Error(ErrorCode::NoInput, source + ": cannot read data file " + file.string());
+    const std::uint64_t start = layout.header_size > 0 ? static_cast<std::uint64_t>(layout.header_size) : layout.local ? layout.local_offset : 0;
+    if (!layout.compressed) {
+      // HeaderSize -1: the data are the last bytes of the file, so all of it may be data.
+      const std::uint64_t offset = layout.header_size == -1 ? (layout.local ? layout.local_offset : 0) : start;
+      const std::uint64_t stored = size > offset ? size - offset : 0;
+      check_stored_bytes(per_file, stored, layout.binary ? StoredAs::Raw : StoredAs::Text, voxel_width, source);
+      continue;
+    }
+    if (!layout.compressed_size) {
+      // MetaIO then takes the whole file as the stream: for LOCAL data, the header too.
+      if (layout.local) throw Error(ErrorCode::BadData, source + ": CompressedData = True with LOCAL data needs a CompressedDataSize");
+      check_deflate_stream(source, file, 0, size, per_file);
+      continue;
+    }
+    const std::uint64_t stored = size > start ? size - start : 0;
+    if (stored < *layout.compressed_size)
+      throw Error(ErrorCode::BadData, source + ": truncated file: the header announces " + std::to_string(*layout.compressed_size) +
+                                          " compressed bytes of voxels, the file holds " + std::to_string(stored));
+    check_deflate_stream(source, file, start, *layout.compressed_size, per_file);
+  }
 }
 
 // NRRD fields that teem and ITK take in silence or mangle: sizes that are not positive integers (-20 gave
@@ -200,38 +444,126 @@ void check_nrrd_field(const fs::path& path, int number, const std::string& line)
   }
 }
 
+// Where a NRRD file keeps its voxels, as its header says: what check_nrrd_payload compares with the bytes
+// that are there.
+struct NrrdLayout {
+  StoredAs stored_as = StoredAs::Raw;        // the "encoding" field
+  std::int64_t byte_skip = 0, line_skip = 0;  // in each data file; byte skip -1: the data ends the file
+  std::uint64_t header_bytes = 0;             // where attached data starts
+  std::vector<fs::path> data_files;           // "data file": empty when the data follows the header
+};
+
+// The fields that say where the voxels are: encoding, byte and line skip, and "data file" in its three forms
+// (one name; "LIST", the names following to the end of the header; a printf pattern with first, last and
+// step numbers, as teem reads them).
+void read_nrrd_layout_field(const fs::path& path, int number, const std::string& line, NrrdLayout& layout, bool& names_follow) {
+  const auto colon = line.find(": ");
+  if (colon == std::string::npos) return;
+  const std::string key = line.substr(0, colon), value = trimmed_field(line.substr(colon + 2));
+  const auto refuse = [&](const std::string& why) {
+    throw Error(ErrorCode::BadData, path.string() + ": NRRD header line " + std::to_string(number) + " (\"" + key + "\"): " + why);
+  };
+  if (key == "encoding") {
+    std::string e = value;
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return std::tolower(c); });
+    if (e == "gzip" || e == "gz") layout.stored_as = StoredAs::Deflate;
+    else if (e == "hex") layout.stored_as = StoredAs::Hex;
+    else if (e == "ascii" || e == "text" || e == "txt") layout.stored_as = StoredAs::Text;
+    else if (e == "bzip2" || e == "bz2") refuse("bzip2-compressed data cannot be read (ITK's NRRD reader has no bzip2)");
+  } else if (key == "byte skip" || key == "byteskip") {
+    layout.byte_skip = std::strtoll(value.c_str(), nullptr, 10);  // check_nrrd_field has refused what is not a number
+  } else if (key == "line skip" || key == "lineskip") {
+    char* end = nullptr;
+    layout.line_skip = std::strtoll(value.c_str(), &end, 10);
+    if (value.empty() || *end != '\0' || layout.line_skip < 0) refuse(value + " is not a line skip (0 or more lines)");
+  } else if (key == "data file" || key == "datafile") {
+    std::istringstream words(value);
+    std::vector<std::string> w;
+    for (std::string word; words >> word;) w.push_back(word);
+    if (!w.empty() && w[0] == "LIST") {
+      names_follow = true;
+    } else if (w.size() >= 4 && w.size() <= 5 && w[0].find('%') != std::string::npos) {
+      if (!is_file_pattern(w[0])) refuse(w[0] + " is not a file name pattern with one integer conversion (%d, %03d)");
+      long long first = 0, last = 0, step = 0;
+      try {
+        first = std::stoll(w[1]), last = std::stoll(w[2]), step = std::stoll(w[3]);
+      } catch (const std::exception&) {
+        refuse(value + ": the first, last and step numbers of the pattern must be integers");
+      }
+      constexpr long long kMaxNumber = std::numeric_limits<int>::max();
+      if (first < -kMaxNumber || first > kMaxNumber || last < -kMaxNumber || last > kMaxNumber || step == 0 || (last - first) / step < 0 ||
+          (last - first) / step >= kMaxDataFiles)
+        refuse(value + ": the pattern must name 1 to " + std::to_string(kMaxDataFiles) + " files (first, last, step)");
+      for (long long n = first; step > 0 ? n <= last : n >= last; n += step) layout.data_files.push_back(existing_data_file(path, pattern_name(w[0], n)));
+    } else {
+      layout.data_files.push_back(existing_data_file(path, value));
+    }
+  }
+}
+
 // NRRD: teem formats its parse errors into fixed buffers of about a kilobyte, so a header field line of
 // about 950 characters or more ("type:", "kinds:", "units:", "data file:", ... measured) aborted the
 // process ("buffer overflow detected"). No valid field needs half that (space directions at full double
 // precision: about 250); key/value pairs (":=") and comments are stored whole and are not limited. Read
-// before ITK sees the file, without reading a runaway line whole.
-void check_nrrd_header(const fs::path& path) {
+// before ITK sees the file, without reading a runaway line whole. Returns where the voxels are.
+NrrdLayout check_nrrd_header(const fs::path& path) {
   constexpr std::size_t kMaxFieldLine = 512;
   constexpr std::size_t kMaxHeaderBytes = 1 << 20;
   std::ifstream in(path, std::ios::binary);
   std::string line;
   std::size_t read = 0;
+  NrrdLayout layout;
+  bool names_follow = false;  // after "data file: LIST"
   for (int number = 1; in && read < kMaxHeaderBytes; ++number) {
     line.clear();
     char c;
     while (in.get(c) && c != '\n' && line.size() <= kMaxFieldLine) line.push_back(c);
     read += line.size() + 1;
     if (number == 1) {
-      if (line.compare(0, 4, "NRRD") != 0) return;  // not NRRD: ITK says so
+      if (line.compare(0, 4, "NRRD") != 0) return layout;  // not NRRD: ITK says so
       continue;
     }
-    if (line.empty() || line == "\r") return;  // the end of the header
+    if (names_follow && line.size() <= kMaxFieldLine) {
+      if (!trimmed_field(line).empty()) layout.data_files.push_back(existing_data_file(path, trimmed_field(line)));
+      continue;
+    }
+    if (line.empty() || line == "\r") break;  // the end of the header
     if (line.size() <= kMaxFieldLine || line[0] == '#' || line.find(":=") != std::string::npos) {
       if (line.size() > kMaxFieldLine)
         while (in.get(c) && c != '\n') ++read;  // the rest of a long comment or key/value line
-      else if (line[0] != '#' && line.find(":=") == std::string::npos)
+      else if (line[0] != '#' && line.find(":=") == std::string::npos) {
         check_nrrd_field(path, number, line);
+        read_nrrd_layout_field(path, number, line, layout, names_follow);
+      }
       continue;
     }
     const std::string field = line.substr(0, std::min<std::size_t>(line.find(':'), 40));
     throw Error(ErrorCode::BadData, path.string() + ": NRRD header line " + std::to_string(number) + " (\"" + field + "\") is longer than " +
                                         std::to_string(kMaxFieldLine) + " characters: not a valid field");
   }
+  layout.header_bytes = read;
+  return layout;
+}
+
+// Before the voxel buffer is allocated: can the data the header points to hold `needed_bytes`? teem
+// allocated all of it first (7.9 GB for a header claiming 2000^3 voxels over 8 KB) and only then found the
+// file short. Each data file loses its byte and line skips (one byte at least per skipped line); a
+// compressed byte skip counts decompressed bytes, so it is left out, which only makes the bound looser.
+void check_nrrd_payload(const fs::path& path, const NrrdLayout& layout, std::uint64_t needed_bytes, std::size_t voxel_width) {
+  std::uint64_t stored = 0;
+  const auto add = [&](const fs::path& file, std::uint64_t offset) {
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(file, ec);
+    if (ec) throw Error(ErrorCode::NoInput, path.string() + ": cannot read data file " + file.string());
+    if (layout.stored_as == StoredAs::Raw && layout.byte_skip > 0) offset += static_cast<std::uint64_t>(layout.byte_skip);
+    offset += static_cast<std::uint64_t>(layout.line_skip);
+    stored += size > offset ? size - offset : 0;
+  };
+  if (layout.data_files.empty())
+    add(path, layout.header_bytes);
+  else
+    for (const fs::path& file : layout.data_files) add(file, 0);
+  check_stored_bytes(needed_bytes, stored, layout.stored_as, voxel_width, path.string());
 }
 
 // A file read through zlib (plain or gzip-compressed), closed when the handle goes.
@@ -247,7 +579,7 @@ struct NiftiHeader {
   int version = 1;       // 1 (348-byte header) or 2 (540)
   bool swap = false;     // stored in the other byte order
   std::string magic;     // "n+1", "ni1", "n+2", "ni2", or what the file has there
-  std::int64_t dims = 0;                // dim[0]
+  std::array<std::int64_t, 8> dim{};    // dim[0..7]: dim[0] is the number of dimensions, then the sizes
   std::array<double, 8> pixdim{};       // pixdim[0..7]
   int datatype = 0, bitpix = 0;
   std::uint64_t vox_offset = 0;
@@ -294,7 +626,7 @@ NiftiHeader read_nifti_header(const fs::path& path) {
   };
   if (h.version == 1) {
     h.magic = std::string(reinterpret_cast<const char*>(header + 344), strnlen(reinterpret_cast<const char*>(header + 344), 4));
-    h.dims = int16(40);
+    for (int i = 0; i < 8; ++i) h.dim[i] = int16(40 + 2 * i);
     h.datatype = int16(70);
     h.bitpix = int16(72);
     for (int i = 0; i < 8; ++i) h.pixdim[i] = real(76 + 4 * i, 4);
@@ -308,7 +640,7 @@ NiftiHeader read_nifti_header(const fs::path& path) {
     h.magic = std::string(reinterpret_cast<const char*>(header + 4), strnlen(reinterpret_cast<const char*>(header + 4), 4));
     h.datatype = int16(12);
     h.bitpix = int16(14);
-    h.dims = static_cast<std::int64_t>(bytes(16, 8));
+    for (int i = 0; i < 8; ++i) h.dim[i] = static_cast<std::int64_t>(bytes(16 + 8 * i, 8));
     for (int i = 0; i < 8; ++i) h.pixdim[i] = real(104 + 8 * i, 8);
     h.vox_offset = bytes(168, 8);
     h.qform_code = static_cast<std::int32_t>(bytes(344, 4));
@@ -319,22 +651,40 @@ NiftiHeader read_nifti_header(const fs::path& path) {
   return h;
 }
 
-// What ITK and niftilib would accept in silence or abort on: a .nii without NIfTI's magic (read as
-// Analyze 7.5, whose orientation is undefined), a bit depth that disagrees with the voxel type (3/4 of the
-// buffer left unread for float32 with bitpix 8), a voxel spacing of 0 or NaN (silently 1 mm), and a
-// non-finite orientation (sform NaN: vnl aborts the process).
+// What ITK and niftilib would accept in silence, abort on, or print about: a .nii without NIfTI's magic
+// (read as Analyze 7.5, whose orientation is undefined), a number of dimensions outside 1 to 7, a size below
+// 1 or a voxel type of 0 or 1 (niftilib printed "** ERROR: nifti_convert_nhdr2nim: bad dim[0]" before
+// ITK's error; a size of 0 beyond the first axis it made 1 in silence), a bit depth that disagrees with the
+// voxel type (3/4 of the buffer left unread for float32 with bitpix 8), a voxel spacing of 0 or NaN
+// (silently 1 mm), and a non-finite orientation (sform NaN: vnl aborts the process).
 void check_nifti_header(const fs::path& path, const NiftiHeader& h) {
   const std::string source = path.string();
   if (h.magic != (h.version == 1 ? "n+1" : "n+2") && h.magic != (h.version == 1 ? "ni1" : "ni2"))
     throw Error(ErrorCode::BadData, source + ": not a NIfTI file (no NIfTI-" + std::to_string(h.version) + " magic in the header)");
+  // A single .nii file ("n+1", "n+2") keeps its voxels after the header and the 4 extension flag bytes;
+  // an offset inside the header made niftilib read header bytes as voxels, without a word.
+  const std::uint64_t first_voxel_byte = h.version == 1 ? 352 : 544;
+  if ((h.magic == "n+1" || h.magic == "n+2") && h.vox_offset < first_voxel_byte)
+    throw Error(ErrorCode::BadData, source + ": NIfTI vox_offset " + std::to_string(h.vox_offset) + " lies inside the header (a .nii's voxels start at byte " +
+                                        std::to_string(first_voxel_byte) + " or later)");
+  if (h.dim[0] < 1 || h.dim[0] > 7)
+    throw Error(ErrorCode::BadData, source + ": NIfTI header gives " + std::to_string(h.dim[0]) + " dimensions (dim[0]); it must be 1 to 7");
+  for (std::int64_t a = 1; a <= h.dim[0]; ++a)
+    if (h.dim[a] < 1)
+      throw Error(ErrorCode::BadData, source + ": NIfTI size along axis " + std::to_string(a) + " (dim[" + std::to_string(a) + "]) is " +
+                                          std::to_string(h.dim[a]) + "; sizes must be 1 or more");
   static const std::map<int, std::pair<int, const char*>> kBits = {
       {2, {8, "uint8"}},     {4, {16, "int16"}},    {8, {32, "int32"}},     {16, {32, "float32"}},  {64, {64, "float64"}},
       {256, {8, "int8"}},    {512, {16, "uint16"}}, {768, {32, "uint32"}},  {1024, {64, "int64"}}, {1280, {64, "uint64"}}};
   const auto bits = kBits.find(h.datatype);
+  // NIfTI's other voxel types (complex, RGB, float128) ITK reads, and volmesh refuses them as not scalar.
+  static const std::set<int> kOtherTypes = {32, 128, 1536, 1792, 2048, 2304};
+  if (bits == kBits.end() && !kOtherTypes.count(h.datatype))
+    throw Error(ErrorCode::BadData, source + ": NIfTI datatype " + std::to_string(h.datatype) + " is not a NIfTI voxel type");
   if (bits != kBits.end() && bits->second.first != h.bitpix)
     throw Error(ErrorCode::BadData, source + ": NIfTI datatype " + std::to_string(h.datatype) + " (" + bits->second.second + ") has " +
                                         std::to_string(bits->second.first) + " bits per voxel, the header says bitpix " + std::to_string(h.bitpix));
-  for (std::int64_t a = 1; a <= std::min<std::int64_t>(h.dims, 3); ++a)
+  for (std::int64_t a = 1; a <= std::min<std::int64_t>(h.dim[0], 3); ++a)
     if (!(std::isfinite(h.pixdim[a]) && h.pixdim[a] > 0))
       throw Error(ErrorCode::BadData, source + ": voxel spacing (pixdim 1-3) " + to_string(Vec3{h.pixdim[1], h.pixdim[2], h.pixdim[3]}) +
                                           " mm: each must be finite and > 0");
@@ -361,10 +711,11 @@ void check_nifti_payload(const fs::path& path, const NiftiHeader& h, std::uint64
   const std::uint64_t width = static_cast<std::uint64_t>(h.bitpix) / 8, needed = voxel_count * width;
   const bool is_float32 = h.datatype == 16, is_float64 = h.datatype == 64;
   std::uint64_t got = 0, non_finite = 0;
-  chunk.resize((1 << 20) / width * width);
+  const std::size_t chunk_bytes = (1 << 20) / width * width;
+  chunk.resize(chunk_bytes + 1);  // the last read asks for one byte more (gzread_final)
   while (got < needed) {
-    const unsigned n = static_cast<unsigned>(std::min<std::uint64_t>(needed - got, chunk.size()));
-    const int r = gzread(in, chunk.data(), n);
+    const unsigned n = static_cast<unsigned>(std::min<std::uint64_t>(needed - got, chunk_bytes));
+    const int r = got + n == needed ? static_cast<int>(gzread_final(in, chunk.data(), n, source)) : gzread(in, chunk.data(), n);
     if (r <= 0) break;
     if (is_float32 || is_float64)
       for (int at = 0; at + static_cast<int>(width) <= r; at += static_cast<int>(width)) {
@@ -390,33 +741,67 @@ void check_nifti_payload(const fs::path& path, const NiftiHeader& h, std::uint64
     throw Error(ErrorCode::BadData, source + ": " + std::to_string(non_finite) + " voxels are NaN or infinite");
 }
 
+// MetaIO writes its complaints straight to std::cerr, and ITK's warnings go there too (itk::OutputWindow's
+// default); library code does not print. While an ITK reader runs, std::cerr goes to a buffer, and what the
+// library said there becomes the error's one line: a read that went on after a complaint is refused, as
+// MetaIO's complaints mean damage ("cannot open slice", then zeros). std::cerr is the process's, so this
+// assumes, as the front ends do, that no other thread prints while an image is read.
+class LibraryChatter {
+ public:
+  LibraryChatter() : saved_(std::cerr.rdbuf(buffer_.rdbuf())) {}
+  ~LibraryChatter() { std::cerr.rdbuf(saved_); }
+  LibraryChatter(const LibraryChatter&) = delete;
+  LibraryChatter& operator=(const LibraryChatter&) = delete;
+  std::string text() const { return one_line(buffer_.str()); }
+
+ private:
+  std::ostringstream buffer_;
+  std::streambuf* saved_;
+};
+
+// Runs one step of an ITK reader; its exception or its chatter on std::cerr becomes Error(BadData) that
+// names the file and the step.
+template <class Step>
+void run_itk_step(const std::string& source, const std::string& step, Step&& run) {
+  LibraryChatter chatter;
+  try {
+    run();
+  } catch (const itk::ExceptionObject& e) {
+    const std::string said = chatter.text();
+    throw Error(ErrorCode::BadData, source + ": " + step + ": " + (said.empty() ? itk_message(e) : said));
+  }
+  if (!chatter.text().empty()) throw Error(ErrorCode::BadData, source + ": " + step + ": " + chatter.text());
+}
+
 }  // namespace
 
 Volume read_itk(const fs::path& path, const ReadOptions& options) {
   const std::string source = path.string();
-  itk::ImageIOBase::Pointer io = make_io(image_format(path));
-  if (!io->CanReadFile(source.c_str()))
-    throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(image_format(path))) + " file");
-  io->SetFileName(source);
   const ImageFormat format = image_format(path);
-  if (format == ImageFormat::Nrrd) check_nrrd_header(path);
+  // The checks of what the libraries would take in silence, mangle or print about come first.
+  std::optional<NrrdLayout> nrrd;
+  std::optional<MetaImageLayout> metaimage;
   std::optional<NiftiHeader> nifti;
+  if (format == ImageFormat::Nrrd) nrrd = check_nrrd_header(path);
+  if (format == ImageFormat::MetaImage) metaimage = read_metaimage_header(path);
   if (format == ImageFormat::Nifti) {
     nifti = read_nifti_header(path);
     check_nifti_header(path, *nifti);
   }
-  try {
-    io->ReadImageInformation();
-  } catch (const itk::ExceptionObject& e) {
-    throw Error(ErrorCode::BadData, source + ": cannot read header: " + itk_message(e));
-  }
+  itk::ImageIOBase::Pointer io = make_io(format);
+  bool readable = false;
+  run_itk_step(source, "cannot read header", [&] { readable = io->CanReadFile(source.c_str()); });
+  if (!readable) throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(format)) + " file");
+  io->SetFileName(source);
+  run_itk_step(source, "cannot read header", [&] { io->ReadImageInformation(); });
   const ImageGeometry geometry = geometry_of(*io, source);
   const ScalarType type = from_itk(io->GetComponentType(), source);
   geometry.validate(source);
   check_allocation(geometry, type, options.max_bytes, source);
 
-  if (format == ImageFormat::MetaImage)
-    check_metaimage_payload(path, static_cast<std::uint64_t>(geometry.voxel_count()) * byte_size(type));
+  const std::uint64_t needed_bytes = static_cast<std::uint64_t>(geometry.voxel_count()) * byte_size(type);
+  if (nrrd) check_nrrd_payload(path, *nrrd, needed_bytes, byte_size(type));
+  if (metaimage) check_metaimage_payload(path, *metaimage, needed_bytes, byte_size(type));
   if (nifti) check_nifti_payload(path, *nifti, static_cast<std::uint64_t>(geometry.voxel_count()));
 
   Volume volume(geometry, type);
@@ -427,11 +812,7 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
     region.SetSize(a, static_cast<itk::SizeValueType>(geometry.size[a]));
   }
   io->SetIORegion(region);
-  try {
-    io->Read(volume.data());
-  } catch (const itk::ExceptionObject& e) {
-    throw Error(ErrorCode::BadData, source + ": cannot read voxels (truncated or corrupt file?): " + itk_message(e));
-  }
+  run_itk_step(source, "cannot read voxels (truncated or corrupt file?)", [&] { io->Read(volume.data()); });
   volmesh::check_finite(volume, source);
   return volume;
 }

@@ -1,14 +1,20 @@
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <zlib.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <random>
 #include <set>
 #include <string>
+#include <tuple>
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/image/filters.hpp"
@@ -206,8 +212,7 @@ TEST_P(TruncatedItk, IsRefused) {
   out << header;
   out.write(static_cast<const char*>(v.data()), 40 * 40 * 20 * 4);  // half of the voxels
   out.close();
-  const std::string says = std::string(GetParam()) == ".nrrd" ? "fread got only" : "truncated file";
-  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), says);
+  expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "truncated file");
 }
 
 INSTANTIATE_TEST_SUITE_P(Formats, TruncatedItk, ::testing::Values(".nrrd", ".mha"),
@@ -344,6 +349,262 @@ TEST(BadInput, DamagedNiftiHeaderIsRefusedNotACrash) {
     expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), d.says);
   }
   EXPECT_EQ(read_volume(good).geometry().size, test_geometry().size);
+}
+
+// ------------------------------------------------------------------- claims the data cannot hold (row 13)
+
+std::string gzip_bytes(const std::string& data) {
+  const fs::path scratch = fs::temp_directory_path() / "volmesh_image_tests_gzip_scratch.gz";
+  gzFile out = gzopen(scratch.c_str(), "wb6");
+  gzwrite(out, data.data(), static_cast<unsigned>(data.size()));
+  gzclose(out);
+  std::ifstream in(scratch, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string inr_header(const std::string& dims) {
+  std::string header = "#INRIMAGE-4#{\n" + dims + "\nVDIM=1\nTYPE=unsigned fixed\nPIXSIZE=8 bits\nCPU=decm\nVX=1\nVY=1\nVZ=1\n";
+  header.append(256 - header.size() - 4, '\n');
+  return header + "##}\n";
+}
+
+// Reads `path` with its address space capped at 1 GiB and the memory guard set far above what the header
+// claims, and exits: 0 when refused as bad data (the error's text on stderr), 3 when a reader allocated the
+// claimed 8 GB before finding the data short and died of bad_alloc.
+[[noreturn]] void read_with_1_gib_and_exit(const fs::path& path) {
+  const rlimit cap{std::uint64_t{1} << 30, std::uint64_t{1} << 30};
+  setrlimit(RLIMIT_AS, &cap);
+  ReadOptions options;
+  options.max_bytes = std::uint64_t{1} << 40;
+  try {
+    read_volume(path, options);
+  } catch (const Error& e) {
+    std::cerr << e.what() << std::endl;
+    std::_Exit(e.code() == ErrorCode::BadData ? 0 : 1);
+  } catch (const std::exception& e) {
+    std::cerr << e.what() << std::endl;
+    std::_Exit(3);
+  }
+  std::_Exit(2);
+}
+
+// In a child process (a death test), so that the cap and a failure stay there.
+void expect_refused_in_1_gib(const fs::path& path, const std::string& says) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(read_with_1_gib_and_exit(path), ::testing::ExitedWithCode(0), says) << path;
+}
+
+// A header claiming 2000^3 uint8 voxels (8 GB) over 8 KB of data, in every encoding and layout: teem and
+// the INR reader allocated (and touched) all of it before finding the file short.
+TEST(BadInput, HeaderClaimingMoreThanItsDataHoldsIsRefusedBeforeAllocating) {
+  const fs::path folder = fresh_folder("claims");
+  const std::string data(8192, '\1'), nrrd = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2000 2000 2000\n";
+  write_text(folder / "raw.nrrd", nrrd + "encoding: raw\n\n" + data);
+  write_text(folder / "gzip.nrrd", nrrd + "encoding: gzip\n\n" + gzip_bytes(data));
+  std::string text;
+  while (text.size() < data.size()) text += "1 ";
+  write_text(folder / "text.nrrd", nrrd + "encoding: ascii\n\n" + text);
+  write_text(folder / "hex.nrrd", nrrd + "encoding: hex\n\n" + std::string(16384, '0'));
+  write_text(folder / "skipped.nrrd", nrrd + "encoding: raw\nbyte skip: 4096\n\n" + data);
+  write_text(folder / "detached.nhdr", nrrd + "encoding: raw\ndata file: detached.raw\n\n");
+  write_text(folder / "detached.raw", data);
+  write_text(folder / "detached_gzip.nhdr", nrrd + "encoding: gzip\ndata file: detached.raw.gz\n\n");
+  write_text(folder / "detached.raw.gz", gzip_bytes(data));
+  write_text(folder / "big.inr", inr_header("XDIM=2000\nYDIM=2000\nZDIM=2000") + data);
+  write_text(folder / "big.inr.gz", gzip_bytes(inr_header("XDIM=2000\nYDIM=2000\nZDIM=2000") + data));
+  const std::string mha = "ObjectType = Image\nNDims = 3\nDimSize = 2000 2000 2000\nElementType = MET_UCHAR\n";
+  write_text(folder / "raw.mha", mha + "ElementDataFile = LOCAL\n" + data);
+  const std::string zlib_data = gzip_bytes(data);
+  write_text(folder / "compressed.mha", mha + "CompressedData = True\nCompressedDataSize = " + std::to_string(zlib_data.size()) +
+                                            "\nElementDataFile = LOCAL\n" + zlib_data);
+  for (const char* name : {"raw.nrrd", "gzip.nrrd", "text.nrrd", "hex.nrrd", "skipped.nrrd", "detached.nhdr", "detached_gzip.nhdr", "big.inr",
+                           "big.inr.gz", "raw.mha"})
+    expect_refused_in_1_gib(folder / name, "truncated file: the header announces 8000000000 bytes of voxels");
+  expect_refused_in_1_gib(folder / "compressed.mha", "compressed data holds only 8192 of the 8000000000 bytes");
+  expect_error([&] { read_volume(folder / "raw.nrrd"); }, ErrorCode::BadData, (folder / "raw.nrrd").string(), "the file holds 8192");
+  expect_error([&] { read_volume(folder / "skipped.nrrd"); }, ErrorCode::BadData, (folder / "skipped.nrrd").string(), "the file holds 4096");
+  expect_error([&] { read_volume(folder / "gzip.nrrd"); }, ErrorCode::BadData, (folder / "gzip.nrrd").string(), "deflate expands at most 1032:1");
+}
+
+// The same layouts with the data that is there still read, voxel for voxel.
+TEST(BadInput, DetachedListedAndEncodedDataStillRead) {
+  const fs::path folder = fresh_folder("layouts");
+  ImageGeometry g;
+  g.size = {4, 3, 5};
+  const Volume reference = ramp<std::uint8_t>(g, 2, 1);
+  const std::string data(static_cast<const char*>(reference.data()), 60);
+  std::string hex, text;
+  for (unsigned char c : data) {
+    const char* digits = "0123456789abcdef";
+    hex += {digits[c >> 4], digits[c & 15]};
+    text += std::to_string(c) + " ";
+  }
+  const std::string nrrd = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 3 5\n";
+  const std::string mha = "ObjectType = Image\nNDims = 3\nDimSize = 4 3 5\nElementType = MET_UCHAR\n";
+  write_text(folder / "all.raw", data);
+  write_text(folder / "all.raw.gz", gzip_bytes(data));
+  std::string list;
+  for (int k = 0; k < 5; ++k) {
+    write_text(folder / ("slice" + std::to_string(k + 1) + ".raw"), data.substr(12 * static_cast<std::size_t>(k), 12));
+    list += "slice" + std::to_string(k + 1) + ".raw\n";
+  }
+  write_text(folder / "gzip.nrrd", nrrd + "encoding: gzip\n\n" + gzip_bytes(data));
+  write_text(folder / "hex.nrrd", nrrd + "encoding: hex\n\n" + hex + "\n");
+  write_text(folder / "text.nrrd", nrrd + "encoding: ascii\n\n" + text + "\n");
+  write_text(folder / "skip.nrrd", nrrd + "encoding: raw\nbyte skip: -1\n\n" + "junk" + data);
+  write_text(folder / "one.nhdr", nrrd + "encoding: raw\ndata file: all.raw\n\n");
+  write_text(folder / "list.nhdr", nrrd + "encoding: raw\ndata file: LIST\n" + list);
+  write_text(folder / "pattern.nhdr", nrrd + "encoding: raw\ndata file: slice%d.raw 1 5 1\n\n");
+  write_text(folder / "one.mhd", mha + "ElementDataFile = all.raw\n");
+  write_text(folder / "gz.mhd", mha + "CompressedData = True\nElementDataFile = all.raw.gz\n");
+  write_text(folder / "only.raw.gz", gzip_bytes(data));
+  write_text(folder / "gz_fallback.mhd", mha + "ElementDataFile = only.raw\n");  // MetaIO tries .gz
+  write_text(folder / "list.mha", mha + "ElementDataFile = LIST\n" + list);
+  write_text(folder / "pattern.mha", mha + "ElementDataFile = slice%d.raw 1 5 1\n");
+  write_text(folder / "end.mhd", mha + "HeaderSize = -1\nElementDataFile = skip.nrrd\n");
+  for (const char* name : {"gzip.nrrd", "hex.nrrd", "text.nrrd", "skip.nrrd", "one.nhdr", "list.nhdr", "pattern.nhdr", "one.mhd", "gz.mhd", "gz_fallback.mhd", "list.mha",
+                           "pattern.mha", "end.mhd"}) {
+    SCOPED_TRACE(name);
+    expect_same_voxels(read_volume(folder / name), reference);
+  }
+}
+
+// ------------------------------------------------------------------------- cut compressed streams (row 5)
+
+// MetaIO inflated a zlib stream cut short as far as it went and left the rest zero, with exit 0 and no word
+// (241 of 895 voxels meshed). The cut is refused whether CompressedDataSize was adjusted to it or not; a
+// .nii.gz and an .inr.gz cut in their checksum, and a .nrrd cut at 2/3, are refused too.
+TEST(BadInput, CutCompressedStreamIsRefused) {
+  const fs::path folder = fresh_folder("cut_streams");
+  ImageGeometry g = test_geometry();
+  g.size = {30, 30, 30};
+  const Volume v = ramp<float>(g, 1, 0);
+  write_volume(v, folder / "good.mha");
+  const std::string mha = file_bytes(folder / "good.mha");
+  const std::size_t data_at = mha.find("ElementDataFile = LOCAL\n") + std::strlen("ElementDataFile = LOCAL\n");
+  const std::size_t size_at = mha.find("CompressedDataSize = ");
+  ASSERT_NE(size_at, std::string::npos);
+  const std::size_t size_end = mha.find('\n', size_at);
+  const std::size_t stream = mha.size() - data_at, cut = stream * 2 / 3;
+  std::string honest = mha.substr(0, data_at + cut);
+  honest.replace(size_at, size_end - size_at, "CompressedDataSize = " + std::to_string(cut));
+  write_text(folder / "honest.mha", honest);
+  write_text(folder / "claims_more.mha", mha.substr(0, data_at + cut));
+  std::string no_size = mha.substr(0, data_at + cut);
+  no_size.erase(size_at, size_end - size_at + 1);
+  write_text(folder / "no_size.mha", no_size);
+  expect_error([&] { read_volume(folder / "honest.mha"); }, ErrorCode::BadData, (folder / "honest.mha").string(), "compressed data ends early");
+  expect_error([&] { read_volume(folder / "claims_more.mha"); }, ErrorCode::BadData, (folder / "claims_more.mha").string(), "truncated file");
+  expect_error([&] { read_volume(folder / "no_size.mha"); }, ErrorCode::BadData, (folder / "no_size.mha").string(), "needs a CompressedDataSize");
+  std::string flipped = mha;
+  flipped[data_at + stream / 2] = static_cast<char>(flipped[data_at + stream / 2] ^ 0x55);
+  write_text(folder / "flipped.mha", flipped);
+  expect_error([&] { read_volume(folder / "flipped.mha"); }, ErrorCode::BadData, (folder / "flipped.mha").string(), "compressed data");
+  expect_same_voxels(read_volume(folder / "good.mha"), v);
+
+  for (const char* name : {"checksum_cut.nii.gz", "checksum_cut.inr.gz"}) {
+    const fs::path path = folder / name;
+    write_volume(v, path);
+    fs::resize_file(path, fs::file_size(path) - 8);
+    expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(), "compressed data ends early");
+  }
+  const fs::path nrrd = folder / "cut.nrrd";
+  write_volume(v, nrrd);  // ITK compresses
+  fs::resize_file(nrrd, fs::file_size(nrrd) * 2 / 3);
+  expect_error([&] { read_volume(nrrd); }, ErrorCode::BadData, nrrd.string(), "cannot read voxels");
+}
+
+// ------------------------------------------------------------------------ missing data files (row 20)
+
+// A data file the header names that is not there is a missing input (exit 66), named; MetaIO printed
+// "cannot open slice" and left the slice zero, teem said "couldn't open" (exit 65).
+TEST(BadInput, MissingDataFileIsNoInputNamingIt) {
+  const fs::path folder = fresh_folder("missing_data");
+  write_text(folder / "slice1.raw", std::string(4, '\1'));
+  const std::string mha = "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\n";
+  const std::string nrrd = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n";
+  const std::vector<std::pair<std::string, std::string>> headers = {
+      {"list.mha", mha + "ElementDataFile = LIST\nslice1.raw\nslice2.raw\n"},
+      {"pattern.mha", mha + "ElementDataFile = slice%d.raw 1 2 1\n"},
+      {"detached.mhd", mha + "ElementDataFile = detached.raw\n"},
+      {"detached.nhdr", nrrd + "data file: detached.raw\n\n"},
+      {"list.nhdr", nrrd + "data file: LIST\nslice1.raw\nslice2.raw\n"},
+      {"pattern.nhdr", nrrd + "data file: slice%d.raw 1 2 1\n\n"}};
+  for (const auto& [name, text] : headers) {
+    write_text(folder / name, text);
+    const std::string missing = name.find("detached") != std::string::npos ? "detached.raw" : "slice2.raw";
+    expect_error([&] { read_volume(folder / name); }, ErrorCode::NoInput, (folder / name).string(), "data file " + (folder / missing).string() + " is missing");
+  }
+}
+
+// ------------------------------------------------------------- library noise instead of one line (row 19)
+
+// Each damaged header is one Error naming the file, and nothing reaches stderr: MetaIO printed five lines
+// for a DimSize it could not parse ("ElementType required and not defined", ...), niftilib
+// "** ERROR: nifti_convert_nhdr2nim: bad dim[0]".
+void expect_quiet_error(const fs::path& path, ErrorCode code, const std::string& fragment) {
+  ::testing::internal::CaptureStderr();
+  expect_error([&] { read_volume(path); }, code, path.string(), fragment);
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(), "") << path;
+}
+
+TEST(BadInput, DamagedMetaImageHeaderIsOneErrorAndNoLibraryOutput) {
+  const fs::path folder = fresh_folder("metaimage_header");
+  const std::string body(8, '\1');
+  const std::vector<std::tuple<std::string, std::string, std::string>> bad = {
+      {"dimsize", "NDims = 3\nDimSize = 2 x 2\n", "x is not a size"},
+      {"dimsize_short", "NDims = 3\nDimSize = 2 2\n", "needs 3 sizes"},
+      {"dimsize_first", "DimSize = 2 2 2\nNDims = 3\n", "comes before NDims"},
+      {"spacing_nan", "NDims = 3\nDimSize = 2 2 2\nElementSpacing = nan 1 1\n", "nan is not a finite number"},
+      {"offset_nan", "NDims = 3\nDimSize = 2 2 2\nOffset = 0 nan 0\n", "nan is not a finite number"},
+      {"matrix_short", "NDims = 3\nDimSize = 2 2 2\nTransformMatrix = 1 0 0 0 1 0\n", "needs 9 numbers"},
+      {"empty_value", "NDims = 3\nDimSize =\n2 2 2\n", "no value"},
+      {"header_size", "NDims = 3\nDimSize = 2 2 2\nHeaderSize = -5\n", "is not a header size"},
+      {"zero_step", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementDataFile = s%d.raw 1 2\n", "step between slice numbers must be positive"},
+      {"format", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementDataFile = s%s.raw 1 2 1\n", "is not a file name pattern"}};
+  for (const auto& [name, fields, says] : bad) {
+    const fs::path path = folder / (name + ".mha");
+    const bool has_data_file = fields.find("ElementDataFile") != std::string::npos;
+    write_text(path, "ObjectType = Image\n" + fields + (has_data_file ? "" : "ElementType = MET_UCHAR\nElementDataFile = LOCAL\n") + body);
+    expect_quiet_error(path, ErrorCode::BadData, says);
+  }
+  const fs::path no_type = folder / "no_type.mha";
+  write_text(no_type, "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementDataFile = LOCAL\n" + body);
+  expect_quiet_error(no_type, ErrorCode::BadData, "lacks ElementType");
+}
+
+TEST(BadInput, DamagedNiftiHeaderIsOneErrorAndNoLibraryOutput) {
+  const fs::path folder = fresh_folder("nifti_quiet");
+  const fs::path good = folder / "good.nii";
+  write_volume(ramp<float>(test_geometry(), 1, 0), good);
+  const std::string bytes = file_bytes(good);
+  const auto with = [&](std::size_t at, std::int16_t value) {
+    std::string b = bytes;
+    b.replace(at, 2, reinterpret_cast<const char*>(&value), 2);
+    return b;
+  };
+  const std::int16_t nine = 9, minus_three = -3, type_three = 3, zero = 0;
+  const float inside = 100;
+  std::string offset = bytes;
+  offset.replace(108, 4, reinterpret_cast<const char*>(&inside), 4);
+  std::string magic = bytes;
+  magic.replace(344, 4, "xyz", 4);
+  const std::vector<std::tuple<std::string, std::string, std::string>> bad = {
+      {"dim0.nii", with(40, nine), "9 dimensions"},        {"dim1.nii", with(42, minus_three), "axis 1 (dim[1]) is -3"},
+      {"dim3.nii", with(46, zero), "axis 3 (dim[3]) is 0"}, {"datatype.nii", with(70, type_three), "datatype 3 is not a NIfTI voxel type"},
+      {"offset.nii", offset, "vox_offset 100 lies inside the header"}, {"magic.nii", magic, "no NIfTI-1 magic"}};
+  for (const auto& [name, damaged, says] : bad) {
+    write_text(folder / name, damaged);
+    expect_quiet_error(folder / name, ErrorCode::BadData, says);
+  }
+  const fs::path gz = folder / "magic.nii.gz";
+  write_text(gz, gzip_bytes(magic));
+  expect_quiet_error(gz, ErrorCode::BadData, "no NIfTI-1 magic");
 }
 
 TEST(BadInput, NonOrthonormalDirection) {

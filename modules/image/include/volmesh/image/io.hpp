@@ -6,10 +6,12 @@
 //   .mha .mhd              MetaImage (through ITK)
 //   .inr .inr.gz           INRIMAGE-4, CGAL's format (read and written here; ITK has no reader for it)
 //   a folder               a DICOM series (through ITK/GDCM); CT comes out in Hounsfield units
-// Every reader refuses, with Error naming the path: a missing path (NoInput), an unknown extension, a header
-// it cannot parse, a size that could not fit in this machine's memory (checked before allocating), a file
-// shorter than its header says, zero or negative spacing, a non-orthonormal direction, and non-finite voxels
-// (all BadData). Every writer writes a temporary file (or folder) beside the target and renames it, so a
+// Every reader refuses, with Error naming the path: a missing path or a missing data file its header names
+// (NoInput), an unknown extension, a header it cannot parse, a size that could not fit in this machine's
+// memory or that the stored data cannot hold (both checked before allocating), a file shorter than its
+// header says, a compressed stream cut short or damaged, zero or negative spacing, a non-orthonormal
+// direction, and non-finite voxels (all BadData). Nothing reaches stderr: what ITK's libraries print there
+// while reading becomes the error. Every writer writes a temporary file (or folder) beside the target and renames it, so a
 // failed write leaves nothing behind (CannotCreateOutput).
 #pragma once
 
