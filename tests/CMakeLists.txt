@@ -1,5 +1,6 @@
 # End-to-end tests of the volmesh command: what a user types, what it prints, which exit status.
 add_test(NAME cli.info COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_info.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
+add_test(NAME cli.reader_damage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_reader_damage.sh $<TARGET_FILE:volmesh>)
 
 # The exported meshes opened by real readers and solvers. write_test_meshes writes them once (a fixture);
 # each check is a python script given that folder. They need Debian's python3, which has python3-meshio,
