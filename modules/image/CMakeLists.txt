@@ -21,6 +21,6 @@ endif()
 
 if(VOLMESH_TESTS)
   # GDCM directly too: the DICOM tests damage the tags of series they wrote.
-  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image gdcmMSFF)
+  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image gdcmMSFF ZLIB::ZLIB)
   target_include_directories(image_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 endif()
