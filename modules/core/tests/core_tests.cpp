@@ -3,6 +3,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <iterator>
 #include <string>
 
 #include <unistd.h>
@@ -202,6 +204,94 @@ TEST(AtomicOutput, MissingFolderIsCannotCreateOutput) {
     EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput);
     EXPECT_NE(std::string(e.what()).find("/nonexistent/folder/mesh.vtu"), std::string::npos);
   }
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+ErrorCode code_of(const std::function<void()>& action, std::string* message = nullptr) {
+  try {
+    action();
+  } catch (const Error& e) {
+    if (message) *message = e.what();
+    return e.code();
+  }
+  ADD_FAILURE() << "no error thrown";
+  return ErrorCode::Internal;
+}
+
+// Issue 15, row 16: "-o a.vtu -o full/a.msh" left a.vtu with exit 73. A set of outputs with one not
+// written commits none: no target appears, the one already there keeps its content, no temporary stays.
+TEST(OutputSet, OneUnwrittenOutputCommitsNone) {
+  const fs::path folder = fresh_folder("set_partial");
+  std::ofstream(folder / "a.vtu") << "the previous run's";
+  {
+    OutputSet set;
+    std::ofstream(set.add(folder / "a.vtu")) << "new mesh";
+    set.add(folder / "a.msh");  // its writer failed: nothing at the temporary
+    std::string message;
+    EXPECT_EQ(code_of([&] { set.commit(); }, &message), ErrorCode::CannotCreateOutput);
+    EXPECT_NE(message.find("a.msh"), std::string::npos) << message;
+  }
+  EXPECT_EQ(read_file(folder / "a.vtu"), "the previous run's");
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 1);
+}
+
+// Issue 15, row 15: a cancel once writing had started was ignored (exit 0, every output). Asked before the
+// commit, it renames nothing.
+TEST(OutputSet, CancelBeforeCommitLeavesNothing) {
+  struct Cancelling : Reporter {
+    bool cancel_requested() const override { return true; }
+  } cancelling;
+  const fs::path folder = fresh_folder("set_cancel");
+  {
+    OutputSet set;
+    std::ofstream(set.add(folder / "a.vtu")) << "mesh";
+    std::ofstream(set.add(folder / "a.report.json")) << "{}";
+    EXPECT_EQ(code_of([&] { set.commit(cancelling); }), ErrorCode::Cancelled);
+  }
+  EXPECT_TRUE(fs::is_empty(folder));
+}
+
+TEST(OutputSet, CommitRenamesEveryOutput) {
+  const fs::path folder = fresh_folder("set_commit");
+  {
+    OutputSet set;
+    std::ofstream(set.add(folder / "a.vtu")) << "mesh";
+    std::ofstream(set.add(folder / "a.report.json")) << "{}";
+    EXPECT_TRUE(!fs::exists(folder / "a.vtu") && !fs::exists(folder / "a.report.json"));
+    set.commit();
+  }
+  EXPECT_EQ(read_file(folder / "a.vtu"), "mesh");
+  EXPECT_EQ(read_file(folder / "a.report.json"), "{}");
+  EXPECT_EQ(std::distance(fs::directory_iterator(folder), fs::directory_iterator()), 2);
+}
+
+// Issue 15, row 16: unwritable outputs were found only after the meshing. check_can_create answers before.
+TEST(CheckCanCreate, RefusesMissingFolderFolderTargetAndUnwritableFolder) {
+  const fs::path folder = fresh_folder("can_create");
+  EXPECT_NO_THROW(check_can_create(folder / "a.vtu"));
+  EXPECT_TRUE(fs::is_empty(folder)) << "the probe file stayed";
+  std::string message;
+  EXPECT_EQ(code_of([&] { check_can_create(folder / "absent" / "a.vtu"); }, &message), ErrorCode::CannotCreateOutput);
+  EXPECT_NE(message.find("does not exist"), std::string::npos) << message;
+  fs::create_directory(folder / "dir.vtu");
+  EXPECT_EQ(code_of([&] { check_can_create(folder / "dir.vtu"); }, &message), ErrorCode::CannotCreateOutput);
+  EXPECT_NE(message.find("it is a folder"), std::string::npos) << message;
+  std::ofstream(folder / "file") << "x";
+  EXPECT_EQ(code_of([&] { check_can_create(folder / "file" / "a.vtu"); }, &message), ErrorCode::CannotCreateOutput);
+  EXPECT_NE(message.find("is not a folder"), std::string::npos) << message;
+  // A folder without write permission; root passes permission checks, so it gets sysfs, which takes no
+  // new file from anyone.
+  const fs::path read_only = folder / "read_only";
+  fs::create_directory(read_only);
+  fs::permissions(read_only, fs::perms::owner_read | fs::perms::owner_exec);
+  const fs::path unwritable = ::geteuid() == 0 ? fs::path("/sys") : read_only;
+  EXPECT_EQ(code_of([&] { check_can_create(unwritable / "a.vtu"); }, &message), ErrorCode::CannotCreateOutput);
+  EXPECT_NE(message.find("cannot write in folder " + unwritable.string()), std::string::npos) << message;
+  fs::permissions(read_only, fs::perms::owner_all);
 }
 
 // FIPS 180-4 / NIST example vectors, including a message that needs a second padding block and one

@@ -100,8 +100,7 @@ void write_abaqus(const TetMesh& mesh, const std::filesystem::path& file, const 
                       ") is not a face of a tet with its inside label " + std::to_string(face.inside));
     }
 
-  std::ofstream out(file, std::ios::binary);
-  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": cannot open for writing");
+  std::ofstream out = open_for_writing(file, target);
   out.imbue(std::locale::classic());  // no digit grouping from a host program's global locale
   out << "*HEADING\nvolmesh: " << mesh.points.size() << " nodes, " << mesh.tets.size() << " C3D4 elements in "
       << labels.size() << " element sets (one per tissue label); lengths in mm\n";
@@ -138,8 +137,7 @@ void write_abaqus(const TetMesh& mesh, const std::filesystem::path& file, const 
       if (mesh.faces[f].inside == pair[0] && mesh.faces[f].outside == pair[1])
         out << side[f].first << ", S" << side[f].second << '\n';
   }
-  out.flush();
-  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": write failed (disk full?)");
+  close_checked(out, target);
 }
 
 }  // namespace volmesh::detail

@@ -5,12 +5,22 @@
 
 #include <array>
 #include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 
 #include "volmesh/mesh_io/mesh_io.hpp"
 
 namespace volmesh::detail {
+
+// A writer's file, opened for writing; throws Error(CannotCreateOutput) naming `target` if it cannot be.
+std::ofstream open_for_writing(const std::filesystem::path& file, const std::string& target);
+// Throws Error(CannotCreateOutput) naming `target` and the system's reason if a write to `out` failed
+// (disk full, the file size limit): called after each chunk, it stops a writer at its first failed write.
+void check_written(const std::ofstream& out, const std::string& target);
+// Flushes and closes `out`, checking both: the end of every writer (the last buffered bytes reach the disk at
+// the flush, and a network file system may report a failed write only at close).
+void close_checked(std::ofstream& out, const std::string& target);
 
 // gmsh.cpp
 void write_msh(const TetMesh& mesh, const std::filesystem::path& file, MeshFormat format, const MeshWriteOptions& options,

@@ -86,9 +86,7 @@ Classes classify(const TetMesh& mesh, const MeshWriteOptions& options, const std
 class MshOut {
  public:
   MshOut(const fs::path& file, const std::string& target, bool binary)
-      : out_(file, std::ios::binary), target_(target), binary_(binary) {
-    if (!out_) throw Error(ErrorCode::CannotCreateOutput, target_ + ": cannot open for writing");
-  }
+      : out_(open_for_writing(file, target)), target_(target), binary_(binary) {}
 
   void text(std::string_view s) {
     buffer_ += s;
@@ -112,8 +110,7 @@ class MshOut {
   }
   void finish() {
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
-    out_.flush();
-    if (!out_) throw Error(ErrorCode::CannotCreateOutput, target_ + ": write failed (disk full?)");
+    close_checked(out_, target_);
   }
 
  private:
@@ -135,6 +132,7 @@ class MshOut {
   void flush_if_full() {
     if (buffer_.size() < (1u << 20)) return;
     out_.write(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+    check_written(out_, target_);
     buffer_.clear();
   }
 

@@ -247,8 +247,7 @@ class Reader {
 
 void write_medit(const TetMesh& mesh, const std::filesystem::path& file, const MeshWriteOptions& options,
                  const std::string& target) {
-  std::ofstream out(file, std::ios::binary);
-  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": cannot open for writing");
+  std::ofstream out = open_for_writing(file, target);
   out.imbue(std::locale::classic());  // no digit grouping from a host program's global locale
   const std::vector<std::array<MeshLabel, 2>> pairs = face_label_pairs(mesh);
 
@@ -279,8 +278,7 @@ void write_medit(const TetMesh& mesh, const std::filesystem::path& file, const M
   for (const Tet& t : mesh.tets)
     out << t.v[0] + 1 << ' ' << t.v[1] + 1 << ' ' << t.v[2] + 1 << ' ' << t.v[3] + 1 << ' ' << t.label << '\n';
   out << "\nEnd\n";
-  out.flush();
-  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": write failed (disk full?)");
+  close_checked(out, target);
 }
 
 TetMesh read_medit(const std::filesystem::path& path) {

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
+#include <cstring>
 
 #include "formats.hpp"
 #include "volmesh/core/atomic_file.hpp"
@@ -21,6 +23,28 @@ std::string lower_extension(const fs::path& path) {
 }
 
 }  // namespace
+
+namespace detail {
+
+std::ofstream open_for_writing(const fs::path& file, const std::string& target) {
+  std::ofstream out(file, std::ios::binary);
+  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": cannot open for writing: " + std::strerror(errno));
+  return out;
+}
+
+void check_written(const std::ofstream& out, const std::string& target) {
+  // errno is the failed write's: a stream that failed makes no more system calls.
+  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": write failed: " + std::strerror(errno));
+}
+
+void close_checked(std::ofstream& out, const std::string& target) {
+  out.flush();
+  check_written(out, target);
+  out.close();
+  check_written(out, target);
+}
+
+}  // namespace detail
 
 MeshFormat mesh_format_for(const fs::path& path) {
   const std::string ext = lower_extension(path);
@@ -81,29 +105,32 @@ std::string pair_name(const MeshWriteOptions& options, MeshLabel inside, MeshLab
   return label_name(options, inside) + "_" + label_name(options, outside);
 }
 
-void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, const MeshWriteOptions& options) {
+void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, const MeshWriteOptions& options, OutputSet& outputs) {
   const std::string target = path.string();
-  AtomicOutput out(path);
   switch (format) {
     case MeshFormat::Vtu: {
-      // Both files or neither: the faces file is committed first, then the mesh.
+      // The faces file is added (so committed) first: a mesh in place means its faces are too.
       fs::path faces_path = path;
       faces_path.replace_extension(".faces.vtu");
-      AtomicOutput faces(faces_path);
-      detail::write_vtu(mesh, out.temporary(), faces.temporary(), target);
-      faces.commit();
+      const fs::path& faces = outputs.add(faces_path);
+      detail::write_vtu(mesh, outputs.add(path), faces, target);
       break;
     }
-    case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, out.temporary(), target); break;
+    case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, outputs.add(path), target); break;
     case MeshFormat::Msh41Ascii:
     case MeshFormat::Msh41Binary:
-    case MeshFormat::Msh22Ascii: detail::write_msh(mesh, out.temporary(), format, options, target); break;
-    case MeshFormat::Medit: detail::write_medit(mesh, out.temporary(), options, target); break;
-    case MeshFormat::Abaqus: detail::write_abaqus(mesh, out.temporary(), options, target); break;
-    case MeshFormat::Stl: detail::write_stl(mesh, out.temporary(), std::nullopt, target); break;
-    case MeshFormat::Ply: detail::write_ply(mesh, out.temporary(), std::nullopt, target); break;
+    case MeshFormat::Msh22Ascii: detail::write_msh(mesh, outputs.add(path), format, options, target); break;
+    case MeshFormat::Medit: detail::write_medit(mesh, outputs.add(path), options, target); break;
+    case MeshFormat::Abaqus: detail::write_abaqus(mesh, outputs.add(path), options, target); break;
+    case MeshFormat::Stl: detail::write_stl(mesh, outputs.add(path), std::nullopt, target); break;
+    case MeshFormat::Ply: detail::write_ply(mesh, outputs.add(path), std::nullopt, target); break;
   }
-  out.commit();
+}
+
+void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, const MeshWriteOptions& options) {
+  OutputSet outputs;
+  write_mesh(mesh, path, format, options, outputs);
+  outputs.commit();
 }
 
 void write_surface(const TetMesh& mesh, const fs::path& path, std::optional<std::array<MeshLabel, 2>> pair) {

@@ -4,14 +4,13 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <locale>
 #include <sstream>
 
+#include "formats.hpp"
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
 
@@ -208,15 +207,16 @@ std::string quality_json(const QualityReport& quality, const MeshCheck& check) {
   return j.dump(2, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
-void write_text_file(const std::filesystem::path& path, const std::string& text) {
-  AtomicOutput out(path);
-  std::ofstream file(out.temporary(), std::ios::binary);
-  if (!file)
-    throw Error(ErrorCode::CannotCreateOutput, path.string() + ": cannot create file: " + std::strerror(errno));
+void write_text_file(const std::filesystem::path& path, const std::string& text, OutputSet& outputs) {
+  std::ofstream file = detail::open_for_writing(outputs.add(path), path.string());
   file.write(text.data(), static_cast<std::streamsize>(text.size()));
-  file.close();
-  if (!file) throw Error(ErrorCode::CannotCreateOutput, path.string() + ": cannot write file (disk full?)");
-  out.commit();
+  detail::close_checked(file, path.string());
+}
+
+void write_text_file(const std::filesystem::path& path, const std::string& text) {
+  OutputSet outputs;
+  write_text_file(path, text, outputs);
+  outputs.commit();
 }
 
 }  // namespace volmesh

@@ -54,8 +54,9 @@ class LittleEndian {
   void text(const std::string& s) { bytes_ += s; }
 
   // Appends the buffer to `out` and empties it, so a large surface is not held twice in memory.
-  void flush_to(std::ofstream& out) {
+  void flush_to(std::ofstream& out, const std::string& target) {
     out.write(bytes_.data(), static_cast<std::streamsize>(bytes_.size()));
+    check_written(out, target);
     bytes_.clear();
   }
   std::size_t size() const { return bytes_.size(); }
@@ -69,16 +70,9 @@ class LittleEndian {
 
 constexpr std::size_t kFlushBytes = 1 << 20;
 
-std::ofstream open(const std::filesystem::path& file, const std::string& target) {
-  std::ofstream out(file, std::ios::binary);
-  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": cannot open for writing");
-  return out;
-}
-
 void finish(std::ofstream& out, LittleEndian& buffer, const std::string& target) {
-  buffer.flush_to(out);
-  out.flush();
-  if (!out) throw Error(ErrorCode::CannotCreateOutput, target + ": write failed (disk full?)");
+  buffer.flush_to(out, target);
+  close_checked(out, target);
 }
 
 }  // namespace
@@ -86,7 +80,7 @@ void finish(std::ofstream& out, LittleEndian& buffer, const std::string& target)
 void write_stl(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
                const std::string& target) {
   const std::vector<const Face*> faces = selected_faces(mesh, pair, target);
-  std::ofstream out = open(file, target);
+  std::ofstream out = open_for_writing(file, target);
   LittleEndian buffer;
   // The header must not start with "solid", which readers take for an ASCII STL.
   std::string header = "volmesh binary STL, mm";
@@ -105,7 +99,7 @@ void write_stl(const TetMesh& mesh, const std::filesystem::path& file, std::opti
     for (const Vec3& p : {a, b, c})
       for (int k = 0; k < 3; ++k) buffer.f32(static_cast<float>(p[k]));
     buffer.u16(0);
-    if (buffer.size() > kFlushBytes) buffer.flush_to(out);
+    if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
   }
   finish(out, buffer, target);
 }
@@ -125,7 +119,7 @@ void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::opti
     throw Error(ErrorCode::InvalidArgument,
                 target + ": " + std::to_string(used) + " vertices do not fit PLY's int indices");
 
-  std::ofstream out = open(file, target);
+  std::ofstream out = open_for_writing(file, target);
   LittleEndian buffer;
   buffer.text(
       "ply\nformat binary_little_endian 1.0\ncomment volmesh boundary and interface triangles, mm; normals point from "
@@ -136,14 +130,14 @@ void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::opti
   for (std::size_t v = 0; v < mesh.points.size(); ++v)
     if (new_id[v] != kUnused) {
       for (int k = 0; k < 3; ++k) buffer.f64(mesh.points[v][k]);
-      if (buffer.size() > kFlushBytes) buffer.flush_to(out);
+      if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
     }
   for (const Face* f : faces) {
     buffer.u8(3);
     for (VertexId v : f->v) buffer.i32(static_cast<std::int32_t>(new_id[v]));
     buffer.i32(f->inside);
     buffer.i32(f->outside);
-    if (buffer.size() > kFlushBytes) buffer.flush_to(out);
+    if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
   }
   finish(out, buffer, target);
 }

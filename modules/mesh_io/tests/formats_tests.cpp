@@ -2,7 +2,10 @@
 // Every file goes through write_mesh / write_surface, so the atomic temporary-and-rename path is exercised.
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <algorithm>
+#include <csignal>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -18,6 +21,7 @@
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/primitives.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
+#include "volmesh/mesh_io/report.hpp"
 
 namespace volmesh {
 namespace {
@@ -460,6 +464,43 @@ TEST(PlyWrite, OnePairKeepsOnlyItsVertices) {
   for (const Vec3& v : ply.vertices) EXPECT_EQ(v.x, 1.0);
   for (const auto& l : ply.labels) EXPECT_EQ(l, (std::array<std::int32_t, 2>{3, 7}));
   expect_no_temporaries(folder.path());
+}
+
+// Issue 15, row 16 (a full disk): every write and close is checked. Under a file size limit (the shell's
+// `ulimit -f`, SIGXFSZ ignored so the write fails with EFBIG instead of killing the process) each writer
+// throws CannotCreateOutput naming the file, and leaves no file and no temporary.
+TEST(Writers, FailedWriteIsCannotCreateOutputAndLeavesNothing) {
+  const TetMesh ball = make_ball_mesh({0, 0, 0}, 1.0, 8);
+  constexpr rlim_t kLimitBytes = 4096;
+  rlimit saved{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
+  const auto saved_handler = std::signal(SIGXFSZ, SIG_IGN);
+  TempFolder folder;
+  for (const std::string name : {"ball.vtu", "ball.vtk", "ball.msh", "ball.mesh", "ball.inp", "ball.stl", "ball.ply", "ball.json"}) {
+    const auto write = [&](const fs::path& path) {
+      if (path.extension() == ".json")
+        write_text_file(path, std::string(2 * kLimitBytes, ' '));
+      else
+        write_mesh(ball, path);
+    };
+    const fs::path free = folder / ("free_" + name), limited = folder / ("limited_" + name);
+    fs::create_directory(free);
+    fs::create_directory(limited);
+    write(free / name);
+    ASSERT_GT(fs::file_size(free / name), kLimitBytes) << name << " is too small to test the limit";
+    const rlimit limit{kLimitBytes, saved.rlim_max};
+    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
+    try {
+      write(limited / name);
+      ADD_FAILURE() << name << ": written beyond the file size limit";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput) << e.what();
+      EXPECT_NE(std::string(e.what()).find((limited / name).string()), std::string::npos) << e.what();
+    }
+    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &saved), 0);
+    EXPECT_TRUE(fs::is_empty(limited)) << name << ": left " << fs::directory_iterator(limited)->path();
+  }
+  std::signal(SIGXFSZ, saved_handler);
 }
 
 }  // namespace

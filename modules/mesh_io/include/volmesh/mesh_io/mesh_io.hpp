@@ -14,7 +14,8 @@
 //          (element faces S1..S4)
 //   .stl   binary STL of every boundary and interface triangle (no labels: use write_surface per pair)
 //   .ply   binary PLY of the same triangles, with per-face properties inside_label and outside_label
-// Every writer writes a temporary file beside the target and renames it (volmesh::AtomicOutput).
+// Every writer writes a temporary file beside the target and renames it (volmesh::AtomicOutput); a writer
+// given an OutputSet leaves the renaming to its commit(), with the run's other files.
 // Readers (.vtu, .msh 4.1 and 2.2, ASCII and binary, .mesh) return the points, the tets with their
 // labels, and the faces derived from the labels (derive_faces), whatever triangles the file lists.
 // Errors: Error(NoInput) for a missing file, Error(BadData) naming the file and the line or section at
@@ -28,6 +29,7 @@
 #include <string>
 #include <string_view>
 
+#include "volmesh/core/atomic_file.hpp"
 #include "volmesh/mesh/tet_mesh.hpp"
 
 namespace volmesh {
@@ -57,6 +59,10 @@ void write_mesh(const TetMesh& mesh, const std::filesystem::path& path, MeshForm
 inline void write_mesh(const TetMesh& mesh, const std::filesystem::path& path, const MeshWriteOptions& options = {}) {
   write_mesh(mesh, path, mesh_format_for(path), options);
 }
+// Writes the files of `path` (a .vtu's "<stem>.faces.vtu" too, added first) to temporaries of `outputs`:
+// they take their names when the caller commits the set, all of a run's files or none.
+void write_mesh(const TetMesh& mesh, const std::filesystem::path& path, MeshFormat format, const MeshWriteOptions& options,
+                OutputSet& outputs);
 
 // The triangles of one label pair (or all of them) as a surface file, .stl or .ply by extension.
 void write_surface(const TetMesh& mesh, const std::filesystem::path& path,

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <string>
 
+#include "volmesh/core/atomic_file.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
 
@@ -19,5 +20,7 @@ std::string quality_json(const QualityReport& quality, const MeshCheck& check);
 
 // Writes text atomically (temporary file, then rename). Throws Error(CannotCreateOutput).
 void write_text_file(const std::filesystem::path& path, const std::string& text);
+// Writes text to a temporary of `outputs`, renamed to `path` when the caller commits the set.
+void write_text_file(const std::filesystem::path& path, const std::string& text, OutputSet& outputs);
 
 }  // namespace volmesh
