@@ -237,12 +237,11 @@ int main(int argc, char** argv) {
       mesh_options.manifold_fix = !no_manifold_fix;
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());
-      mesh_options.report = report_path;
+      mesh_options.report = report_path.empty() ? volmesh::default_report_path(mesh_options) : std::filesystem::path(report_path);
       volmesh::install_interrupt_handlers();
       volmesh::ConsoleReporter console(quiet ? volmesh::ConsoleReporter::Mode::Quiet : volmesh::ConsoleReporter::Mode::Auto);
       const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options, console);
       console.finish();
-      volmesh::write_report(report, report_path.empty() ? volmesh::default_report_path(mesh_options) : std::filesystem::path(report_path));
       if (mesh_json) std::cout << volmesh::to_json(report);
       else if (!quiet) std::cout << volmesh::to_text(report);
     }

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "image_oracle.hpp"
+#include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/sha256.hpp"
 #include "volmesh/image/filters.hpp"
@@ -146,23 +147,21 @@ std::vector<MeshFormat> output_formats(const MeshOptions& options) {
   return formats;
 }
 
-// Refuses unknown extensions, missing folders, outputs that are folders, and any two files of the run
-// that are one (an output, a .vtu's .faces.vtu, the report, the input): writing one would overwrite the
-// other, the input lost with exit 0. All before any work; returns each output's format.
+// Refuses unknown extensions, any two files of the run that are one (an output, a .vtu's .faces.vtu, the
+// report, the input: writing one would overwrite the other, the input lost with exit 0), and files that
+// cannot be created (a missing or read-only folder, an output that is a folder): all before any work, so
+// an unwritable output is not found after the meshing. Returns each output's format.
 std::vector<MeshFormat> check_outputs(const std::filesystem::path& input, const MeshOptions& options) {
   namespace fs = std::filesystem;
   if (options.outputs.empty()) throw Error(ErrorCode::InvalidArgument, "no output: give an output mesh file (.vtu .msh .mesh .inp .stl .ply)");
+  const std::vector<MeshFormat> formats = output_formats(options);
   std::vector<std::pair<fs::path, std::string>> written;  // each file the run writes, and what it is
-  for (const auto& out : options.outputs) {
-    const MeshFormat format = mesh_format_for(out);
-    const fs::path folder = out.parent_path().empty() ? "." : out.parent_path();
-    std::error_code ec;
-    if (!fs::is_directory(folder, ec))
-      throw Error(ErrorCode::CannotCreateOutput, out.string() + ": cannot write, folder " + folder.string() + " does not exist");
+  for (std::size_t k = 0; k < options.outputs.size(); ++k) {
+    const fs::path& out = options.outputs[k];
     written.emplace_back(out, "output " + out.string());
-    if (format == MeshFormat::Vtu) written.emplace_back(fs::path(out).replace_extension(".faces.vtu"), "the faces file of " + out.string());
+    if (formats[k] == MeshFormat::Vtu) written.emplace_back(fs::path(out).replace_extension(".faces.vtu"), "the faces file of " + out.string());
   }
-  written.emplace_back(options.report.empty() ? default_report_path(options) : options.report, "the report");
+  if (!options.report.empty()) written.emplace_back(options.report, "the report");
   // Compared by absolute, normalised path (symbolic links resolved where they exist), and by file identity
   // against the input.
   const auto key = [](const fs::path& p) {
@@ -174,14 +173,14 @@ std::vector<MeshFormat> check_outputs(const std::filesystem::path& input, const 
   const bool input_exists = fs::exists(input, ec);
   for (std::size_t i = 0; i < written.size(); ++i) {
     const auto& [path, what] = written[i];
-    if (fs::is_directory(path, ec)) throw Error(ErrorCode::CannotCreateOutput, path.string() + ": cannot write " + what + ": it is a folder");
     if (input_exists && (fs::equivalent(input, path, ec) || key(input) == key(path)))
       throw Error(ErrorCode::InvalidArgument, path.string() + ": " + what + " would overwrite the input; choose another name");
     for (std::size_t j = 0; j < i; ++j)
       if (key(written[j].first) == key(path))
         throw Error(ErrorCode::InvalidArgument, path.string() + ": " + what + " and " + written[j].second + " are the same file; choose another name");
   }
-  return output_formats(options);
+  for (const auto& file : written) check_can_create(file.first);
+  return formats;
 }
 
 // The size field images, read before the input, which may be large: a bad one is refused before any work.
@@ -492,13 +491,20 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
            " face-connected and " + std::to_string(image.any_connected) + " corner-connected ones in the image");
   }
 
-  reporter.throw_if_cancelled("write");
+  // Every file to its temporary, then all renamed together (or, on an error or a cancel, none): a run
+  // leaves all its outputs and its report, or nothing.
+  OutputSet files;
   const auto t = std::chrono::steady_clock::now();
-  reporter.progress("write", 0);
-  for (std::size_t k = 0; k < options.outputs.size(); ++k) write_mesh(mesh, options.outputs[k], formats[k], write_options);
+  for (std::size_t k = 0; k < options.outputs.size(); ++k) {
+    reporter.throw_if_cancelled("write");
+    reporter.progress("write", static_cast<double>(k) / static_cast<double>(options.outputs.size()), options.outputs[k].filename().string());
+    write_mesh(mesh, options.outputs[k], formats[k], write_options, files);
+  }
   report.write_s = seconds_since(t);
-  reporter.progress("write", 1);
   report.peak_rss_mib = peak_rss_mib();
+  if (!options.report.empty()) write_report(report, options.report, files);
+  files.commit(reporter);
+  reporter.progress("write", 1);
   return report;
 }
 

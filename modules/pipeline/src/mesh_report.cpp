@@ -272,6 +272,8 @@ std::string to_json(const MeshRunReport& r) {
   return j.dump(2) + "\n";
 }
 
-void write_report(const MeshRunReport& report, const std::filesystem::path& path) { write_text_file(path, to_json(report)); }
+void write_report(const MeshRunReport& report, const std::filesystem::path& path, OutputSet& outputs) {
+  write_text_file(path, to_json(report), outputs);
+}
 
 }  // namespace volmesh

@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/geometry.hpp"
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/image/filters.hpp"
@@ -84,8 +85,9 @@ struct MeshOptions {
   bool perturb = true;
   int threads = 0;  // 0: all cores. Recorded in the report; refinement and pumping are sequential today.
   std::vector<std::filesystem::path> outputs;  // format from each extension
-  // Where the caller will write the report (empty: default_report_path): run_mesh refuses, before any
-  // work, a report path that is the input or one of the files the outputs make.
+  // Where run_mesh writes the JSON report (to_json), with the outputs and only if every one is written
+  // (empty: no report; the command line's default is default_report_path). Refused before any work if it
+  // is the input or one of the files the outputs make.
   std::filesystem::path report;
   // Forced formats (parse_mesh_format names: msh22, msh41-binary, ...), each applied to the outputs with
   // its extension; one that matches no output is refused.
@@ -153,15 +155,18 @@ struct MeshRunReport {
   std::vector<std::string> warnings;  // also logged through the Reporter
 };
 
-// Throws Error as the readers, oracles and writers do; writes every output atomically. An error about an
-// option names it by its MeshOptions field (Error::parameter(), e.g. "facet_size_mm"), for the front end to
-// name its own way.
+// Throws Error as the readers, oracles and writers do. Outputs all or nothing: before any work, every
+// output's (and the report's) folder is checked to take a new file; at the end every file is written to a
+// temporary and all are renamed only when all were written and no cancel was asked for (OutputSet): an
+// error or a cancellation leaves no output and no temporary, and files already at the outputs' paths as
+// they were. An error about an option names it by its MeshOptions field (Error::parameter(), e.g.
+// "facet_size_mm"), for the front end to name its own way.
 MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter = null_reporter());
 
 std::string to_text(const MeshRunReport& report);
 std::string to_json(const MeshRunReport& report);
 
-// The JSON report, written atomically.
-void write_report(const MeshRunReport& report, const std::filesystem::path& path);
+// The JSON report, written to a temporary of `outputs`: at `path` once the caller commits the set.
+void write_report(const MeshRunReport& report, const std::filesystem::path& path, OutputSet& outputs);
 
 }  // namespace volmesh
