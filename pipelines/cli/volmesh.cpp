@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
       "  volmesh stats mesh.msh --json\n"
       "  volmesh stats skull.vtu --image testdata/skull_2.9.inr --iso 2.9\n"
       "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry,\n"
-      "130 interrupted (Ctrl-C or SIGTERM; no output file is left); batch: 1 if any case failed.");
+      "130 interrupted (Ctrl-C, SIGTERM or SIGHUP; no output file is left); batch: 1 if any case failed.");
 
   volmesh::InspectOptions inspect;
   std::string image, meaning = "auto";

@@ -41,7 +41,15 @@ void note(std::vector<std::string>& findings, std::int64_t count, const std::str
 
 }  // namespace
 
-MeshCheck check_mesh(const TetMesh& mesh) {
+MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter) {
+  // Where the passes start, as fractions of the time (a 290,000-tet mesh of 50 labels took 3.5 s): tets and
+  // faces, conformity, deriving the faces, indexing and matching the listed ones, the labels' surfaces.
+  constexpr double kConformity = 0.01, kDerive = 0.2, kIndex = 0.4, kMatch = 0.5, kSurfaces = 0.6;
+  const auto step = [&](double fraction) {
+    reporter.throw_if_cancelled("check");
+    reporter.progress("check", fraction);
+  };
+  step(0);
   MeshCheck r;
   const std::size_t n_points = mesh.points.size();
   std::int64_t first_inverted = -1, first_bad = -1;
@@ -74,6 +82,7 @@ MeshCheck check_mesh(const TetMesh& mesh) {
   if (r.bad_vertex_ids) return r;  // the rest would index out of bounds
 
   // Conformity and the faces the labels imply.
+  step(kConformity);
   const std::vector<detail::TetFace> all = detail::tet_faces(mesh);
   UnionFind tets(mesh.tets.size());
   for (std::size_t i = 0; i < all.size();) {
@@ -88,7 +97,9 @@ MeshCheck check_mesh(const TetMesh& mesh) {
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) roots[mesh.tets[t].label].insert(tets.find(static_cast<std::uint32_t>(t)));
   for (auto& [label, set] : roots) r.labels[label].components = static_cast<int>(set.size());
 
+  step(kDerive);
   const std::vector<Face> expected = derive_faces(mesh);
+  step(kIndex);
   using Key = std::tuple<std::array<VertexId, 3>, MeshLabel, MeshLabel>;
   const auto key_of = [](const Face& f) {
     auto k = f.v;
@@ -97,6 +108,7 @@ MeshCheck check_mesh(const TetMesh& mesh) {
   };
   std::map<Key, const Face*> wanted;
   for (const Face& f : expected) wanted[key_of(f)] = &f;
+  step(kMatch);
   std::set<Key> listed;
   for (const Face& f : mesh.faces) {
     const Key k = key_of(f);
@@ -124,7 +136,9 @@ MeshCheck check_mesh(const TetMesh& mesh) {
     surfaces[f.inside].push_back(&f);
     if (f.outside != 0) surfaces[f.outside].push_back(&f);
   }
+  std::size_t done = 0;
   for (auto& [label, faces] : surfaces) {
+    step(kSurfaces + (1 - kSurfaces) * static_cast<double>(done++) / static_cast<double>(surfaces.size()));
     std::map<std::pair<VertexId, VertexId>, std::vector<std::uint32_t>> edges;
     std::set<VertexId> vertices;
     for (std::uint32_t i = 0; i < faces.size(); ++i)
@@ -153,6 +167,7 @@ MeshCheck check_mesh(const TetMesh& mesh) {
   }
   note(r.findings, r.nonmanifold_edges, "boundary edges not shared by exactly two triangles of a label's surface");
   note(r.findings, r.pinched_vertices, "boundary vertices where a label's surface is pinched (two sheets touch)");
+  reporter.progress("check", 1);
   return r;
 }
 

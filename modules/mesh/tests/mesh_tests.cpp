@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/primitives.hpp"
 #include "volmesh/mesh/quality.hpp"
@@ -72,6 +73,37 @@ TEST(BallMesh, BoundaryOnTheSphereAndVolumeClose) {
   std::int64_t total = 0;
   for (auto n : q.radius_ratio.counts) total += n;
   EXPECT_EQ(total, q.tets);
+}
+
+// Issue 15, row 15: a cancel during the check (seconds on a large mesh, after the last mesher stage) waited
+// for all of it. The check polls the reporter and reports its progress.
+TEST(Check, PollsTheReporterForCancel) {
+  struct Recording : Reporter {
+    int polls_until_cancel = 1 << 30;
+    mutable int polls = 0;
+    double last_fraction = -1;
+    bool cancel_requested() const override { return ++polls > polls_until_cancel; }
+    void progress(std::string_view stage, double fraction, std::string_view) override {
+      EXPECT_EQ(stage, "check");
+      EXPECT_GE(fraction, last_fraction);
+      last_fraction = fraction;
+    }
+  };
+  const TetMesh ball = make_ball_mesh({0, 0, 0}, 1.0, 6);
+  Recording counting;
+  check_mesh(ball, counting);
+  EXPECT_EQ(counting.last_fraction, 1);
+  EXPECT_GE(counting.polls, 5) << "the check's passes are not polled";
+  for (int k = 0; k < counting.polls; ++k) {
+    Recording cancelling;
+    cancelling.polls_until_cancel = k;
+    try {
+      check_mesh(ball, cancelling);
+      ADD_FAILURE() << "cancel at poll " << k << " ignored";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::Cancelled);
+    }
+  }
 }
 
 TEST(Check, FindsEachDefect) {

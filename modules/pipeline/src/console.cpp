@@ -35,6 +35,8 @@ void install_interrupt_handlers() {
   sigemptyset(&action.sa_mask);
   sigaction(SIGINT, &action, nullptr);
   sigaction(SIGTERM, &action, nullptr);
+  // A closed terminal or ssh session: by default SIGHUP ended the run at once, its temporaries left.
+  sigaction(SIGHUP, &action, nullptr);
 }
 
 bool interrupt_requested() noexcept { return interrupted != 0; }

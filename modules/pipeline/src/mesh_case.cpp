@@ -453,7 +453,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   if (report.manifold_fix && report.manifold_fix->hit_round_limit)
     warn("the manifold fix stopped after " + std::to_string(report.manifold_fix->rounds) + " rounds with defects left");
   if (report.pump && report.pump->stopped_by == PumpStop::TimeLimit) warn("pumping stopped at its time limit; slivers may remain");
-  report.check = check_mesh(mesh);
+  report.check = check_mesh(mesh, reporter);
   report.quality = quality_report(mesh);
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
   // Every label meshed (the selected ones, or all of the image's) must be in the mesh.

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "volmesh/core/reporter.hpp"
 #include "volmesh/mesh/tet_mesh.hpp"
 
 namespace volmesh {
@@ -37,6 +38,8 @@ struct MeshCheck {
   std::vector<std::string> findings;
 };
 
-MeshCheck check_mesh(const TetMesh& mesh);
+// Reports progress as stage "check" and polls `reporter` between its passes and labels (seconds on a
+// mesh of a million tets: a cancel waited for all of it); throws Error(Cancelled) if asked to stop.
+MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter = null_reporter());
 
 }  // namespace volmesh

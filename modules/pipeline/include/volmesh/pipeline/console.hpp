@@ -1,7 +1,7 @@
 // Front-end side of the Reporter for a terminal or a log: a progress bar per stage when stderr is a
 // terminal, plain timestamped lines when it is not (a log file, a batch job, a pipe), nothing with --quiet;
-// warnings collected for the report. Ctrl-C (SIGINT) and SIGTERM become a cancel request that the long
-// loops poll, so the run stops between steps and no output file is left half written.
+// warnings collected for the report. Ctrl-C (SIGINT), SIGTERM and SIGHUP become a cancel request that the
+// long loops poll, so the run stops between steps and no output file is left half written.
 #pragma once
 
 #include <chrono>
@@ -14,7 +14,7 @@
 
 namespace volmesh {
 
-// Installs handlers that turn SIGINT and SIGTERM into interrupt_requested() == true (once; idempotent).
+// Installs handlers that turn SIGINT, SIGTERM and SIGHUP into interrupt_requested() == true (idempotent).
 // A second SIGINT while the first is being honoured ends the process at once (exit 130).
 void install_interrupt_handlers();
 bool interrupt_requested() noexcept;
