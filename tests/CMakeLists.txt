@@ -18,6 +18,8 @@ endforeach()
 add_test(NAME cli.stats COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stats.sh $<TARGET_FILE:volmesh> ${VOLMESH_READER_MESHES})
 set_tests_properties(cli.stats PROPERTIES FIXTURES_REQUIRED reader_meshes)
 add_test(NAME cli.mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
+add_test(NAME cli.outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_outputs.sh $<TARGET_FILE:volmesh>)
+add_test(NAME cli.signals COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_signals.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME cli.front COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_front.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 # DICOM series of a ball phantom, regular, tilted or with a slice missing (written by the test itself).
 find_package(GDCM REQUIRED)

@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
       "  volmesh stats mesh.msh --json\n"
       "  volmesh stats skull.vtu --image testdata/skull_2.9.inr --iso 2.9\n"
       "Exit status: 0 ok, 64 usage, 65 bad data, 66 no input, 70 internal, 73 cannot create output, 75 retry,\n"
-      "130 interrupted (Ctrl-C or SIGTERM; no output file is left); batch: 1 if any case failed.");
+      "130 interrupted (Ctrl-C, SIGTERM or SIGHUP; no output file is left); batch: 1 if any case failed.");
 
   volmesh::InspectOptions inspect;
   std::string image, meaning = "auto";
@@ -241,12 +241,11 @@ int main(int argc, char** argv) {
       mesh_options.manifold_fix = !no_manifold_fix;
       mesh_options.labels.assign(label_list.begin(), label_list.end());
       mesh_options.outputs.assign(outputs.begin(), outputs.end());
-      mesh_options.report = report_path;
+      mesh_options.report = report_path.empty() ? volmesh::default_report_path(mesh_options) : std::filesystem::path(report_path);
       volmesh::install_interrupt_handlers();
       volmesh::ConsoleReporter console(quiet ? volmesh::ConsoleReporter::Mode::Quiet : volmesh::ConsoleReporter::Mode::Auto);
       const volmesh::MeshRunReport report = volmesh::run_mesh(mesh_input, mesh_options, console);
       console.finish();
-      volmesh::write_report(report, report_path.empty() ? volmesh::default_report_path(mesh_options) : std::filesystem::path(report_path));
       if (mesh_json) std::cout << volmesh::to_json(report);
       else if (!quiet) std::cout << volmesh::to_text(report);
     }
