@@ -8,7 +8,7 @@ write_dicom=$2
 out=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$out"/{nrrd,nifti,metaimage,inr,dicom,vdb,msh,vtu,medit,manifest}
+mkdir -p "$out"/{nrrd,nifti,metaimage,inr,dicom,vdb,msh,vtu,medit,manifest,tissues}
 
 # An 8^3 label map (two nested balls, rotated frame) and the same as a grey level.
 python3 - "$work" <<'PY'
@@ -43,3 +43,4 @@ cp "$work/m.faces.vtu" "$out/vtu/seed.faces.vtu"
 cp "$work/m.mesh" "$out/medit/seed.mesh"
 
 printf 'case_id,input,options,preset\ncase1,a.nrrd,--iso 2.9 --smooth 0.5,fine\n"case 2",b/c.nii.gz,"--labels 1,2",\n' >"$out/manifest/seed.csv"
+printf '0 Background 0 0 0 0\n1 bone 241 214 145 255\n2,"grey matter"\n# a comment\n3 white_matter\n' >"$out/tissues/seed-slicer.txt"

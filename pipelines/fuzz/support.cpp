@@ -11,6 +11,7 @@
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/oracle_vdb/vdb_oracle.hpp"
 #include "volmesh/pipeline/batch.hpp"
+#include "volmesh/pipeline/mesh_case.hpp"
 
 namespace volmesh::fuzz {
 
@@ -87,6 +88,11 @@ void msh(const std::uint8_t* d, std::size_t n) { mesh(d, n, "input.msh"); }
 void vtu(const std::uint8_t* d, std::size_t n) { mesh(d, n, "input.vtu"); }
 void medit(const std::uint8_t* d, std::size_t n) { mesh(d, n, "input.mesh"); }
 
+void tissues(const std::uint8_t* d, std::size_t n) {
+  const fs::path path = scratch(d, n, "tissues.txt");
+  refusing([&] { read_tissues(path); });
+}
+
 void manifest(const std::uint8_t* d, std::size_t n) {
   const fs::path path = scratch(d, n, "manifest.csv");
   refusing([&] { read_manifest(path); });
@@ -97,7 +103,8 @@ struct Named {
   Target run;
 };
 constexpr Named kTargets[] = {{"nrrd", nrrd}, {"nifti", nifti}, {"metaimage", metaimage}, {"inr", inr}, {"dicom", dicom},
-                              {"vdb", vdb},   {"msh", msh},     {"vtu", vtu},             {"medit", medit}, {"manifest", manifest}};
+                              {"vdb", vdb},   {"msh", msh},     {"vtu", vtu},             {"medit", medit}, {"manifest", manifest},
+                              {"tissues", tissues}};
 
 }  // namespace
 
@@ -107,6 +114,6 @@ Target target(std::string_view name) {
   return nullptr;
 }
 
-const char* target_names() { return "nrrd nifti metaimage inr dicom vdb msh vtu medit manifest"; }
+const char* target_names() { return "nrrd nifti metaimage inr dicom vdb msh vtu medit manifest tissues"; }
 
 }  // namespace volmesh::fuzz

@@ -12,7 +12,7 @@ namespace volmesh::fuzz {
 using Target = void (*)(const std::uint8_t* data, std::size_t size);
 
 // The target called `name` ("nrrd", "nifti", "metaimage", "inr", "dicom", "vdb", "msh", "vtu", "medit",
-// "manifest"), or nullptr.
+// "manifest", "tissues"), or nullptr.
 Target target(std::string_view name);
 
 // The names above, separated by spaces, for usage lines.

@@ -96,43 +96,6 @@ double peak_rss_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024;  // Linux reports KiB
 }
 
-std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
-  check_input_file(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(ErrorCode::NoInput, path.string() + ": cannot read the tissues file");
-  std::map<Label, std::string> names;
-  std::string line;
-  for (int number = 1; std::getline(in, line); ++number) {
-    const std::string where = path.string() + ":" + std::to_string(number) + ": ";
-    // A binary file given by mistake: its bytes would reach the terminal in a message, and its names the
-    // outputs; only an escaped excerpt around the first control byte is shown.
-    const auto control = std::find_if(line.begin(), line.end(), [](unsigned char c) { return (c < 0x20 && c != '\t' && c != '\r') || c == 0x7f; });
-    if (control != line.end()) {
-      const auto column = static_cast<std::size_t>(control - line.begin());
-      const std::size_t from = column > 20 ? column - 20 : 0;
-      char byte[8];
-      std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(*control));
-      throw Error(ErrorCode::BadData, where + "not a text table of LABEL NAME lines: control byte " + byte + " at column " + std::to_string(column + 1) +
-                                          " (\"" + (from > 0 ? "..." : "") + printable_excerpt(std::string_view(line).substr(from), 40) + "\")");
-    }
-    line = line.substr(0, line.find('#'));
-    std::replace(line.begin(), line.end(), ',', ' ');
-    std::istringstream fields(line);
-    long long label = 0;
-    std::string name;
-    if (!(fields >> label)) {
-      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-      throw Error(ErrorCode::BadData, where + "expected LABEL NAME, got \"" + printable_excerpt(line, 60) + "\"");
-    }
-    if (!(fields >> name) || label <= 0 || label > 65535)
-      throw Error(ErrorCode::BadData, where + "expected a label in 1..65535 and a name");
-    if (!names.emplace(static_cast<Label>(label), name).second)
-      throw Error(ErrorCode::BadData, where + "label " + std::to_string(label) + " listed twice");
-  }
-  if (names.empty()) throw Error(ErrorCode::BadData, path.string() + ": no tissue listed");
-  return names;
-}
-
 // A preset's default sizes: facet size, facet distance (of the smallest spacing) and cell size as factors
 // of the voxel spacing, and the facet and cell sizes' floors as fractions of the object's diagonal, so a
 // finely sampled large object does not get millions of tets by default (the liver at 0.6 mm voxels: 1.3M
@@ -522,6 +485,43 @@ TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const Pu
 }
 
 }  // namespace
+
+std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
+  check_input_file(path);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::NoInput, path.string() + ": cannot read the tissues file");
+  std::map<Label, std::string> names;
+  std::string line;
+  for (int number = 1; std::getline(in, line); ++number) {
+    const std::string where = path.string() + ":" + std::to_string(number) + ": ";
+    // A binary file given by mistake: its bytes would reach the terminal in a message, and its names the
+    // outputs; only an escaped excerpt around the first control byte is shown.
+    const auto control = std::find_if(line.begin(), line.end(), [](unsigned char c) { return (c < 0x20 && c != '\t' && c != '\r') || c == 0x7f; });
+    if (control != line.end()) {
+      const auto column = static_cast<std::size_t>(control - line.begin());
+      const std::size_t from = column > 20 ? column - 20 : 0;
+      char byte[8];
+      std::snprintf(byte, sizeof byte, "0x%02x", static_cast<unsigned char>(*control));
+      throw Error(ErrorCode::BadData, where + "not a text table of LABEL NAME lines: control byte " + byte + " at column " + std::to_string(column + 1) +
+                                          " (\"" + (from > 0 ? "..." : "") + printable_excerpt(std::string_view(line).substr(from), 40) + "\")");
+    }
+    line = line.substr(0, line.find('#'));
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream fields(line);
+    long long label = 0;
+    std::string name;
+    if (!(fields >> label)) {
+      if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+      throw Error(ErrorCode::BadData, where + "expected LABEL NAME, got \"" + printable_excerpt(line, 60) + "\"");
+    }
+    if (!(fields >> name) || label <= 0 || label > 65535)
+      throw Error(ErrorCode::BadData, where + "expected a label in 1..65535 and a name");
+    if (!names.emplace(static_cast<Label>(label), name).second)
+      throw Error(ErrorCode::BadData, where + "label " + std::to_string(label) + " listed twice");
+  }
+  if (names.empty()) throw Error(ErrorCode::BadData, path.string() + ": no tissue listed");
+  return names;
+}
 
 std::string_view volmesh_version() noexcept { return VOLMESH_VERSION; }
 

@@ -97,6 +97,10 @@ struct MeshOptions {
   std::vector<std::string> formats;
 };
 
+// The label -> tissue name table of a tissues file (the format of MeshOptions::tissues). Throws NoInput
+// for a missing or unreadable file, BadData naming the file and line for a malformed one.
+std::map<Label, std::string> read_tissues(const std::filesystem::path& path);
+
 // Where the report goes when no --report is given: beside the first output, "<stem>.report.json".
 std::filesystem::path default_report_path(const MeshOptions& options);
 
