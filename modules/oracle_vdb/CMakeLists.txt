@@ -1,12 +1,13 @@
-# OpenVDB stays inside this module: linked PRIVATE, included only by src/vdb_oracle.cpp. Debian installs its
-# find module under the multiarch cmake folder, and it needs Boost iostreams and TBB.
+# OpenVDB stays inside this module: linked PRIVATE, included only by its src/ files. Debian installs its
+# find module under the multiarch cmake folder, and it needs Boost iostreams and TBB. Blosc (found by
+# OpenVDB's module) checks the compressed chunks of a .vdb file before OpenVDB decompresses them.
 list(APPEND CMAKE_MODULE_PATH /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/OpenVDB)
 find_package(OpenVDB REQUIRED)
 
 volmesh_module(oracle_vdb
-  SOURCES src/vdb_oracle.cpp
+  SOURCES src/vdb_oracle.cpp src/vdb_check.cpp
   DEPS volmesh::core volmesh::image volmesh::oracle
-  PRIVATE_DEPS OpenVDB::openvdb)
+  PRIVATE_DEPS OpenVDB::openvdb Blosc::blosc)
 
 if(VOLMESH_TESTS)
   volmesh_test(oracle_vdb_tests SOURCES tests/oracle_vdb_tests.cpp DEPS volmesh::oracle_vdb)

@@ -17,6 +17,7 @@
 #include "volmesh/core/error.hpp"
 #include "volmesh/image/summary.hpp"
 #include "volmesh/oracle/detail/cell_oracles.hpp"
+#include "vdb_check.hpp"
 
 namespace volmesh {
 
@@ -352,24 +353,20 @@ namespace {
 
 // The grid read_vdb_oracle and the others pick in a .vdb file: `grid_name`, or the first one. With
 // `metadata_only`, the grid's metadata and transform without its tree. Throws NoInput for a missing file,
-// BadData for an unreadable file or a missing grid.
+// BadData for an unreadable file or a missing grid. The file is checked first (vdb_check.hpp): OpenVDB
+// reads only what the check walked.
 openvdb::GridBase::Ptr read_grid(const std::filesystem::path& path, const std::string& grid_name, bool metadata_only) {
   initialize_openvdb();
   const std::string source = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
+  const detail::VdbLayout layout = detail::check_vdb_layout(path);
+  const detail::VdbGridEntry& grid = detail::pick_vdb_grid(layout, grid_name, source);
+  detail::check_vdb_grid(path, layout, grid, !metadata_only);
   try {
     openvdb::io::File file(source);
-    file.open();
-    std::string name = grid_name;
-    if (name.empty()) {
-      const auto names = file.beginName();
-      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
-      name = names.gridName();
-    } else if (!file.hasGrid(name)) {
-      throw Error(ErrorCode::BadData, source + ": has no grid named \"" + name + "\"");
-    }
-    openvdb::GridBase::Ptr base = metadata_only ? file.readGridMetadata(name) : file.readGrid(name);
+    // No delayed loading: it would copy the file to a temporary (left behind by a run that ends without
+    // destroying the grid) and map it, and read the leaves later, outside this function's error handling.
+    file.open(false);
+    openvdb::GridBase::Ptr base = metadata_only ? file.readGridMetadata(grid.name) : file.readGrid(grid.name);
     file.close();
     return base;
   } catch (const openvdb::Exception& e) {
@@ -491,6 +488,14 @@ void write_vdb(const Volume& volume, const std::filesystem::path& path, const st
     file.close();
   } catch (const openvdb::Exception& e) {
     throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write OpenVDB file: " + one_line(e.what()));
+  }
+  // io::File::write never looks at its stream after writing: a full disk or a file size limit leaves a short
+  // file and no error. The file is checked as it will be read.
+  try {
+    const detail::VdbLayout layout = detail::check_vdb_layout(out.temporary());
+    detail::check_vdb_grid(out.temporary(), layout, detail::pick_vdb_grid(layout, grid_name, target), true);
+  } catch (const Error&) {
+    throw Error(ErrorCode::CannotCreateOutput, target + ": write failed (disk full?): the written file does not read back");
   }
   out.commit();
 }

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <set>
 
@@ -178,7 +182,7 @@ TEST(SparseOracle, BadInput) {
   expect([] { read_vdb_oracle("/nonexistent/grid.vdb", "", {}, {}); }, ErrorCode::NoInput, "/nonexistent/grid.vdb: no such file");
   const fs::path garbage = fs::temp_directory_path() / "volmesh_garbage.vdb";
   std::ofstream(garbage) << "not a vdb file";
-  expect([&] { read_vdb_oracle(garbage, "", {}, {}); }, ErrorCode::BadData, garbage.string() + ": cannot read OpenVDB file");
+  expect([&] { read_vdb_oracle(garbage, "", {}, {}); }, ErrorCode::BadData, garbage.string() + ": not an OpenVDB file");
   ImageGeometry g;
   g.size = {4, 4, 4};
   expect([&] { make_sparse_label_oracle(Volume(g, ScalarType::UInt8), {}, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd: label map is empty");
@@ -191,6 +195,202 @@ TEST(SparseOracle, BadInput) {
   options.iso = 50;
   expect([&] { make_sparse_grey_oracle(sample_field([](Vec3 p) { return p.x; }, g), options, "ct.nrrd"); }, ErrorCode::InvalidArgument,
          "ct.nrrd: isovalue 50");
+}
+
+// ---------------------------------------------------------------- damaged .vdb files (issue 15, rows 3, 4, 6, 26)
+
+fs::path fresh_folder(const std::string& name) {
+  const fs::path folder = fs::temp_directory_path() / ("volmesh_vdb_" + name);
+  fs::remove_all(folder);
+  fs::create_directories(folder);
+  return folder;
+}
+
+std::string file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void put_bytes(const fs::path& path, const std::string& bytes) { std::ofstream(path, std::ios::binary) << bytes; }
+
+// A label grid of many leaves (random balls over a rotated, anisotropic, offset image), as `convert` writes it.
+fs::path write_label_vdb(const fs::path& folder) {
+  ImageGeometry g = rotated_grid();
+  g.size = {96, 80, 64};
+  const Volume labels = test::label_image(g, [balls = test::random_balls({11, 4, 60, 3, 8, 2, 12})](std::int64_t i, std::int64_t j, std::int64_t k) {
+    for (std::size_t b = 0; b < balls.size(); ++b)
+      if (norm(Vec3{double(i), double(j), double(k)} - balls[b].first) < balls[b].second) return static_cast<std::uint8_t>(1 + b % 5);
+    return std::uint8_t{0};
+  });
+  const fs::path file = folder / "labels.vdb";
+  write_vdb(labels, file, "labels");
+  return file;
+}
+
+// Every way volmesh reads a .vdb file: the error it gives, if any.
+std::optional<Error> read_every_way(const fs::path& file) {
+  try {
+    summarize_vdb(file, "");
+    vdb_grid_is_grey(file, "");
+    read_vdb_oracle(file, "", {}, {});
+    return std::nullopt;
+  } catch (const Error& e) {
+    return e;
+  }
+}
+
+void expect_one_line_naming(const Error& e, const fs::path& file) {
+  const std::string what = e.what();
+  EXPECT_EQ(what.rfind(file.string() + ": ", 0), 0u) << what;
+  EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+  EXPECT_LT(what.size(), 600u) << what;  // no string of the file's quoted whole
+}
+
+TEST(VdbFile, MiddleOverwrittenWithFfIsRefusedNotACrash) {
+  const fs::path file = write_label_vdb(fresh_folder("ff_middle"));
+  std::string bytes = file_bytes(file);
+  ASSERT_GT(bytes.size(), 20000u);
+  bytes.replace(bytes.size() / 2, 500, 500, '\xff');
+  put_bytes(file, bytes);
+  const auto error = read_every_way(file);
+  ASSERT_TRUE(error) << "a damaged leaf read without an error";
+  EXPECT_EQ(error->code(), ErrorCode::BadData);
+  EXPECT_NE(std::string(error->what()).find("damaged OpenVDB file"), std::string::npos) << error->what();
+  expect_one_line_naming(*error, file);
+}
+
+TEST(VdbFile, DamageAnywhereIsReadOrRefusedInOneLine) {
+  const fs::path folder = fresh_folder("damage_anywhere");
+  const fs::path file = write_label_vdb(folder);
+  const std::string good = file_bytes(file);
+  const fs::path damaged = folder / "damaged.vdb";
+  std::mt19937 rng(15);
+  int refused = 0, tries = 0;
+  for (std::size_t at = 0; at < good.size(); at += good.size() / 40 + 1)
+    for (int kind = 0; kind < 3; ++kind) {
+      std::string bytes = good;
+      if (kind == 0) bytes.replace(at, 500, std::min<std::size_t>(500, bytes.size() - at), '\xff');
+      if (kind == 1) bytes.replace(at, 8, std::min<std::size_t>(8, bytes.size() - at), '\0');
+      if (kind == 2)
+        for (std::size_t n = at; n < std::min(at + 16, bytes.size()); ++n) bytes[n] = static_cast<char>(rng());
+      put_bytes(damaged, bytes);
+      SCOPED_TRACE("kind " + std::to_string(kind) + " at byte " + std::to_string(at));
+      ++tries;
+      if (const auto error = read_every_way(damaged)) {
+        ++refused;
+        expect_one_line_naming(*error, damaged);
+      }
+    }
+  // Most of a file is structure and compressed chunks: damage there must be found.
+  EXPECT_GT(refused, tries / 2);
+}
+
+TEST(VdbFile, TruncatedIsRefusedBeforeReadingTheTree) {
+  const fs::path folder = fresh_folder("truncated");
+  const fs::path file = write_label_vdb(folder);
+  const std::string good = file_bytes(file);
+  const fs::path cut = folder / "cut.vdb";
+  for (const std::size_t length : {std::size_t{0}, std::size_t{1}, std::size_t{8}, std::size_t{30}, std::size_t{100}, good.size() / 10,
+                                   good.size() / 2, good.size() - 1}) {
+    SCOPED_TRACE("cut to " + std::to_string(length) + " bytes");
+    put_bytes(cut, good.substr(0, length));
+    const auto error = read_every_way(cut);
+    ASSERT_TRUE(error);
+    EXPECT_EQ(error->code(), ErrorCode::BadData);
+    expect_one_line_naming(*error, cut);
+    if (length > 100) {
+      EXPECT_NE(std::string(error->what()).find("truncated OpenVDB file"), std::string::npos) << error->what();
+    }
+  }
+  const fs::path text = folder / "notes.vdb";
+  put_bytes(text, "grid: labels\nsize: 96 80 64\n");
+  const auto error = read_every_way(text);
+  ASSERT_TRUE(error);
+  EXPECT_NE(std::string(error->what()).find(text.string() + ": not an OpenVDB file"), std::string::npos) << error->what();
+}
+
+// Every linear transform OpenVDB simplifies an image frame to (affine, scale, uniform scale, translation,
+// with and without an offset) is read back with the frame written.
+TEST(VdbFile, EveryLinearTransformReadsBack) {
+  const fs::path folder = fresh_folder("transforms");
+  const std::vector<std::pair<Vec3, Vec3>> frames = {{{0.5, 0.6, 0.8}, {-12, 7, 30}}, {{0.5, 0.6, 0.8}, {0, 0, 0}}, {{0.7, 0.7, 0.7}, {0, 0, 0}},
+                                                    {{0.7, 0.7, 0.7}, {3, -4, 5}},   {{1, 1, 1}, {3, -4, 5}},       {{1, 1, 1}, {0, 0, 0}}};
+  for (const bool rotated : {false, true})
+    for (const auto& [spacing, origin] : frames) {
+      ImageGeometry g;
+      g.size = {12, 10, 8};
+      g.spacing_mm = spacing;
+      g.origin_mm = origin;
+      if (rotated) g.direction = rotation({1, -1, 2}, 0.5);
+      Volume v(g, ScalarType::UInt8);
+      std::get<std::vector<std::uint8_t>>(v.storage()).assign(static_cast<std::size_t>(g.voxel_count()), 2);
+      SCOPED_TRACE(to_string(spacing) + " at " + to_string(origin) + (rotated ? ", rotated" : ""));
+      write_vdb(v, folder / "frame.vdb", "labels");
+      const VolumeSummary read = summarize_vdb(folder / "frame.vdb", "");
+      EXPECT_EQ(read.geometry.size, g.size);
+      for (int a = 0; a < 3; ++a) {
+        EXPECT_NEAR(read.geometry.spacing_mm[a], spacing[a], 1e-12);
+        EXPECT_NEAR(read.geometry.origin_mm[a], origin[a], 1e-9);
+      }
+    }
+}
+
+// OpenVDB's delayed loading copies each file it opens to OPENVDB_TEMP_DIR (or TMPDIR) and maps the copy;
+// a run that ended without destroying its grid left the copy behind.
+TEST(VdbFile, ReadingLeavesNoTemporaryFile) {
+  const fs::path folder = fresh_folder("temp_files");
+  const fs::path file = write_label_vdb(folder);
+  const fs::path temp = folder / "openvdb_temp";
+  fs::create_directories(temp);
+  ::setenv("OPENVDB_TEMP_DIR", temp.c_str(), 1);
+  ::setenv("TMPDIR", temp.c_str(), 1);
+  {
+    const auto oracle = read_vdb_oracle(file, "", {}, {});
+    summarize_vdb(file, "");
+    EXPECT_TRUE(fs::is_empty(temp)) << "a temporary copy of the file while its grid is in use";
+    EXPECT_FALSE(oracle->labels().empty());
+  }
+  std::string bytes = file_bytes(file);
+  bytes.replace(bytes.size() / 2, 500, 500, '\xff');
+  put_bytes(folder / "damaged.vdb", bytes);
+  EXPECT_TRUE(read_every_way(folder / "damaged.vdb"));
+  EXPECT_TRUE(fs::is_empty(temp)) << "a temporary copy left by a failed read";
+  ::unsetenv("OPENVDB_TEMP_DIR");
+  ::unsetenv("TMPDIR");
+}
+
+// io::File::write does not report a failed write: on a full disk `convert` left a short .vdb with exit 0.
+// A file size limit makes writes fail the way a full disk does (EFBIG, with SIGXFSZ ignored).
+TEST(VdbFile, WriteOnAFullDiskFailsAndLeavesNothing) {
+  const fs::path folder = fresh_folder("full_disk");
+  ImageGeometry g = rotated_grid();
+  g.size = {96, 80, 64};
+  const Volume grey = sample_field([&](Vec3 p) { return std::sin(p.x) * std::cos(p.y) + p.z; }, g);
+  struct FileSizeLimit {
+    rlimit saved{};
+    void (*handler)(int);
+    explicit FileSizeLimit(rlim_t bytes) : handler(::signal(SIGXFSZ, SIG_IGN)) {
+      ::getrlimit(RLIMIT_FSIZE, &saved);
+      rlimit limited = saved;
+      limited.rlim_cur = bytes;
+      ::setrlimit(RLIMIT_FSIZE, &limited);
+    }
+    ~FileSizeLimit() {
+      ::setrlimit(RLIMIT_FSIZE, &saved);
+      ::signal(SIGXFSZ, handler);
+    }
+  };
+  try {
+    const FileSizeLimit limit(64 * 1024);
+    write_vdb(grey, folder / "grey.vdb", "density");
+    ADD_FAILURE() << "a write beyond the file size limit succeeded";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput);
+    EXPECT_EQ(std::string(e.what()).rfind((folder / "grey.vdb").string() + ": write failed", 0), 0u) << e.what();
+  }
+  EXPECT_TRUE(fs::is_empty(folder)) << "a short file or its temporary left behind";
+  write_vdb(grey, folder / "grey.vdb", "density");
+  EXPECT_EQ(summarize_vdb(folder / "grey.vdb", "").geometry.size, g.size);
 }
 
 }  // namespace
