@@ -1,8 +1,11 @@
 #include "volmesh/core/atomic_file.hpp"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <string>
 #include <system_error>
 
@@ -38,6 +41,16 @@ void AtomicOutput::commit() {
   std::error_code ec;
   if (!fs::exists(temporary_, ec))
     throw Error(ErrorCode::CannotCreateOutput, target_.string() + ": the writer produced no output");
+  // Written bytes can still fail to reach the disk (space found missing at write-back, a quota): fsync
+  // reports it before the rename makes the file the target.
+  if (fs::is_regular_file(temporary_, ec)) {
+    const int fd = ::open(temporary_.c_str(), O_RDONLY | O_CLOEXEC);
+    const int synced = fd < 0 ? -1 : ::fsync(fd);
+    const int error = errno;
+    if (fd >= 0) ::close(fd);
+    if (synced != 0)
+      throw Error(ErrorCode::CannotCreateOutput, target_.string() + ": write failed (disk full?): " + std::strerror(error));
+  }
   fs::rename(temporary_, target_, ec);
   if (ec) throw Error(ErrorCode::CannotCreateOutput, target_.string() + ": cannot rename output into place: " + ec.message());
   committed_ = true;

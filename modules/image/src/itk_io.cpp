@@ -15,6 +15,8 @@
 #include <itkNiftiImageIO.h>
 #include <itkNrrdImageIO.h>
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -436,6 +438,50 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
   return volume;
 }
 
+namespace {
+
+// Points the process's stderr (descriptor 2) at /dev/null while it lives: niftilib and MetaIO print their
+// write failures there (and then report success), and library code does not print.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ < 0) return;
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
+// ITK's NIfTI and MetaImage writers do not report a failed write (a full disk, a file size limit): they
+// leave a short file. The file is read back, as `volmesh` will read it, and must hold the same voxels.
+void check_written(const Volume& volume, const fs::path& written, const std::string& target) {
+  const std::string failed = target + ": write failed (disk full?): ";
+  std::optional<Volume> back;
+  try {
+    const QuietStderr quiet;
+    back.emplace(read_itk(written, {}));
+  } catch (const Error&) {
+    throw Error(ErrorCode::CannotCreateOutput, failed + "the written file does not read back");
+  }
+  const std::size_t bytes = static_cast<std::size_t>(volume.voxel_count()) * byte_size(volume.type());
+  if (back->type() != volume.type() || back->geometry().size != volume.geometry().size || std::memcmp(back->data(), volume.data(), bytes) != 0)
+    throw Error(ErrorCode::CannotCreateOutput, failed + "the written file reads back with other voxels");
+}
+
+}  // namespace
+
 void write_itk(const Volume& volume, const fs::path& path) {
   const std::string target = path.string();
   const ImageGeometry& g = volume.geometry();
@@ -460,10 +506,12 @@ void write_itk(const Volume& volume, const fs::path& path) {
   }
   io->SetIORegion(region);
   try {
+    const QuietStderr quiet;
     io->Write(volume.data());
   } catch (const itk::ExceptionObject& e) {
     throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write: " + itk_message(e));
   }
+  check_written(volume, out.temporary(), target);
   out.commit();
 }
 

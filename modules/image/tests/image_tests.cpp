@@ -1,4 +1,6 @@
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
 
 #include <cmath>
 #include <filesystem>
@@ -437,6 +439,55 @@ TEST(BadInput, FailedWriteLeavesNothing) {
                ErrorCode::CannotCreateOutput, (folder / "missing" / "out.nrrd").string(), "does not exist");
   EXPECT_TRUE(fs::is_empty(folder));
 }
+
+// Issue 15, row 6: on a full disk `convert` left a short .nii, .nii.gz or .mha with exit 0 (ITK's NIfTI and
+// MetaImage writers print the failure on stderr and report success). A file size limit makes writes fail as
+// a full disk does (EFBIG, with SIGXFSZ ignored): each writer must throw CannotCreateOutput, print nothing
+// and leave nothing.
+class FullDisk : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(FullDisk, WriteFailsInOneLineAndLeavesNothing) {
+  const fs::path folder = fresh_folder(std::string("full_disk") + std::to_string(std::hash<std::string>{}(GetParam())));
+  const fs::path path = folder / (std::string("image") + GetParam());
+  ImageGeometry g = test_geometry();
+  g.size = {128, 128, 16};
+  std::vector<float> noise(static_cast<std::size_t>(g.voxel_count()));
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> uniform(-1000, 1000);
+  for (float& v : noise) v = uniform(rng);  // 1 MB that no compression brings under the limit
+  const Volume volume(g, std::move(noise));
+  struct FileSizeLimit {
+    rlimit saved{};
+    void (*handler)(int);
+    explicit FileSizeLimit(rlim_t bytes) : handler(::signal(SIGXFSZ, SIG_IGN)) {
+      ::getrlimit(RLIMIT_FSIZE, &saved);
+      rlimit limited = saved;
+      limited.rlim_cur = bytes;
+      ::setrlimit(RLIMIT_FSIZE, &limited);
+    }
+    ~FileSizeLimit() {
+      ::setrlimit(RLIMIT_FSIZE, &saved);
+      ::signal(SIGXFSZ, handler);
+    }
+  };
+  testing::internal::CaptureStderr();
+  {
+    const FileSizeLimit limit(64 * 1024);
+    expect_error([&] { write_volume(volume, path); }, ErrorCode::CannotCreateOutput, path.string(), "write");
+  }
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "library text on stderr";
+  EXPECT_TRUE(fs::is_empty(folder)) << "a short file or its temporary left behind";
+  write_volume(volume, path);
+  expect_same_voxels(read_volume(path), volume);
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, FullDisk, ::testing::Values(".nrrd", ".nii", ".nii.gz", ".mha", ".inr", ".inr.gz"),
+                         [](const auto& info) {
+                           std::string name = info.param + 1;
+                           for (char& c : name)
+                             if (c == '.') c = '_';
+                           return name;
+                         });
 
 // ------------------------------------------------------------------------------------------- filters
 
