@@ -465,19 +465,51 @@ class QuietStderr {
 };
 
 // ITK's NIfTI and MetaImage writers do not report a failed write (a full disk, a file size limit): they
-// leave a short file. The file is read back, as `volmesh` will read it, and must hold the same voxels.
+// leave a short file. The file is read back through the same ImageIO (without the reader's checks of what
+// it holds: writing a NaN is allowed) and must hold the same voxels.
 void check_written(const Volume& volume, const fs::path& written, const std::string& target) {
   const std::string failed = target + ": write failed (disk full?): ";
-  std::optional<Volume> back;
+  const auto& size = volume.geometry().size;
+  std::vector<unsigned char> back(static_cast<std::size_t>(volume.voxel_count()) * byte_size(volume.type()));
+  bool same_layout = false;
   try {
     const QuietStderr quiet;
-    back.emplace(read_itk(written, {}));
-  } catch (const Error&) {
+    itk::ImageIOBase::Pointer io = make_io(image_format(written));
+    io->SetFileName(written.string());
+    io->ReadImageInformation();
+    const unsigned dims = io->GetNumberOfDimensions();
+    same_layout = io->GetComponentType() == to_itk(volume.type()) && io->GetNumberOfComponents() == 1 && dims <= 3;
+    itk::ImageIORegion region(dims);
+    for (unsigned a = 0; a < 3; ++a) {
+      const auto along = static_cast<itk::SizeValueType>(size[a]);
+      if (a < dims) {
+        same_layout = same_layout && io->GetDimensions(a) == along;
+        region.SetIndex(a, 0);
+        region.SetSize(a, along);
+      } else {
+        same_layout = same_layout && along == 1;
+      }
+    }
+    if (!same_layout) throw Error(ErrorCode::CannotCreateOutput, failed + "the written file reads back with another size or type");
+    io->SetIORegion(region);
+    io->Read(back.data());
+  } catch (const itk::ExceptionObject&) {
     throw Error(ErrorCode::CannotCreateOutput, failed + "the written file does not read back");
   }
-  const std::size_t bytes = static_cast<std::size_t>(volume.voxel_count()) * byte_size(volume.type());
-  if (back->type() != volume.type() || back->geometry().size != volume.geometry().size || std::memcmp(back->data(), volume.data(), bytes) != 0)
-    throw Error(ErrorCode::CannotCreateOutput, failed + "the written file reads back with other voxels");
+  if (std::memcmp(back.data(), volume.data(), back.size()) == 0) return;
+  // niftilib reads NaN and infinities as 0, so those alone may differ.
+  bool same = true;
+  volume.visit([&](const auto& voxels) {
+    using T = typename std::decay_t<decltype(voxels)>::value_type;
+    std::vector<T> read(voxels.size());
+    std::memcpy(read.data(), back.data(), back.size());
+    for (std::size_t n = 0; n < voxels.size() && same; ++n)
+      if constexpr (std::is_floating_point_v<T>)
+        same = std::isfinite(voxels[n]) ? read[n] == voxels[n] : (!std::isfinite(read[n]) || read[n] == 0);
+      else
+        same = read[n] == voxels[n];
+  });
+  if (!same) throw Error(ErrorCode::CannotCreateOutput, failed + "the written file reads back with other voxels");
 }
 
 }  // namespace
