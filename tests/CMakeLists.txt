@@ -18,6 +18,7 @@ add_test(NAME cli.stats COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stats.sh $<
 set_tests_properties(cli.stats PROPERTIES FIXTURES_REQUIRED reader_meshes)
 add_test(NAME cli.mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME cli.front COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_front.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
+add_test(NAME cli.convert_damage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_convert_damage.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_batch.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME slicer.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slicer.sh $<TARGET_FILE:VolmeshTetMesh> $<TARGET_FILE:volmesh>)
 add_test(NAME workflow.snakemake COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/snakemake.sh $<TARGET_FILE:volmesh> ${CMAKE_SOURCE_DIR})
