@@ -10,7 +10,8 @@ volmesh_module(oracle_vdb
   PRIVATE_DEPS OpenVDB::openvdb Blosc::blosc)
 
 if(VOLMESH_TESTS)
-  volmesh_test(oracle_vdb_tests SOURCES tests/oracle_vdb_tests.cpp DEPS volmesh::oracle_vdb)
+  # The tests also write .vdb files the way other programs do (compression settings, half floats, instances).
+  volmesh_test(oracle_vdb_tests SOURCES tests/oracle_vdb_tests.cpp DEPS volmesh::oracle_vdb OpenVDB::openvdb)
 endif()
 
 if(VOLMESH_BENCH)

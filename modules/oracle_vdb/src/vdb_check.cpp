@@ -182,8 +182,8 @@ std::uint64_t map_bytes(const std::string& type) {
 // The tree of a float or int32 grid, 5-4-3 configuration.
 class TreeCheck {
  public:
-  TreeCheck(Cursor& in, std::uint32_t compression, std::uint64_t stored_value_bytes)
-      : in_(in), compression_(compression), stored_value_bytes_(stored_value_bytes) {}
+  // `half`: float values stored as 16-bit halves.
+  TreeCheck(Cursor& in, std::uint32_t compression, bool half) : in_(in), compression_(compression), half_(half) {}
 
   // Tree::readTopology: buffer count, then RootNode::readTopology.
   void topology() {
@@ -267,7 +267,8 @@ class TreeCheck {
     if (kind == 2 || kind == 4 || kind == 5) in_.skip(kValueBytes * (kind == 5 ? 2 : 1), std::string(what) + " inactive values");
     if (kind == 3 || kind == 4 || kind == 5) in_.skip(mask_bytes, std::string(what) + " selection mask");
     const std::uint64_t stored = (compression_ & kCompressActiveMask) && kind != 6 ? active : count;
-    data(stored * stored_value_bytes_, what);
+    if (half_ && stored == 0) return;  // io::HalfReader reads nothing, not even a chunk size, for no values
+    data(stored * (half_ ? 2 : kValueBytes), what);
   }
 
   // io::readData: a chunk of `expected` bytes, Blosc, zlib or plain. OpenVDB reads an uncompressed chunk
@@ -292,7 +293,7 @@ class TreeCheck {
 
   Cursor& in_;
   std::uint32_t compression_;
-  std::uint64_t stored_value_bytes_;
+  bool half_;
   std::map<Key, std::vector<std::uint16_t>> leaves_;  // active voxels of each leaf, per root child
 };
 
@@ -347,7 +348,9 @@ VdbLayout check_vdb_layout(const fs::path& path) {
     grid.instance = !in.string("instance parent name").empty();
     std::int64_t positions[3];
     for (auto& p : positions) p = in.get<std::int64_t>("grid offsets");
-    if (positions[0] < static_cast<std::int64_t>(in.pos()) || positions[1] < positions[0] || positions[2] < positions[1])
+    // An instance (no tree of its own) has no buffers: block position 0.
+    const bool blocks_in_order = grid.instance && positions[1] == 0 ? true : positions[0] <= positions[1] && positions[1] <= positions[2];
+    if (positions[0] < static_cast<std::int64_t>(in.pos()) || positions[2] < positions[0] || !blocks_in_order)
       in.fail("grid \"" + shown(grid.name) + "\" has offsets out of order");
     if (static_cast<std::uint64_t>(positions[2]) > layout.file_bytes)
       in.refuse("truncated OpenVDB file: grid \"" + shown(grid.name) + "\" ends at byte " + std::to_string(positions[2]) + ", the file has " +
@@ -393,7 +396,7 @@ void check_vdb_grid(const fs::path& path, const VdbLayout& layout, const VdbGrid
   if (!floats && grid.type != openvdb::Int32Grid::gridType())
     in.refuse("grid \"" + shown(grid.name) + "\" is of type " + shown(grid.type) + "; volmesh reads float and int32 grids");
   if (grid.instance) in.refuse("grid \"" + shown(grid.name) + "\" is an instance of another grid; volmesh reads grids that store their tree");
-  TreeCheck tree(in, compression, floats && grid.half ? 2 : 4);
+  TreeCheck tree(in, compression, floats && grid.half);
   tree.topology();
   if (in.pos() != grid.block_pos)
     in.fail("grid topology ends at byte " + std::to_string(in.pos()) + ", its descriptor says " + std::to_string(grid.block_pos));

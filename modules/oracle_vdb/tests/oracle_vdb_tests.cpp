@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <openvdb/openvdb.h>
 #include <signal.h>
 #include <sys/resource.h>
 
@@ -391,6 +392,90 @@ TEST(VdbFile, WriteOnAFullDiskFailsAndLeavesNothing) {
   EXPECT_TRUE(fs::is_empty(folder)) << "a short file or its temporary left behind";
   write_vdb(grey, folder / "grey.vdb", "density");
   EXPECT_EQ(summarize_vdb(folder / "grey.vdb", "").geometry.size, g.size);
+}
+
+// The check walks what OpenVDB reads for each way io::File writes: every compression setting, half floats,
+// root tiles, file metadata of several types, several grids; instances and repeated names are refused.
+TEST(VdbFile, FilesOpenVdbWritesInOtherWaysAreRead) {
+  openvdb::initialize();
+  const fs::path folder = fresh_folder("other_writers");
+  auto density = openvdb::FloatGrid::create(-1.f);
+  auto labels = openvdb::Int32Grid::create(0);
+  {
+    auto d = density->getAccessor();
+    auto l = labels->getAccessor();
+    for (int k = -20; k < 20; ++k)
+      for (int j = -20; j < 20; ++j)
+        for (int i = -20; i < 20; ++i)
+          if (i * i + j * j + k * k < 300) {
+            d.setValue(openvdb::Coord(i, j, k), 0.25f * static_cast<float>(i + 2 * j - k));
+            l.setValue(openvdb::Coord(i, j, k), 1 + (i > 0) + (j > 0));
+          }
+    // A root tile (a whole 4096^3 block of one value), and an inactive value off the background.
+    density->tree().addTile(3, openvdb::Coord(8192, 0, 0), 7.5f, true);
+    d.setValueOff(openvdb::Coord(30, 30, 30), 3.f);
+    labels->tree().addTile(3, openvdb::Coord(-4096, 0, 0), 4, true);
+  }
+  density->setName("density");
+  labels->setName("labels");
+  density->setTransform(openvdb::math::Transform::createLinearTransform(0.5));
+  auto velocity = openvdb::Vec3SGrid::create();
+  velocity->setName("velocity");
+  velocity->tree().setValue(openvdb::Coord(1, 2, 3), openvdb::Vec3s(1, 0, 0));
+  openvdb::MetaMap meta;
+  meta.insertMeta("note", openvdb::StringMetadata("written by a test"));
+  meta.insertMeta("count", openvdb::Int32Metadata(3));
+  meta.insertMeta("flag", openvdb::BoolMetadata(true));
+  meta.insertMeta("box", openvdb::Vec3IMetadata(openvdb::Vec3i(1, 2, 3)));
+  meta.insertMeta("frame", openvdb::Mat4DMetadata(openvdb::math::Mat4d::identity()));
+  float lowest = density->background(), highest = lowest;
+  for (auto it = density->cbeginValueOn(); it; ++it) {
+    lowest = std::min(lowest, *it);
+    highest = std::max(highest, *it);
+  }
+  ASSERT_LT(lowest, -5.f);
+  const fs::path file = folder / "grids.vdb";
+  for (const std::uint32_t compression : {0u, 1u, 3u, 4u, 6u})
+    for (const bool half : {false, true}) {
+      SCOPED_TRACE("compression " + std::to_string(compression) + (half ? ", half floats" : ""));
+      density->setSaveFloatAsHalf(half);
+      openvdb::io::File out(file.string());
+      out.setCompression(compression);
+      out.write({density, labels, velocity}, meta);
+      out.close();
+      const VolumeSummary grey = summarize_vdb(file, "density");
+      EXPECT_EQ(grey.type, ScalarType::Float32);
+      EXPECT_EQ(grey.min, lowest);  // quarters below 2048: exact in half floats too
+      EXPECT_EQ(grey.max, highest);
+      EXPECT_EQ(grey.geometry.size[0], 8192 + 4096 - (-17));  // from the ball's first voxel to the tile's last
+      EXPECT_NEAR(grey.geometry.spacing_mm.x, 0.5, 1e-12);
+      const VolumeSummary label_map = summarize_vdb(file, "labels");
+      ASSERT_EQ(label_map.labels.size(), 5u);
+      EXPECT_EQ(label_map.labels.back().value, 4);
+      EXPECT_EQ(label_map.labels.back().voxels, std::int64_t{4096} * 4096 * 4096);
+      EXPECT_FALSE(vdb_grid_is_grey(file, "velocity"));  // metadata only: any type
+      EXPECT_THROW(summarize_vdb(file, "velocity"), Error);
+    }
+
+  const auto expect_refused = [&](const std::string& name, const std::string& fragment) {
+    try {
+      summarize_vdb(file, name);
+      ADD_FAILURE() << "grid " << name << " read";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::BadData);
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  openvdb::GridBase::Ptr copy = density->copyGrid();  // shares the tree: written as an instance
+  copy->setName("copy");
+  openvdb::io::File(file.string()).write({density, copy});
+  EXPECT_NO_THROW(summarize_vdb(file, "density"));
+  expect_refused("copy", "is an instance of another grid");
+  auto other = labels->deepCopy();
+  other->setName("density");
+  openvdb::io::File(file.string()).write({density, other});
+  expect_refused("density", "several grids named \"density\"");
+  expect_refused("absent", "has no grid named \"absent\"");
 }
 
 }  // namespace
