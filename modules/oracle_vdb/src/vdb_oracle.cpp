@@ -381,13 +381,17 @@ CoordBBox active_box(const openvdb::GridBase& base, const std::string& source) {
   return active;
 }
 
-// The range of a float grid's stored values and its background (what lies beyond them).
-std::pair<float, float> value_range(const openvdb::FloatGrid& grid) {
+// The range of a float grid's stored values and its background (what lies beyond them). A NaN or an
+// infinity is refused, as the dense readers refuse them (damage inside a compressed leaf reads as any value).
+std::pair<float, float> value_range(const openvdb::FloatGrid& grid, const std::string& source) {
   float min = grid.background(), max = grid.background();
+  std::uint64_t non_finite = !std::isfinite(grid.background());
   for (auto it = grid.cbeginValueOn(); it; ++it) {
+    non_finite += !std::isfinite(*it);
     min = std::min(min, *it);
     max = std::max(max, *it);
   }
+  if (non_finite) throw Error(ErrorCode::BadData, source + ": " + std::to_string(non_finite) + " grid values are NaN or infinite");
   return {min, max};
 }
 
@@ -406,7 +410,7 @@ std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const
   const ImageGeometry geometry = geometry_of(base->transform(), offset, active.dim(), source);
   if (geometry_out) *geometry_out = geometry;
   if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
-    const auto [min, max] = value_range(*floats);
+    const auto [min, max] = value_range(*floats, source);
     // The background is what lies beyond the stored voxels: it must be outside the object.
     GreyOracleOptions with_background = grey;
     with_background.outside_value = floats->background();
@@ -428,7 +432,7 @@ VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string
   summary.geometry = geometry_of(base->transform(), active.min(), active.dim(), source);
   if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
     summary.type = ScalarType::Float32;
-    std::tie(summary.min, summary.max) = value_range(*floats);
+    std::tie(summary.min, summary.max) = value_range(*floats, source);
     return summary;
   }
   if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <random>
 #include <set>
@@ -476,6 +477,27 @@ TEST(VdbFile, FilesOpenVdbWritesInOtherWaysAreRead) {
   openvdb::io::File(file.string()).write({density, other});
   expect_refused("density", "several grids named \"density\"");
   expect_refused("absent", "has no grid named \"absent\"");
+}
+
+// The dense readers refuse NaN and infinite voxels; a grid's values (or damage inside a compressed leaf,
+// which reads as any value) are refused the same way.
+TEST(VdbFile, NanValuesAreRefused) {
+  openvdb::initialize();
+  const fs::path file = fresh_folder("nan") / "nan.vdb";
+  auto grid = openvdb::FloatGrid::create(0.f);
+  grid->tree().setValue(openvdb::Coord(1, 2, 3), 5.f);
+  grid->tree().setValue(openvdb::Coord(2, 2, 3), std::numeric_limits<float>::quiet_NaN());
+  openvdb::io::File(file.string()).write({grid});
+  try {
+    summarize_vdb(file, "");
+    ADD_FAILURE() << "a NaN value read";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::BadData);
+    EXPECT_EQ(std::string(e.what()), file.string() + ": 1 grid values are NaN or infinite");
+  }
+  GreyOracleOptions options;
+  options.iso = 1;
+  EXPECT_THROW(read_vdb_oracle(file, "", options, {}), Error);
 }
 
 }  // namespace
