@@ -337,26 +337,38 @@ TEST(VdbFile, EveryLinearTransformReadsBack) {
     }
 }
 
-// OpenVDB's delayed loading copies each file it opens to OPENVDB_TEMP_DIR (or TMPDIR) and maps the copy;
-// a run that ended without destroying its grid left the copy behind.
+// OpenVDB's delayed loading copied each file it opened to OPENVDB_TEMP_DIR (or TMPDIR) and mapped the copy
+// (unlinked once mapped); a file it could not map, an empty one, left the copy behind. Nor may a copy exist
+// while a grid with unread leaves (one without active voxels stays unread by a grey oracle) is in use.
 TEST(VdbFile, ReadingLeavesNoTemporaryFile) {
+  openvdb::initialize();
   const fs::path folder = fresh_folder("temp_files");
-  const fs::path file = write_label_vdb(folder);
+  const fs::path file = folder / "grey.vdb";
+  auto grid = openvdb::FloatGrid::create(0.f);
+  for (int k = 0; k < 20; ++k)
+    for (int j = 0; j < 20; ++j)
+      for (int i = 0; i < 20; ++i) grid->tree().setValue(openvdb::Coord(i, j, k), static_cast<float>(i));
+  grid->tree().setValueOff(openvdb::Coord(100, 100, 100), 3.f);  // a leaf of inactive voxels only
+  openvdb::io::File(file.string()).write({grid});
   const fs::path temp = folder / "openvdb_temp";
   fs::create_directories(temp);
   ::setenv("OPENVDB_TEMP_DIR", temp.c_str(), 1);
   ::setenv("TMPDIR", temp.c_str(), 1);
   {
-    const auto oracle = read_vdb_oracle(file, "", {}, {});
-    summarize_vdb(file, "");
+    GreyOracleOptions options;
+    options.iso = 9.5;
+    const auto oracle = read_vdb_oracle(file, "", options, {});
     EXPECT_TRUE(fs::is_empty(temp)) << "a temporary copy of the file while its grid is in use";
-    EXPECT_FALSE(oracle->labels().empty());
+    EXPECT_EQ(oracle->labels(), std::vector<Label>{1});
   }
-  std::string bytes = file_bytes(file);
+  std::string bytes = file_bytes(write_label_vdb(folder));
   bytes.replace(bytes.size() / 2, 500, 500, '\xff');
   put_bytes(folder / "damaged.vdb", bytes);
-  EXPECT_TRUE(read_every_way(folder / "damaged.vdb"));
-  EXPECT_TRUE(fs::is_empty(temp)) << "a temporary copy left by a failed read";
+  put_bytes(folder / "empty.vdb", "");
+  for (const char* name : {"damaged.vdb", "empty.vdb"}) {
+    EXPECT_TRUE(read_every_way(folder / name)) << name;
+    EXPECT_TRUE(fs::is_empty(temp)) << "a temporary copy left by a failed read of " << name;
+  }
   ::unsetenv("OPENVDB_TEMP_DIR");
   ::unsetenv("TMPDIR");
 }
