@@ -29,6 +29,7 @@ target_include_directories(write_test_dicom PRIVATE ${CMAKE_SOURCE_DIR}/modules/
 target_include_directories(write_test_dicom SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 add_test(NAME cli.dicom COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_dicom.sh $<TARGET_FILE:volmesh> $<TARGET_FILE:write_test_dicom>)
 add_test(NAME cli.inputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_inputs.sh $<TARGET_FILE:volmesh> $<TARGET_FILE:VolmeshTetMesh>)
+add_test(NAME cli.convert_damage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_convert_damage.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_batch.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME slicer.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slicer.sh $<TARGET_FILE:VolmeshTetMesh> $<TARGET_FILE:volmesh>)
 add_test(NAME workflow.snakemake COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/snakemake.sh $<TARGET_FILE:volmesh> ${CMAKE_SOURCE_DIR})

@@ -16,6 +16,8 @@
 #include <itkNiftiImageIO.h>
 #include <itkNrrdImageIO.h>
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -820,6 +822,82 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
   return volume;
 }
 
+namespace {
+
+// Points the process's stderr (descriptor 2) at /dev/null while it lives: niftilib and MetaIO print their
+// write failures there (and then report success), and library code does not print.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(STDERR_FILENO);
+    const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null >= 0) ::dup2(null, STDERR_FILENO);
+    if (null >= 0) ::close(null);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ < 0) return;
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+  }
+  QuietStderr(const QuietStderr&) = delete;
+  QuietStderr& operator=(const QuietStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
+// ITK's NIfTI and MetaImage writers do not report a failed write (a full disk, a file size limit): they
+// leave a short file. The file is read back through the same ImageIO (without the reader's checks of what
+// it holds: writing a NaN is allowed) and must hold the same voxels.
+void check_written(const Volume& volume, const fs::path& written, const std::string& target) {
+  const std::string failed = target + ": write failed (disk full?): ";
+  const auto& size = volume.geometry().size;
+  std::vector<unsigned char> back(static_cast<std::size_t>(volume.voxel_count()) * byte_size(volume.type()));
+  bool same_layout = false;
+  try {
+    const QuietStderr quiet;
+    itk::ImageIOBase::Pointer io = make_io(image_format(written));
+    io->SetFileName(written.string());
+    io->ReadImageInformation();
+    const unsigned dims = io->GetNumberOfDimensions();
+    same_layout = io->GetComponentType() == to_itk(volume.type()) && io->GetNumberOfComponents() == 1 && dims <= 3;
+    itk::ImageIORegion region(dims);
+    for (unsigned a = 0; a < 3; ++a) {
+      const auto along = static_cast<itk::SizeValueType>(size[a]);
+      if (a < dims) {
+        same_layout = same_layout && io->GetDimensions(a) == along;
+        region.SetIndex(a, 0);
+        region.SetSize(a, along);
+      } else {
+        same_layout = same_layout && along == 1;
+      }
+    }
+    if (!same_layout) throw Error(ErrorCode::CannotCreateOutput, failed + "the written file reads back with another size or type");
+    io->SetIORegion(region);
+    io->Read(back.data());
+  } catch (const itk::ExceptionObject&) {
+    throw Error(ErrorCode::CannotCreateOutput, failed + "the written file does not read back");
+  }
+  if (std::memcmp(back.data(), volume.data(), back.size()) == 0) return;
+  // niftilib reads NaN and infinities as 0, so those alone may differ.
+  bool same = true;
+  volume.visit([&](const auto& voxels) {
+    using T = typename std::decay_t<decltype(voxels)>::value_type;
+    std::vector<T> read(voxels.size());
+    std::memcpy(read.data(), back.data(), back.size());
+    for (std::size_t n = 0; n < voxels.size() && same; ++n)
+      if constexpr (std::is_floating_point_v<T>)
+        same = std::isfinite(voxels[n]) ? read[n] == voxels[n] : (!std::isfinite(read[n]) || read[n] == 0);
+      else
+        same = read[n] == voxels[n];
+  });
+  if (!same) throw Error(ErrorCode::CannotCreateOutput, failed + "the written file reads back with other voxels");
+}
+
+}  // namespace
+
 void write_itk(const Volume& volume, const fs::path& path) {
   const std::string target = path.string();
   const ImageGeometry& g = volume.geometry();
@@ -844,10 +922,12 @@ void write_itk(const Volume& volume, const fs::path& path) {
   }
   io->SetIORegion(region);
   try {
+    const QuietStderr quiet;
     io->Write(volume.data());
   } catch (const itk::ExceptionObject& e) {
     throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write: " + itk_message(e));
   }
+  check_written(volume, out.temporary(), target);
   out.commit();
 }
 

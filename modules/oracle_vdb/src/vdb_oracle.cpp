@@ -18,6 +18,15 @@
 #include "volmesh/core/input_file.hpp"
 #include "volmesh/image/summary.hpp"
 #include "volmesh/oracle/detail/cell_oracles.hpp"
+#include "vdb_check.hpp"
+
+#if defined(__clang__)
+// Debian's libopenvdb (built with gcc) instantiates extractActiveVoxelSegmentMasks for every tree type and
+// its header declares those instantiations extern; clang 14 mangles the declared signature with another
+// default allocator argument, so the symbol the clang fuzz build (pipelines/fuzz) links to is not in the
+// library. That build instantiates the one volmesh uses itself.
+template void openvdb::tools::extractActiveVoxelSegmentMasks<openvdb::BoolGrid>(const openvdb::BoolGrid&, std::vector<openvdb::BoolGrid::Ptr>&);
+#endif
 
 namespace volmesh {
 
@@ -353,25 +362,21 @@ namespace {
 
 // The grid read_vdb_oracle and the others pick in a .vdb file: `grid_name`, or the first one. With
 // `metadata_only`, the grid's metadata and transform without its tree. Throws NoInput for a missing file,
-// BadData for an unreadable file or a missing grid.
+// BadData for an unreadable file or a missing grid. The file is checked first (vdb_check.hpp): OpenVDB
+// reads only what the check walked.
 openvdb::GridBase::Ptr read_grid(const std::filesystem::path& path, const std::string& grid_name, bool metadata_only) {
   initialize_openvdb();
   const std::string source = path.string();
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw Error(ErrorCode::NoInput, source + ": no such file");
   check_input_file(path);
+  const detail::VdbLayout layout = detail::check_vdb_layout(path);
+  const detail::VdbGridEntry& grid = detail::pick_vdb_grid(layout, grid_name, source);
+  detail::check_vdb_grid(path, layout, grid, !metadata_only);
   try {
     openvdb::io::File file(source);
-    file.open();
-    std::string name = grid_name;
-    if (name.empty()) {
-      const auto names = file.beginName();
-      if (names == file.endName()) throw Error(ErrorCode::BadData, source + ": holds no grid");
-      name = names.gridName();
-    } else if (!file.hasGrid(name)) {
-      throw Error(ErrorCode::BadData, source + ": has no grid named \"" + name + "\"");
-    }
-    openvdb::GridBase::Ptr base = metadata_only ? file.readGridMetadata(name) : file.readGrid(name);
+    // No delayed loading: it would copy the file to a temporary (left behind by a run that ends without
+    // destroying the grid) and map it, and read the leaves later, outside this function's error handling.
+    file.open(false);
+    openvdb::GridBase::Ptr base = metadata_only ? file.readGridMetadata(grid.name) : file.readGrid(grid.name);
     file.close();
     return base;
   } catch (const openvdb::Exception& e) {
@@ -386,13 +391,17 @@ CoordBBox active_box(const openvdb::GridBase& base, const std::string& source) {
   return active;
 }
 
-// The range of a float grid's stored values and its background (what lies beyond them).
-std::pair<float, float> value_range(const openvdb::FloatGrid& grid) {
+// The range of a float grid's stored values and its background (what lies beyond them). A NaN or an
+// infinity is refused, as the dense readers refuse them (damage inside a compressed leaf reads as any value).
+std::pair<float, float> value_range(const openvdb::FloatGrid& grid, const std::string& source) {
   float min = grid.background(), max = grid.background();
+  std::uint64_t non_finite = !std::isfinite(grid.background());
   for (auto it = grid.cbeginValueOn(); it; ++it) {
+    non_finite += !std::isfinite(*it);
     min = std::min(min, *it);
     max = std::max(max, *it);
   }
+  if (non_finite) throw Error(ErrorCode::BadData, source + ": " + std::to_string(non_finite) + " grid values are NaN or infinite");
   return {min, max};
 }
 
@@ -411,7 +420,7 @@ std::unique_ptr<Oracle> read_vdb_oracle(const std::filesystem::path& path, const
   const ImageGeometry geometry = geometry_of(base->transform(), offset, active.dim(), source);
   if (geometry_out) *geometry_out = geometry;
   if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
-    const auto [min, max] = value_range(*floats);
+    const auto [min, max] = value_range(*floats, source);
     // The background is what lies beyond the stored voxels: it must be outside the object.
     GreyOracleOptions with_background = grey;
     with_background.outside_value = floats->background();
@@ -433,7 +442,7 @@ VolumeSummary summarize_vdb(const std::filesystem::path& path, const std::string
   summary.geometry = geometry_of(base->transform(), active.min(), active.dim(), source);
   if (auto floats = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
     summary.type = ScalarType::Float32;
-    std::tie(summary.min, summary.max) = value_range(*floats);
+    std::tie(summary.min, summary.max) = value_range(*floats, source);
     return summary;
   }
   if (auto ints = openvdb::gridPtrCast<openvdb::Int32Grid>(base)) {
@@ -493,6 +502,14 @@ void write_vdb(const Volume& volume, const std::filesystem::path& path, const st
     file.close();
   } catch (const openvdb::Exception& e) {
     throw Error(ErrorCode::CannotCreateOutput, target + ": cannot write OpenVDB file: " + one_line(e.what()));
+  }
+  // io::File::write never looks at its stream after writing: a full disk or a file size limit leaves a short
+  // file and no error. The file is checked as it will be read.
+  try {
+    const detail::VdbLayout layout = detail::check_vdb_layout(out.temporary());
+    detail::check_vdb_grid(out.temporary(), layout, detail::pick_vdb_grid(layout, grid_name, target), true);
+  } catch (const Error&) {
+    throw Error(ErrorCode::CannotCreateOutput, target + ": write failed (disk full?): the written file does not read back");
   }
   out.commit();
 }
