@@ -25,13 +25,17 @@ cmake --build "$build" -j "$(nproc)" --target $(printf 'fuzz_%s ' "${targets[@]}
 
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+export LSAN_OPTIONS=suppressions=$root/pipelines/fuzz/lsan.supp
 failed=0
 for t in "${targets[@]}"; do
   corpus=$build/corpus/$t findings=$build/findings/$t log=$build/fuzz-$t.log
   mkdir -p "$corpus" "$findings"
   status=0
+  asan=$ASAN_OPTIONS
+  # VTK has no frame pointers: the suppression of its reader's leak (lsan.supp) needs full stacks.
+  [ "$t" = vtu ] && asan=$asan:fast_unwind_on_malloc=0
   # stdout closed: the readers' libraries print there; sanitizer and libFuzzer reports go to stderr (the log).
-  "$build/bin/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -close_fd_mask=1 -print_final_stats=1 \
+  ASAN_OPTIONS=$asan "$build/bin/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -close_fd_mask=1 -print_final_stats=1 \
     -artifact_prefix="$findings/" "$corpus" "$root/pipelines/fuzz/corpus/$t" >"$log" 2>&1 || status=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   speed=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")

@@ -27,6 +27,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -35,6 +36,7 @@
 #include <sstream>
 #include <type_traits>
 
+#include "dicom_file.hpp"
 #include "dicom_geometry.hpp"
 #include "io_detail.hpp"
 #include "itk_message.hpp"
@@ -636,7 +638,8 @@ NiftiHeader read_nifti_header(const fs::path& path) {
     h.bitpix = int16(72);
     for (int i = 0; i < 8; ++i) h.pixdim[i] = real(76 + 4 * i, 4);
     const double offset = real(108, 4);
-    h.vox_offset = std::isfinite(offset) && offset > 0 ? static_cast<std::uint64_t>(offset) : 0;
+    // A float beyond 2^64 has no integer value (converting it is undefined): it is an offset past any file.
+    h.vox_offset = !(offset > 0) ? 0 : offset < 0x1p64 ? static_cast<std::uint64_t>(offset) : std::numeric_limits<std::uint64_t>::max();
     h.qform_code = int16(252);
     h.sform_code = int16(254);
     for (int i = 0; i < 6; ++i) h.quaternion[i] = real(256 + 4 * i, 4);
@@ -966,6 +969,7 @@ void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
   for (const gdcm::Tag& tag : {kSeriesUid, kDescription, kModality, kRows, kColumns, kPosition, kOrientation, kPixelSpacing,
                                kSamplesPerPixel, kBitsAllocated, kFrames})
     scanned.scanner.AddTag(tag);
+  for (const std::string& file : directory.GetFilenames()) check_dicom_lengths(file);
   if (!scanned.scanner.Scan(directory.GetFilenames()))
     throw Error(ErrorCode::BadData, source + ": cannot scan the folder for DICOM files");
   for (const std::string& file : directory.GetFilenames()) {

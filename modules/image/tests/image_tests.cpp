@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -258,11 +259,33 @@ TEST(DicomGeometry, PixelSpacingThatIsNotPositiveIsRefused) {
   }
 }
 
-// GDCM read a slice whose PixelData lacks its last bytes, and ITK filled them with zeros.
+std::string file_bytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Where the 4-byte length of the last PixelData element (7fe0,0010) of `bytes` is, implicit or explicit VR.
+std::size_t pixel_data_length_at(const std::string& bytes) {
+  const std::size_t at = bytes.rfind(std::string("\xe0\x7f\x10\x00", 4));
+  EXPECT_NE(at, std::string::npos);
+  return at + (bytes.compare(at + 4, 2, "OW") == 0 || bytes.compare(at + 4, 2, "OB") == 0 ? 8 : 4);
+}
+
+void set_u32(std::string& bytes, std::size_t at, std::uint32_t value) {
+  for (int b = 0; b < 4; ++b) bytes[at + b] = static_cast<char>(value >> (8 * b) & 0xff);
+}
+
+// GDCM read a slice whose PixelData lacks its last bytes, and ITK filled them with zeros: refused whether
+// the element's length still says what is missing or was rewritten to what is left.
 TEST(DicomGeometry, TruncatedPixelDataIsRefused) {
   const fs::path folder = write_stack("dicom_truncated");
   const fs::path cut = slice_file(folder, 2);
   fs::resize_file(cut, fs::file_size(cut) - 300);
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, cut.string(), "damaged DICOM file: element (7fe0,0010)");
+  std::string bytes = file_bytes(cut);
+  const std::size_t length_at = pixel_data_length_at(bytes);
+  set_u32(bytes, length_at, static_cast<std::uint32_t>(bytes.size() - length_at - 4));
+  std::ofstream(cut, std::ios::binary | std::ios::trunc) << bytes;
   expect_error([&] { read_volume(folder); }, ErrorCode::BadData, cut.string(), "pixel data cut short");
 }
 
@@ -278,6 +301,18 @@ TEST(DicomGeometry, ObjectsWithoutPixelsAreNotSlices) {
   expect_same_voxels(read_volume(folder), linear_stack(stack_geometry()));
   for (int k = 0; k < 6; ++k) fs::remove(slice_file(folder, k));
   expect_error([&] { read_volume(folder); }, ErrorCode::BadData, folder.string(), "holds no DICOM image file");
+}
+
+// GDCM allocated and zero-filled the length an element claims before finding the file too short: a 3 KB
+// slice claiming 2.7 GB of pixel data took 2.7 GB (found by the dicom fuzz target).
+TEST(DicomGeometry, ElementLongerThanTheFileIsRefusedBeforeGdcmReadsIt) {
+  const fs::path folder = write_stack("dicom_long_element");
+  const fs::path file = slice_file(folder, 1);
+  std::string bytes = file_bytes(file);
+  set_u32(bytes, pixel_data_length_at(bytes), 0xa4000000);  // 2751463424 bytes
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, file.string(), "damaged DICOM file: element (7fe0,0010)");
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, file.string(), "claims 2751463424 bytes");
 }
 
 // Resampled, a tilted stack is the same linear field on an orthogonal grid: every grid point inside two
@@ -569,11 +604,6 @@ std::string gzip_bytes(const std::string& data) {
   gzwrite(out, data.data(), static_cast<unsigned>(data.size()));
   gzclose(out);
   std::ifstream in(scratch, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-std::string file_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 

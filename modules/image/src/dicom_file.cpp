@@ -1,0 +1,137 @@
+#include "dicom_file.hpp"
+
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <string_view>
+#include <vector>
+
+#include "volmesh/core/error.hpp"
+
+namespace volmesh::detail {
+
+namespace {
+
+constexpr std::uint32_t kUndefined = 0xffffffff;
+constexpr int kMaxDepth = 64;  // sequences in sequences: deeper is no real object, and would exhaust the stack
+
+struct Walker {
+  const std::string& file;
+  const std::vector<unsigned char>& bytes;
+  bool big_endian = false;
+
+  std::uint32_t u16(std::size_t at) const {
+    return big_endian ? (bytes[at] << 8 | bytes[at + 1]) : (bytes[at] | bytes[at + 1] << 8);
+  }
+  std::uint32_t u32(std::size_t at) const {
+    return big_endian ? (std::uint32_t{bytes[at]} << 24 | bytes[at + 1] << 16 | bytes[at + 2] << 8 | bytes[at + 3])
+                      : (bytes[at] | bytes[at + 1] << 8 | bytes[at + 2] << 16 | std::uint32_t{bytes[at + 3]} << 24);
+  }
+
+  [[noreturn]] void damaged(std::uint32_t group, std::uint32_t element, std::size_t at, const std::string& problem) const {
+    char tag[64];
+    std::snprintf(tag, sizeof tag, "element (%04x,%04x) at byte %zu", group, element, at);
+    throw Error(ErrorCode::BadData, file + ": damaged DICOM file: " + tag + " " + problem);
+  }
+
+  // The VRs whose length takes 4 bytes after 2 reserved ones in explicit VR encodings (PS3.5 7.1.2).
+  static bool long_vr(const unsigned char* vr) {
+    static constexpr std::string_view kLong[] = {"OB", "OD", "OF", "OL", "OV", "OW", "SQ", "SV", "UC", "UN", "UR", "UT", "UV"};
+    for (const std::string_view v : kLong)
+      if (vr[0] == v[0] && vr[1] == v[1]) return true;
+    return false;
+  }
+
+  // Walks elements from `at` until `end`, or until a delimiter when `until_delimiter`; returns the position
+  // after the last element (after the delimiter). `meta_only`: stop before the first element of another
+  // group than 0002 (the end of the file meta information).
+  std::size_t walk(std::size_t at, std::size_t end, bool explicit_vr, bool until_delimiter, int depth, bool meta_only = false) const {
+    if (depth > kMaxDepth) damaged(0, 0, at, "nests sequences more than 64 deep");
+    while (at < end) {
+      if (end - at < 8) damaged(0, 0, at, "is cut: the file ends inside its header");
+      const std::uint32_t group = u16(at), element = u16(at + 2);
+      if (meta_only && group != 0x0002) return at;
+      if (group == 0xfffe) {  // items and delimiters: tag and a 4-byte length in every encoding
+        const std::uint32_t length = u32(at + 4);
+        at += 8;
+        if (element == 0xe00d || element == 0xe0dd) {
+          if (until_delimiter) return at;
+          continue;  // a stray delimiter: GDCM skips it
+        }
+        if (length == kUndefined) {
+          at = walk(at, end, explicit_vr, true, depth + 1);
+        } else {
+          if (length > end - at) damaged(group, element, at - 8, "claims " + std::to_string(length) + " bytes, " + std::to_string(end - at) + " remain");
+          at += length;
+        }
+        continue;
+      }
+      std::size_t header = 8;
+      std::uint32_t length = 0;
+      bool sequence = false;
+      if (explicit_vr) {
+        const unsigned char* vr = bytes.data() + at + 4;
+        if (long_vr(vr)) {
+          if (end - at < 12) damaged(group, element, at, "is cut: the file ends inside its header");
+          header = 12;
+          length = u32(at + 8);
+        } else {
+          length = u16(at + 6);
+        }
+        sequence = vr[0] == 'S' && vr[1] == 'Q';
+      } else {
+        length = u32(at + 4);
+      }
+      at += header;
+      if (length == kUndefined) {
+        // A sequence, encapsulated pixel data or UN of undefined length: items up to the delimiter. Inside UN
+        // (and implicit files) the encoding is implicit VR.
+        at = walk(at, end, explicit_vr && sequence, true, depth + 1);
+        continue;
+      }
+      if (length > end - at) damaged(group, element, at - header, "claims " + std::to_string(length) + " bytes, " + std::to_string(end - at) + " remain");
+      at += length;
+    }
+    if (until_delimiter) damaged(0, 0, end, "is cut: the file ends inside a sequence of undefined length");
+    return at;
+  }
+};
+
+}  // namespace
+
+void check_dicom_lengths(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return;  // GDCM says what it cannot open
+  const std::vector<unsigned char> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  Walker w{file, bytes};
+  std::size_t at = 0;
+  if (bytes.size() >= 132 && std::memcmp(bytes.data() + 128, "DICM", 4) == 0) {
+    at = 132;
+  } else if (bytes.size() < 8 || !((bytes[0] == 0x02 || bytes[0] == 0x08) && bytes[1] == 0x00)) {
+    return;  // not a DICOM file as GDCM would read one
+  }
+  const auto explicit_at = [&](std::size_t p) { return p + 6 <= bytes.size() && bytes[p + 4] >= 'A' && bytes[p + 4] <= 'Z' && bytes[p + 5] >= 'A' && bytes[p + 5] <= 'Z'; };
+  // The file meta information (group 0002) is explicit VR little endian and names the dataset's encoding.
+  std::string syntax;
+  if (at + 4 <= bytes.size() && w.u16(at) == 0x0002) {
+    const std::size_t meta_start = at;
+    at = w.walk(at, bytes.size(), true, false, 0, true);
+    for (std::size_t p = meta_start; p + 8 <= at;) {
+      const std::uint32_t element = w.u16(p + 2);
+      const bool long_form = Walker::long_vr(bytes.data() + p + 4);
+      const std::size_t header = long_form ? 12 : 8;
+      const std::uint32_t length = long_form ? w.u32(p + 8) : w.u16(p + 6);
+      if (element == 0x0010) syntax.assign(reinterpret_cast<const char*>(bytes.data() + p + header), length);
+      p += header + length;
+    }
+    while (!syntax.empty() && (syntax.back() == '\0' || syntax.back() == ' ')) syntax.pop_back();
+  }
+  if (syntax == "1.2.840.10008.1.2.1.99") return;  // deflated: the dataset is a zlib stream
+  w.big_endian = syntax == "1.2.840.10008.1.2.2";
+  const bool explicit_vr = syntax.empty() ? explicit_at(at) : syntax != "1.2.840.10008.1.2";
+  w.walk(at, bytes.size(), explicit_vr, false, 0);
+}
+
+}  // namespace volmesh::detail

@@ -1,0 +1,16 @@
+// A DICOM file's element lengths against its size, before GDCM parses it (private to the image module).
+#pragma once
+
+#include <string>
+
+namespace volmesh::detail {
+
+// GDCM allocates (and zero-fills) the length an element announces before it finds the file too short, so
+// a damaged 3 KB slice claiming 4 GB takes 4 GB. This walks the elements of a file that starts like DICOM
+// (the "DICM" preamble, or a dataset starting at group 0002 or 0008) through the nesting of sequences and
+// items, and throws Error(BadData) naming the file, the element and its offset when a length exceeds the
+// bytes left. Other files are left to GDCM, which skips what is not DICOM. Deflated datasets are checked up
+// to their file meta information only.
+void check_dicom_lengths(const std::string& file);
+
+}  // namespace volmesh::detail
