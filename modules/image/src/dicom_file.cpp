@@ -44,6 +44,16 @@ struct Walker {
     return false;
   }
 
+  // GDCM stops the process (a failed assertion) on a VR it does not know in the file meta information:
+  // every explicit VR must be one of DICOM's (PS3.5 6.2).
+  static bool known_vr(const unsigned char* vr) {
+    static constexpr std::string_view kKnown[] = {"AE", "AS", "AT", "CS", "DA", "DS", "DT", "FD", "FL", "IS", "LO", "LT", "OB", "OD", "OF", "OL", "OV",
+                                                  "OW", "PN", "SH", "SL", "SQ", "SS", "ST", "SV", "TM", "UC", "UI", "UL", "UN", "UR", "US", "UT", "UV"};
+    for (const std::string_view v : kKnown)
+      if (vr[0] == v[0] && vr[1] == v[1]) return true;
+    return false;
+  }
+
   // Walks elements from `at` until `end`, or until a delimiter when `until_delimiter`; returns the position
   // after the last element (after the delimiter). `meta_only`: stop before the first element of another
   // group than 0002 (the end of the file meta information).
@@ -73,6 +83,11 @@ struct Walker {
       bool sequence = false;
       if (explicit_vr) {
         const unsigned char* vr = bytes.data() + at + 4;
+        if (!known_vr(vr)) {
+          char text[40];
+          std::snprintf(text, sizeof text, "has no valid VR (bytes %02x %02x)", vr[0], vr[1]);
+          damaged(group, element, at, text);
+        }
         if (long_vr(vr)) {
           if (end - at < 12) damaged(group, element, at, "is cut: the file ends inside its header");
           header = 12;
