@@ -27,6 +27,9 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <cstdlib>
+#include <iterator>
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -232,8 +235,70 @@ void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_
   write_grid(faces, faces_file, faces_target.string());
 }
 
+// VTK sizes its buffers from the block headers of appended data before reading the blocks: an 8 KB file
+// whose header claims 2^32 compressed blocks made it allocate and fill 32 GB (found by the vtu fuzz target).
+// Every appended array's header is checked here against the bytes the appended section holds: with a
+// compressor, [number of blocks, block size, last block size, compressed size of each block] must fit and
+// the compressed blocks with them; without, the byte count the array starts with. Inline arrays are small
+// in VTK's own files and are left to VTK.
+void check_appended_data(const fs::path& path) {
+  const std::string name = path.string();
+  std::ifstream in(path, std::ios::binary);
+  const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  const std::size_t appended = text.find("<AppendedData");
+  if (appended == std::string::npos) return;
+  const std::size_t marker = text.find('_', text.find('>', appended));
+  const std::size_t close = text.rfind("</AppendedData>");
+  if (marker == std::string::npos || close == std::string::npos || close < marker)
+    throw Error(ErrorCode::BadData, name + ": the appended data has no '_' start or no end");
+  const std::size_t start = marker + 1, end = close;
+  const std::string head = text.substr(0, appended);
+  const auto attribute = [](const std::string& element, const char* key) -> std::string {
+    const std::string needle = std::string(" ") + key + "=\"";
+    const std::size_t at = element.find(needle);
+    if (at == std::string::npos) return {};
+    const std::size_t value = at + needle.size();
+    return element.substr(value, element.find('"', value) - value);
+  };
+  const std::size_t file_tag = head.find("<VTKFile");
+  const std::string vtk_file = file_tag == std::string::npos ? std::string() : head.substr(file_tag, head.find('>', file_tag) - file_tag);
+  if (attribute(vtk_file, "byte_order") == "BigEndian") return;  // not what volmesh or VTK on this machine write
+  const std::size_t word = attribute(vtk_file, "header_type") == "UInt64" ? 8 : 4;
+  const bool compressed = !attribute(vtk_file, "compressor").empty();
+  const auto read_word = [&](std::size_t at) {
+    std::uint64_t v = 0;
+    for (std::size_t b = 0; b < word; ++b) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(text[at + b])) << (8 * b);
+    return v;
+  };
+  // Every element with format="appended": DataArray, and the Array of field data.
+  for (std::size_t found = head.find("format=\"appended\""); found != std::string::npos; found = head.find("format=\"appended\"", found + 1)) {
+    const std::size_t element = head.rfind('<', found), stop = head.find('>', found);
+    const std::string tag = head.substr(element, stop == std::string::npos ? std::string::npos : stop - element);
+    const std::string offset_text = attribute(tag, "offset");
+    char* offset_end = nullptr;
+    const unsigned long long offset = std::strtoull(offset_text.c_str(), &offset_end, 10);
+    const std::string array = name + ": appended array \"" + attribute(tag, "Name") + "\"";
+    if (offset_text.empty() || *offset_end != '\0' || offset >= end - start) throw Error(ErrorCode::BadData, array + ": offset " + offset_text + " is outside the appended data");
+    const std::size_t at = start + offset, left = end - at;
+    if (!compressed) {
+      if (left < word || read_word(at) > left - word) throw Error(ErrorCode::BadData, array + ": claims more bytes than the file holds");
+      continue;
+    }
+    if (left < 3 * word) throw Error(ErrorCode::BadData, array + ": its block header is cut");
+    const std::uint64_t blocks = read_word(at);
+    if (blocks > (left - 3 * word) / word) throw Error(ErrorCode::BadData, array + ": claims " + std::to_string(blocks) + " compressed blocks, more than the file holds");
+    std::uint64_t room = left - (3 + blocks) * word;
+    for (std::uint64_t b = 0; b < blocks; ++b) {
+      const std::uint64_t size = read_word(at + (3 + b) * word);
+      if (size > room) throw Error(ErrorCode::BadData, array + ": its compressed blocks are longer than the file");
+      room -= size;
+    }
+  }
+}
+
 TetMesh read_vtu(const fs::path& path) {
   const std::string name = path.string();
+  check_appended_data(path);
   vtkNew<vtkXMLUnstructuredGridReader> reader;
   vtkNew<MessageCollector> messages;
   messages->watch(reader);

@@ -128,6 +128,31 @@ TEST(Vtu, CorruptCompressedDataIsBadData) {
   expect_bad_data(folder.path() / "corrupt.vtu");
 }
 
+// An 8 KB .vtu whose block header claimed 2^32 + 1 compressed blocks made VTK allocate and fill 32 GB
+// (found by the vtu fuzz target): the header is checked against the file first, without VTK.
+TEST(Vtu, BlockHeaderClaimingMoreThanTheFileIsRefusedBeforeVtkReadsIt) {
+  TempFolder folder;
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  const std::string bytes = read_bytes(folder.path() / "box.vtu");
+  const std::size_t start = bytes.find('_', bytes.find("<AppendedData")) + 1;
+  ASSERT_NE(bytes.find("header_type=\"UInt64\""), std::string::npos);
+  ASSERT_NE(bytes.find("compressor="), std::string::npos);
+  // The first appended array (offset 0): its number of blocks, then one block's stored size.
+  for (const auto& [word, name] : {std::pair{0, "blocks"}, std::pair{3, "block size"}}) {
+    std::string damaged = bytes;
+    for (int b = 0; b < 8; ++b) damaged[start + 8 * word + b] = b == 4 ? '\x01' : b == 0 ? '\x01' : '\0';  // 2^32 + 1
+    const fs::path path = folder.path() / (std::string("claims_") + (word ? "size" : "blocks") + ".vtu");
+    write_bytes(path, damaged);
+    try {
+      read_mesh(path);
+      ADD_FAILURE() << name << ": read without error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+      EXPECT_NE(std::string(e.what()).find(word ? "compressed blocks are longer than the file" : "claims 4294967297 compressed blocks"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Vtu, GarbageFileIsBadData) {
   TempFolder folder;
   std::string noise;
