@@ -31,8 +31,10 @@ struct Walker {
   }
 
   [[noreturn]] void damaged(std::uint32_t group, std::uint32_t element, std::size_t at, const std::string& problem) const {
+    // (0000,0000) stands for an element whose tag could not be read.
     char tag[64];
-    std::snprintf(tag, sizeof tag, "element (%04x,%04x) at byte %zu", group, element, at);
+    if (group == 0 && element == 0) std::snprintf(tag, sizeof tag, "the element at byte %zu", at);
+    else std::snprintf(tag, sizeof tag, "element (%04x,%04x) at byte %zu", group, element, at);
     throw Error(ErrorCode::BadData, file + ": damaged DICOM file: " + tag + " " + problem);
   }
 
@@ -124,8 +126,8 @@ void check_dicom_lengths(const std::string& file) {
   std::size_t at = 0;
   if (bytes.size() >= 132 && std::memcmp(bytes.data() + 128, "DICM", 4) == 0) {
     at = 132;
-  } else if (bytes.size() < 8 || !((bytes[0] == 0x02 || bytes[0] == 0x08) && bytes[1] == 0x00)) {
-    return;  // not a DICOM file as GDCM would read one
+  } else if (bytes.size() < 2 || !((bytes[0] == 0x02 || bytes[0] == 0x08) && bytes[1] == 0x00)) {
+    return;  // not a DICOM file as GDCM would read one (a file of 5 bytes 02 00 00 00 00 made it abort)
   }
   const auto explicit_at = [&](std::size_t p) { return p + 6 <= bytes.size() && bytes[p + 4] >= 'A' && bytes[p + 4] <= 'Z' && bytes[p + 5] >= 'A' && bytes[p + 5] <= 'Z'; };
   // The file meta information (group 0002) is explicit VR little endian and names the dataset's encoding.
