@@ -118,16 +118,16 @@ struct Walker {
 
 }  // namespace
 
-void check_dicom_lengths(const std::string& file) {
+bool check_dicom_lengths(const std::string& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) return;  // GDCM says what it cannot open
+  if (!in) return true;  // GDCM says what it cannot open
   const std::vector<unsigned char> bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   Walker w{file, bytes};
   std::size_t at = 0;
   if (bytes.size() >= 132 && std::memcmp(bytes.data() + 128, "DICM", 4) == 0) {
     at = 132;
   } else if (bytes.size() < 2 || !((bytes[0] == 0x02 || bytes[0] == 0x08) && bytes[1] == 0x00)) {
-    return;  // not a DICOM file as GDCM would read one (a file of 5 bytes 02 00 00 00 00 made it abort)
+    return false;
   }
   const auto explicit_at = [&](std::size_t p) { return p + 6 <= bytes.size() && bytes[p + 4] >= 'A' && bytes[p + 4] <= 'Z' && bytes[p + 5] >= 'A' && bytes[p + 5] <= 'Z'; };
   // The file meta information (group 0002) is explicit VR little endian and names the dataset's encoding.
@@ -145,10 +145,11 @@ void check_dicom_lengths(const std::string& file) {
     }
     while (!syntax.empty() && (syntax.back() == '\0' || syntax.back() == ' ')) syntax.pop_back();
   }
-  if (syntax == "1.2.840.10008.1.2.1.99") return;  // deflated: the dataset is a zlib stream
+  if (syntax == "1.2.840.10008.1.2.1.99") return true;  // deflated: the dataset is a zlib stream
   w.big_endian = syntax == "1.2.840.10008.1.2.2";
   const bool explicit_vr = syntax.empty() ? explicit_at(at) : syntax != "1.2.840.10008.1.2";
   w.walk(at, bytes.size(), explicit_vr, false, 0);
+  return true;
 }
 
 }  // namespace volmesh::detail

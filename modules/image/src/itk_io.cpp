@@ -969,8 +969,10 @@ void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
   for (const gdcm::Tag& tag : {kSeriesUid, kDescription, kModality, kRows, kColumns, kPosition, kOrientation, kPixelSpacing,
                                kSamplesPerPixel, kBitsAllocated, kFrames})
     scanned.scanner.AddTag(tag);
-  for (const std::string& file : directory.GetFilenames()) check_dicom_lengths(file);
-  if (!scanned.scanner.Scan(directory.GetFilenames()))
+  std::vector<std::string> candidates;
+  for (const std::string& file : directory.GetFilenames())
+    if (check_dicom_lengths(file)) candidates.push_back(file);
+  if (!scanned.scanner.Scan(candidates))
     throw Error(ErrorCode::BadData, source + ": cannot scan the folder for DICOM files");
   for (const std::string& file : directory.GetFilenames()) {
     if (!scanned.scanner.IsKey(file.c_str())) continue;

@@ -285,8 +285,11 @@ void check_appended_data(const fs::path& path) {
       continue;
     }
     if (left < 3 * word) throw Error(ErrorCode::BadData, array + ": its block header is cut");
-    const std::uint64_t blocks = read_word(at);
+    const std::uint64_t blocks = read_word(at), block_size = read_word(at + word), last_size = read_word(at + 2 * word);
     if (blocks > (left - 3 * word) / word) throw Error(ErrorCode::BadData, array + ": claims " + std::to_string(blocks) + " compressed blocks, more than the file holds");
+    // VTK divides by the block size (a 0 stopped it with SIGFPE, found by the vtu fuzz target).
+    if (blocks > 0 && (block_size == 0 || last_size > block_size))
+      throw Error(ErrorCode::BadData, array + ": block sizes " + std::to_string(block_size) + " and " + std::to_string(last_size) + " (last) are not a compressed array's");
     std::uint64_t room = left - (3 + blocks) * word;
     for (std::uint64_t b = 0; b < blocks; ++b) {
       const std::uint64_t size = read_word(at + (3 + b) * word);
