@@ -144,6 +144,10 @@ bool check_dicom_lengths(const std::string& file) {
       p += header + length;
     }
     while (!syntax.empty() && (syntax.back() == '\0' || syntax.back() == ' ')) syntax.pop_back();
+    // GDCM fails an assertion on a file that ends with its meta information, or whose meta information
+    // names no transfer syntax (found by the dicom fuzz target: a slice cut after (0002,0002)).
+    if (at >= bytes.size()) w.damaged(0x0002, 0x0000, meta_start, "(the file meta information) ends the file: there is no dataset");
+    if (syntax.empty()) w.damaged(0x0002, 0x0010, meta_start, "(TransferSyntaxUID) is missing from the file meta information");
   }
   if (syntax == "1.2.840.10008.1.2.1.99") return true;  // deflated: the dataset is a zlib stream
   w.big_endian = syntax == "1.2.840.10008.1.2.2";
