@@ -598,13 +598,19 @@ TEST(BadInput, DamagedNiftiHeaderIsRefusedNotACrash) {
 
 // ------------------------------------------------------------------- claims the data cannot hold (row 13)
 
+// In memory: a scratch file shared by the tests raced when ctest ran two of them at once.
 std::string gzip_bytes(const std::string& data) {
-  const fs::path scratch = fs::temp_directory_path() / "volmesh_image_tests_gzip_scratch.gz";
-  gzFile out = gzopen(scratch.c_str(), "wb6");
-  gzwrite(out, data.data(), static_cast<unsigned>(data.size()));
-  gzclose(out);
-  std::ifstream in(scratch, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
+  z_stream z{};
+  deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);  // windowBits + 16: a gzip wrapper
+  std::string out(deflateBound(&z, static_cast<uLong>(data.size())), '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  z.avail_in = static_cast<uInt>(data.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = static_cast<uInt>(out.size());
+  deflate(&z, Z_FINISH);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  return out;
 }
 
 std::string inr_header(const std::string& dims) {
