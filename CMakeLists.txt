@@ -60,6 +60,7 @@ function(volmesh_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)  # helpers shared by the suites
   target_compile_definitions(${name} PRIVATE VOLMESH_TESTDATA_DIR="${VOLMESH_TESTDATA_DIR}")
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <signal.h>
 #include <sys/resource.h>
 #include <zlib.h>
 
@@ -25,6 +24,7 @@
 #include "volmesh/image/summary.hpp"
 
 #include "dicom_tags.hpp"
+#include "file_size_limit.hpp"
 
 namespace volmesh {
 namespace {
@@ -961,23 +961,9 @@ TEST_P(FullDisk, WriteFailsInOneLineAndLeavesNothing) {
   std::uniform_real_distribution<float> uniform(-1000, 1000);
   for (float& v : noise) v = uniform(rng);  // 1 MB that no compression brings under the limit
   const Volume volume(g, std::move(noise));
-  struct FileSizeLimit {
-    rlimit saved{};
-    void (*handler)(int);
-    explicit FileSizeLimit(rlim_t bytes) : handler(::signal(SIGXFSZ, SIG_IGN)) {
-      ::getrlimit(RLIMIT_FSIZE, &saved);
-      rlimit limited = saved;
-      limited.rlim_cur = bytes;
-      ::setrlimit(RLIMIT_FSIZE, &limited);
-    }
-    ~FileSizeLimit() {
-      ::setrlimit(RLIMIT_FSIZE, &saved);
-      ::signal(SIGXFSZ, handler);
-    }
-  };
   testing::internal::CaptureStderr();
   {
-    const FileSizeLimit limit(64 * 1024);
+    const test_support::FileSizeLimit limit(64 * 1024);
     expect_error([&] { write_volume(volume, path); }, ErrorCode::CannotCreateOutput, path.string(), "write");
   }
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "") << "library text on stderr";

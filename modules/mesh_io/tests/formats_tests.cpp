@@ -2,10 +2,7 @@
 // Every file goes through write_mesh / write_surface, so the atomic temporary-and-rename path is exercised.
 #include <gtest/gtest.h>
 
-#include <sys/resource.h>
-
 #include <algorithm>
-#include <csignal>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -17,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "file_size_limit.hpp"
 #include "test_support.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/primitives.hpp"
@@ -472,9 +470,6 @@ TEST(PlyWrite, OnePairKeepsOnlyItsVertices) {
 TEST(Writers, FailedWriteIsCannotCreateOutputAndLeavesNothing) {
   const TetMesh ball = make_ball_mesh({0, 0, 0}, 1.0, 8);
   constexpr rlim_t kLimitBytes = 4096;
-  rlimit saved{};
-  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &saved), 0);
-  const auto saved_handler = std::signal(SIGXFSZ, SIG_IGN);
   TempFolder folder;
   for (const std::string name : {"ball.vtu", "ball.vtk", "ball.msh", "ball.mesh", "ball.inp", "ball.stl", "ball.ply", "ball.json"}) {
     const auto write = [&](const fs::path& path) {
@@ -488,19 +483,16 @@ TEST(Writers, FailedWriteIsCannotCreateOutputAndLeavesNothing) {
     fs::create_directory(limited);
     write(free / name);
     ASSERT_GT(fs::file_size(free / name), kLimitBytes) << name << " is too small to test the limit";
-    const rlimit limit{kLimitBytes, saved.rlim_max};
-    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &limit), 0);
     try {
+      const test_support::FileSizeLimit limit(kLimitBytes);
       write(limited / name);
       ADD_FAILURE() << name << ": written beyond the file size limit";
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::CannotCreateOutput) << e.what();
       EXPECT_NE(std::string(e.what()).find((limited / name).string()), std::string::npos) << e.what();
     }
-    ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &saved), 0);
     EXPECT_TRUE(fs::is_empty(limited)) << name << ": left " << fs::directory_iterator(limited)->path();
   }
-  std::signal(SIGXFSZ, saved_handler);
 }
 
 }  // namespace

@@ -1,7 +1,5 @@
 #include <gtest/gtest.h>
 #include <openvdb/openvdb.h>
-#include <signal.h>
-#include <sys/resource.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -17,6 +15,7 @@
 #include "volmesh/image/filters.hpp"
 #include "volmesh/image/io.hpp"
 #include "volmesh/oracle/analytic.hpp"
+#include "file_size_limit.hpp"
 #include "volmesh/oracle_vdb/vdb_oracle.hpp"
 
 namespace volmesh {
@@ -380,22 +379,8 @@ TEST(VdbFile, WriteOnAFullDiskFailsAndLeavesNothing) {
   ImageGeometry g = rotated_grid();
   g.size = {96, 80, 64};
   const Volume grey = sample_field([&](Vec3 p) { return std::sin(p.x) * std::cos(p.y) + p.z; }, g);
-  struct FileSizeLimit {
-    rlimit saved{};
-    void (*handler)(int);
-    explicit FileSizeLimit(rlim_t bytes) : handler(::signal(SIGXFSZ, SIG_IGN)) {
-      ::getrlimit(RLIMIT_FSIZE, &saved);
-      rlimit limited = saved;
-      limited.rlim_cur = bytes;
-      ::setrlimit(RLIMIT_FSIZE, &limited);
-    }
-    ~FileSizeLimit() {
-      ::setrlimit(RLIMIT_FSIZE, &saved);
-      ::signal(SIGXFSZ, handler);
-    }
-  };
   try {
-    const FileSizeLimit limit(64 * 1024);
+    const test_support::FileSizeLimit limit(64 * 1024);
     write_vdb(grey, folder / "grey.vdb", "density");
     ADD_FAILURE() << "a write beyond the file size limit succeeded";
   } catch (const Error& e) {
