@@ -23,6 +23,7 @@
 #include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLUnstructuredGridWriter.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -235,73 +236,150 @@ void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_
   write_grid(faces, faces_file, faces_target.string());
 }
 
-// VTK sizes its buffers from the block headers of appended data before reading the blocks: an 8 KB file
-// whose header claims 2^32 compressed blocks made it allocate and fill 32 GB (found by the vtu fuzz target).
-// Every appended array's header is checked here against the bytes the appended section holds: with a
-// compressor, [number of blocks, block size, last block size, compressed size of each block] must fit and
-// the compressed blocks with them; without, the byte count the array starts with. Inline arrays are small
-// in VTK's own files and are left to VTK.
-void check_appended_data(const fs::path& path) {
+// The value of attribute `key` in the start tag `element` (`<DataArray type="Int32" ...`), empty when absent.
+// XML allows white space around '=' and either quote; VTK writes key="value".
+std::string xml_attribute(const std::string& element, const std::string& key) {
+  for (std::size_t at = element.find(key); at != std::string::npos; at = element.find(key, at + 1)) {
+    if (at == 0 || !std::isspace(static_cast<unsigned char>(element[at - 1]))) continue;
+    std::size_t p = element.find_first_not_of(" \t\r\n", at + key.size());
+    if (p == std::string::npos || element[p] != '=') continue;
+    p = element.find_first_not_of(" \t\r\n", p + 1);
+    if (p == std::string::npos || (element[p] != '"' && element[p] != '\'')) continue;
+    const std::size_t close = element.find(element[p], p + 1);
+    return element.substr(p + 1, close == std::string::npos ? std::string::npos : close - p - 1);
+  }
+  return {};
+}
+
+// Bytes per value of a VTK XML array type; 0 for String and Bit, whose length VTK reads from the data.
+std::uint64_t vtk_type_bytes(const std::string& type) {
+  if (type == "Int8" || type == "UInt8") return 1;
+  if (type == "Int16" || type == "UInt16") return 2;
+  if (type == "Int32" || type == "UInt32" || type == "Float32") return 4;
+  if (type == "Int64" || type == "UInt64" || type == "Float64") return 8;
+  return 0;
+}
+
+// What VTK 9.1's XML reader trusts without checking, checked first from the file's text (each found by the
+// vtu fuzz target):
+// - every array has a type VTK knows: one without (`vype="String"`) made it dereference a null array
+//   (SIGSEGV in vtkXMLReader::ReadXMLInformation);
+// - appended data: VTK sizes its buffers from the block headers before reading the blocks (an 8 KB file
+//   whose header claimed 2^32 compressed blocks made it allocate and fill 32 GB, a block size of 0 divided
+//   by zero). With a compressor, [number of blocks, block size, last block size, compressed size of each
+//   block] must fit in the appended section and the compressed blocks with them; without, the byte count
+//   the array starts with;
+// - the tuples an appended array must hold: VTK reads that many values whatever the array's header says,
+//   so an array shorter than its piece's NumberOfPoints or NumberOfCells made it read past its buffer
+//   (SIGSEGV in vtkXMLDataParser::ReadBlock). Known from the section the array is in: Points and
+//   PointData, one per point; CellData and the cells' offsets and types, one per cell; field data, its
+//   NumberOfTuples. The connectivity's length follows from the offsets and is left to VTK.
+// Inline arrays are small in VTK's own files and their data are left to VTK.
+void check_before_vtk(const fs::path& path) {
   const std::string name = path.string();
   std::ifstream in(path, std::ios::binary);
   const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
   const std::size_t appended = text.find("<AppendedData");
-  if (appended == std::string::npos) return;
-  const std::size_t marker = text.find('_', text.find('>', appended));
-  const std::size_t close = text.rfind("</AppendedData>");
-  if (marker == std::string::npos || close == std::string::npos || close < marker)
-    throw Error(ErrorCode::BadData, name + ": the appended data has no '_' start or no end");
-  const std::size_t start = marker + 1, end = close;
   const std::string head = text.substr(0, appended);
-  const auto attribute = [](const std::string& element, const char* key) -> std::string {
-    const std::string needle = std::string(" ") + key + "=\"";
-    const std::size_t at = element.find(needle);
-    if (at == std::string::npos) return {};
-    const std::size_t value = at + needle.size();
-    return element.substr(value, element.find('"', value) - value);
-  };
+
+  std::size_t start = 0, end = 0;  // the appended bytes, after the '_' marker
+  if (appended != std::string::npos) {
+    const std::size_t marker = text.find('_', text.find('>', appended));
+    const std::size_t close = text.rfind("</AppendedData>");
+    if (marker == std::string::npos || close == std::string::npos || close < marker)
+      throw Error(ErrorCode::BadData, name + ": the appended data has no '_' start or no end");
+    start = marker + 1, end = close;
+  }
   const std::size_t file_tag = head.find("<VTKFile");
   const std::string vtk_file = file_tag == std::string::npos ? std::string() : head.substr(file_tag, head.find('>', file_tag) - file_tag);
-  if (attribute(vtk_file, "byte_order") == "BigEndian") return;  // not what volmesh or VTK on this machine write
-  const std::size_t word = attribute(vtk_file, "header_type") == "UInt64" ? 8 : 4;
-  const bool compressed = !attribute(vtk_file, "compressor").empty();
+  // Big-endian files are not what volmesh or VTK on this machine write: their appended data are left to VTK.
+  const bool check_appended = appended != std::string::npos && xml_attribute(vtk_file, "byte_order") != "BigEndian";
+  const std::size_t word = xml_attribute(vtk_file, "header_type") == "UInt64" ? 8 : 4;
+  const bool compressed = !xml_attribute(vtk_file, "compressor").empty();
   const auto read_word = [&](std::size_t at) {
     std::uint64_t v = 0;
     for (std::size_t b = 0; b < word; ++b) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(text[at + b])) << (8 * b);
     return v;
   };
-  // Every element with format="appended": DataArray, and the Array of field data.
-  for (std::size_t found = head.find("format=\"appended\""); found != std::string::npos; found = head.find("format=\"appended\"", found + 1)) {
-    const std::size_t element = head.rfind('<', found), stop = head.find('>', found);
-    const std::string tag = head.substr(element, stop == std::string::npos ? std::string::npos : stop - element);
-    const std::string offset_text = attribute(tag, "offset");
+
+  std::uint64_t piece_points = 0, piece_cells = 0;
+  std::string section;
+  for (std::size_t open = head.find('<'); open != std::string::npos; open = head.find('<', open + 1)) {
+    const std::size_t stop = head.find('>', open);
+    const std::string tag = head.substr(open, stop == std::string::npos ? std::string::npos : stop - open);
+    const std::string tag_name = tag.substr(1, tag.find_first_of(" \t\r\n/>", 1) - 1);
+    const auto count = [&](const char* key) -> std::uint64_t {
+      const std::string value_text = xml_attribute(tag, key);
+      char* value_end = nullptr;
+      const unsigned long long value = std::strtoull(value_text.c_str(), &value_end, 10);
+      if (value_text.empty() || *value_end != '\0' || value_text[0] == '-')
+        throw Error(ErrorCode::BadData, name + ": <" + tag_name + "> has " + key + "=\"" + value_text + "\", not a count");
+      return value;
+    };
+    if (tag_name == "Piece") {
+      piece_points = count("NumberOfPoints");
+      piece_cells = count("NumberOfCells");
+    }
+    if (tag_name == "Points" || tag_name == "PointData" || tag_name == "CellData" || tag_name == "Cells" || tag_name == "FieldData")
+      section = tag_name;
+    if (tag_name != "DataArray" && tag_name != "Array") continue;
+
+    const std::string array_name = xml_attribute(tag, "Name");
+    const std::string array = name + ": " + (xml_attribute(tag, "format") == "appended" ? "appended " : "") + "array \"" + array_name + "\"";
+    const std::string type = xml_attribute(tag, "type");
+    const std::uint64_t type_bytes = vtk_type_bytes(type);
+    if (type_bytes == 0 && type != "String" && type != "Bit")
+      throw Error(ErrorCode::BadData, array + " has type \"" + type + "\", not a VTK array type");
+    if (!check_appended || xml_attribute(tag, "format") != "appended") continue;
+
+    const std::string offset_text = xml_attribute(tag, "offset");
     char* offset_end = nullptr;
     const unsigned long long offset = std::strtoull(offset_text.c_str(), &offset_end, 10);
-    const std::string array = name + ": appended array \"" + attribute(tag, "Name") + "\"";
     if (offset_text.empty() || *offset_end != '\0' || offset >= end - start) throw Error(ErrorCode::BadData, array + ": offset " + offset_text + " is outside the appended data");
     const std::size_t at = start + offset, left = end - at;
+    std::uint64_t stored = 0;  // the array's uncompressed bytes, as its header says
     if (!compressed) {
       if (left < word || read_word(at) > left - word) throw Error(ErrorCode::BadData, array + ": claims more bytes than the file holds");
+      stored = read_word(at);
+    } else {
+      if (left < 3 * word) throw Error(ErrorCode::BadData, array + ": its block header is cut");
+      const std::uint64_t blocks = read_word(at), block_size = read_word(at + word), last_size = read_word(at + 2 * word);
+      if (blocks > (left - 3 * word) / word) throw Error(ErrorCode::BadData, array + ": claims " + std::to_string(blocks) + " compressed blocks, more than the file holds");
+      if (blocks > 0 && (block_size == 0 || last_size > block_size))
+        throw Error(ErrorCode::BadData, array + ": block sizes " + std::to_string(block_size) + " and " + std::to_string(last_size) + " (last) are not a compressed array's");
+      std::uint64_t room = left - (3 + blocks) * word;
+      for (std::uint64_t b = 0; b < blocks; ++b) {
+        const std::uint64_t size = read_word(at + (3 + b) * word);
+        if (size > room) throw Error(ErrorCode::BadData, array + ": its compressed blocks are longer than the file");
+        room -= size;
+      }
+      // A last block size of 0 means the last block is full (VTK's convention).
+      if (blocks > 0 && (__builtin_mul_overflow(blocks - 1, block_size, &stored) ||
+                         __builtin_add_overflow(stored, last_size ? last_size : block_size, &stored)))
+        throw Error(ErrorCode::BadData, array + ": " + std::to_string(blocks) + " blocks of " + std::to_string(block_size) + " bytes overflow");
+    }
+
+    std::uint64_t tuples = 0;
+    if (section == "Points" || section == "PointData")
+      tuples = piece_points;
+    else if (section == "CellData" || (section == "Cells" && (array_name == "offsets" || array_name == "types")))
+      tuples = piece_cells;
+    else if (section == "FieldData" && !xml_attribute(tag, "NumberOfTuples").empty())
+      tuples = count("NumberOfTuples");
+    else
       continue;
-    }
-    if (left < 3 * word) throw Error(ErrorCode::BadData, array + ": its block header is cut");
-    const std::uint64_t blocks = read_word(at), block_size = read_word(at + word), last_size = read_word(at + 2 * word);
-    if (blocks > (left - 3 * word) / word) throw Error(ErrorCode::BadData, array + ": claims " + std::to_string(blocks) + " compressed blocks, more than the file holds");
-    // VTK divides by the block size (a 0 stopped it with SIGFPE, found by the vtu fuzz target).
-    if (blocks > 0 && (block_size == 0 || last_size > block_size))
-      throw Error(ErrorCode::BadData, array + ": block sizes " + std::to_string(block_size) + " and " + std::to_string(last_size) + " (last) are not a compressed array's");
-    std::uint64_t room = left - (3 + blocks) * word;
-    for (std::uint64_t b = 0; b < blocks; ++b) {
-      const std::uint64_t size = read_word(at + (3 + b) * word);
-      if (size > room) throw Error(ErrorCode::BadData, array + ": its compressed blocks are longer than the file");
-      room -= size;
-    }
+    if (type_bytes == 0) continue;  // strings and bits: VTK reads them by their own length
+    const std::uint64_t components = xml_attribute(tag, "NumberOfComponents").empty() ? 1 : count("NumberOfComponents");
+    std::uint64_t needed = 0;
+    if (__builtin_mul_overflow(tuples, components, &needed) || __builtin_mul_overflow(needed, type_bytes, &needed) || needed > stored)
+      throw Error(ErrorCode::BadData, array + " holds " + std::to_string(stored) + " bytes, fewer than its " + std::to_string(tuples) + " tuples of " +
+                                          std::to_string(components) + " " + type + " need");
   }
 }
 
 TetMesh read_vtu(const fs::path& path) {
   const std::string name = path.string();
-  check_appended_data(path);
+  check_before_vtk(path);
   vtkNew<vtkXMLUnstructuredGridReader> reader;
   vtkNew<MessageCollector> messages;
   messages->watch(reader);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <regex>
 #include <string>
+#include <tuple>
 
 #include "test_support.hpp"
 #include "volmesh/core/error.hpp"
@@ -149,6 +150,57 @@ TEST(Vtu, BlockHeaderClaimingMoreThanTheFileIsRefusedBeforeVtkReadsIt) {
     } catch (const Error& e) {
       EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
       EXPECT_NE(std::string(e.what()).find(word ? "compressed blocks are longer than the file" : "claims 4294967297 compressed blocks"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// A piece claiming more cells (or points) than its arrays hold made VTK read past their buffers (SIGSEGV in
+// vtkXMLDataParser::ReadBlock, found by the vtu fuzz target): every appended array's length is checked
+// against its piece's counts first.
+TEST(Vtu, PieceClaimingMoreCellsOrPointsThanItsArraysHoldIsRefused) {
+  TempFolder folder;
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  const std::string bytes = read_bytes(folder.path() / "box.vtu");
+  // VTK pads attribute values with spaces after the closing quote.
+  const std::regex piece("NumberOfPoints=\"([0-9]+)\" +NumberOfCells=\"([0-9]+)\"");
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(bytes, m, piece)) << "no <Piece> counts in the file volmesh wrote";
+  const unsigned long points = std::stoul(m[1].str()), cells = std::stoul(m[2].str());
+  for (const auto& [p, c, array] : {std::tuple{points + 1, cells, "Points"}, std::tuple{points, cells * 8 + 1, "Label"}}) {
+    std::string damaged = bytes;
+    damaged.replace(static_cast<std::size_t>(m.position(0)), static_cast<std::size_t>(m.length(0)),
+                    "NumberOfPoints=\"" + std::to_string(p) + "\" NumberOfCells=\"" + std::to_string(c) + "\"");
+    const fs::path path = folder.path() / (std::string("claims_") + array + ".vtu");
+    write_bytes(path, damaged);
+    try {
+      read_mesh(path);
+      ADD_FAILURE() << array << ": read without error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+      EXPECT_NE(std::string(e.what()).find(std::string("appended array \"") + array + "\" holds"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// An array without a type VTK knows made VTK dereference a null array (SIGSEGV in
+// vtkXMLReader::ReadXMLInformation; found by the vtu fuzz target, which turned "type" into "vype").
+TEST(Vtu, ArrayWithoutAKnownTypeIsRefused) {
+  TempFolder folder;
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  const std::string bytes = read_bytes(folder.path() / "box.vtu");
+  const std::size_t space = bytes.find("<Array type=\"String\" Name=\"SPACE\"");
+  ASSERT_NE(space, std::string::npos) << "no SPACE field in the file volmesh wrote";
+  for (const std::string& replacement : {std::string("<Array vype=\"String\""), std::string("<Array type=\"Strong\"")}) {
+    std::string damaged = bytes;
+    damaged.replace(space, std::string("<Array type=\"String\"").size(), replacement);
+    write_bytes(folder.path() / "untyped.vtu", damaged);
+    try {
+      read_mesh(folder.path() / "untyped.vtu");
+      ADD_FAILURE() << replacement << ": read without error";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+      EXPECT_NE(std::string(e.what()).find("array \"SPACE\" has type"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("not a VTK array type"), std::string::npos) << e.what();
     }
   }
 }
