@@ -126,6 +126,9 @@ bool check_dicom_lengths(const std::string& file) {
   std::size_t at = 0;
   if (bytes.size() >= 132 && std::memcmp(bytes.data() + 128, "DICM", 4) == 0) {
     at = 132;
+    // GDCM fails an assertion on a file that ends after its preamble (found by the dicom fuzz target: 132
+    // bytes, "DICM" last).
+    if (bytes.size() - at < 8) w.damaged(0, 0, at, "is missing: the file ends within 8 bytes of its DICM preamble");
   } else if (bytes.size() < 2 || !((bytes[0] == 0x02 || bytes[0] == 0x08) && bytes[1] == 0x00)) {
     return false;
   }
