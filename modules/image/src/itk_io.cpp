@@ -153,11 +153,13 @@ std::string trimmed_field(const std::string& text) {
   return a == std::string::npos ? std::string() : text.substr(a, b - a + 1);
 }
 
-// A data file a header names: relative to the header's folder; missing is NoInput, naming it (MetaIO
+// A data file a header names: relative to the header's folder; missing, a FIFO or a device is NoInput, naming it (MetaIO
 // printed "cannot open slice" and left the slice zero; teem's "couldn't open" was exit 65, as for a
 // damaged file).
 fs::path existing_data_file(const fs::path& header, const std::string& name) {
   const fs::path file = fs::path(name).is_absolute() ? fs::path(name) : header.parent_path() / name;
+  // A FIFO or a device is named as such (check_input_file), not called missing.
+  check_input_file(file);
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw Error(ErrorCode::NoInput, header.string() + ": data file " + file.string() + " is missing");
   return file;
@@ -217,6 +219,9 @@ MetaImageLayout read_metaimage_header(const fs::path& path) {
     const auto separator = line.find_first_of("=:");
     if (separator == std::string::npos) throw Error(ErrorCode::BadData, where + " is not a \"Name = value\" field");
     const std::string key = trimmed_field(line.substr(0, separator));
+    // MetaIO copies a name into a 255-character field record with strcpy: a longer one overflowed it
+    // (glibc aborted: "buffer overflow detected"; found by the metaimage fuzz target).
+    if (separator > 254) throw Error(ErrorCode::BadData, where + " has a field name of " + std::to_string(separator) + " characters; MetaImage names have at most 254");
     const auto value_at = line.find_first_not_of("=: \t\r", separator);
     const std::string value = value_at == std::string::npos ? std::string() : trimmed_field(line.substr(value_at));
     const auto refuse = [&](const std::string& why) { throw Error(ErrorCode::BadData, where + " (" + key + " = " + value + "): " + why); };
@@ -702,6 +707,21 @@ void check_nifti_header(const fs::path& path, const NiftiHeader& h) {
   if (h.sform_code > 0)
     for (const double v : h.srow)
       if (!std::isfinite(v)) throw Error(ErrorCode::BadData, source + ": the sform orientation (srow_x, srow_y, srow_z) has a non-finite value (NaN or infinite)");
+  // ITK takes the orientation apart with a single-precision SVD, which did not return on an sform value of
+  // -2e38 (its squares overflow; found by the nifti fuzz target, 12 s and counting). No scanner's voxel is
+  // larger, or its origin farther, than 1000 km.
+  constexpr double kMaxMm = 1e9;
+  const auto bounded = [&](const double v, const char* what) {
+    if (std::abs(v) <= kMaxMm) return;
+    char text[32];
+    std::snprintf(text, sizeof text, "%g", v);
+    throw Error(ErrorCode::BadData, source + ": the " + what + " holds " + text + " mm; volmesh reads NIfTI geometry up to 1e9 mm in magnitude");
+  };
+  for (std::int64_t a = 1; a <= std::min<std::int64_t>(h.dim[0], 3); ++a) bounded(h.pixdim[a], "voxel spacing (pixdim 1-3)");
+  if (h.qform_code > 0)
+    for (int i = 3; i < 6; ++i) bounded(h.quaternion[i], "qform offset (qoffset_x, y, z)");
+  if (h.sform_code > 0)
+    for (const double v : h.srow) bounded(v, "sform (srow_x, srow_y, srow_z)");
 }
 
 // NIfTI-1 and -2 (.nii, .nii.gz): the stored voxel bytes must all be there, and floating-point voxels finite.

@@ -315,6 +315,19 @@ TEST(DicomGeometry, ElementLongerThanTheFileIsRefusedBeforeGdcmReadsIt) {
   expect_error([&] { read_volume(folder); }, ErrorCode::BadData, file.string(), "claims 2751463424 bytes");
 }
 
+// GDCM failed an assertion (an abort) on a slice that ends with its DICM preamble, or a few bytes after it
+// (found by the dicom fuzz target: 128 bytes, then "DICM").
+TEST(DicomGeometry, SliceEndingAfterItsPreambleIsRefused) {
+  const fs::path folder = write_stack("dicom_preamble_only");
+  const fs::path file = slice_file(folder, 2);
+  const std::string preamble = file_bytes(file).substr(0, 132);
+  ASSERT_EQ(preamble.substr(128), "DICM");
+  for (const std::string& bytes : {preamble, preamble + std::string("\x02\x00\x00\x00UL", 6)}) {
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+    expect_error([&] { read_volume(folder); }, ErrorCode::BadData, file.string(), "damaged DICOM file: the element at byte 132 is missing");
+  }
+}
+
 // Resampled, a tilted stack is the same linear field on an orthogonal grid: every grid point inside two
 // slices' footprints has the value the sheared stack puts there.
 TEST(DicomGeometry, TiltedSeriesIsResampledOntoAnOrthogonalGridOnRequest) {
@@ -784,7 +797,8 @@ TEST(BadInput, MissingDataFileIsNoInputNamingIt) {
   for (const auto& [name, text] : headers) {
     write_text(folder / name, text);
     const std::string missing = name.find("detached") != std::string::npos ? "detached.raw" : "slice2.raw";
-    expect_error([&] { read_volume(folder / name); }, ErrorCode::NoInput, (folder / name).string(), "data file " + (folder / missing).string() + " is missing");
+    const fs::path header = folder / name;  // a structured binding cannot be captured in C++17 (clang refuses)
+    expect_error([&] { read_volume(header); }, ErrorCode::NoInput, header.string(), "data file " + (folder / missing).string() + " is missing");
   }
 }
 
@@ -812,7 +826,9 @@ TEST(BadInput, DamagedMetaImageHeaderIsOneErrorAndNoLibraryOutput) {
       {"empty_value", "NDims = 3\nDimSize =\n2 2 2\n", "no value"},
       {"header_size", "NDims = 3\nDimSize = 2 2 2\nHeaderSize = -5\n", "is not a header size"},
       {"zero_step", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementDataFile = s%d.raw 1 2\n", "step between slice numbers must be positive"},
-      {"format", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementDataFile = s%s.raw 1 2 1\n", "is not a file name pattern"}};
+      {"format", "NDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementDataFile = s%s.raw 1 2 1\n", "is not a file name pattern"},
+      // MetaIO's strcpy of a 300-character name overflowed its 255-character record (found by the fuzz target).
+      {"long_name", "NDims = 3\nDimSize = 2 2 2\n" + std::string(300, 'C') + " = 1\n", "field name of 301 characters"}};
   for (const auto& [name, fields, says] : bad) {
     const fs::path path = folder / (name + ".mha");
     const bool has_data_file = fields.find("ElementDataFile") != std::string::npos;
@@ -840,7 +856,18 @@ TEST(BadInput, DamagedNiftiHeaderIsOneErrorAndNoLibraryOutput) {
   offset.replace(108, 4, reinterpret_cast<const char*>(&inside), 4);
   std::string magic = bytes;
   magic.replace(344, 4, "xyz", 4);
+  // An sform value of -2e38 kept ITK's single-precision SVD of the orientation busy for good (found by the
+  // nifti fuzz target); a voxel of 1e12 mm is as far beyond any scanner.
+  const auto with_float = [](std::string b, std::size_t at, float value) {
+    b.replace(at, 4, reinterpret_cast<const char*>(&value), 4);
+    return b;
+  };
+  const std::int16_t sform_scanner = 1;
+  std::string huge_sform = with_float(bytes, 296, -2.04e38f);  // srow_y[0]
+  huge_sform.replace(254, 2, reinterpret_cast<const char*>(&sform_scanner), 2);
   const std::vector<std::tuple<std::string, std::string, std::string>> bad = {
+      {"sform.nii", huge_sform, "the sform (srow_x, srow_y, srow_z) holds -2.04e+38 mm"},
+      {"pixdim.nii", with_float(bytes, 80, 1e12f), "the voxel spacing (pixdim 1-3) holds 1e+12 mm"},
       {"dim0.nii", with(40, nine), "9 dimensions"},        {"dim1.nii", with(42, minus_three), "axis 1 (dim[1]) is -3"},
       {"dim3.nii", with(46, zero), "axis 3 (dim[3]) is 0"}, {"datatype.nii", with(70, type_three), "datatype 3 is not a NIfTI voxel type"},
       {"offset.nii", offset, "vox_offset 100 lies inside the header"}, {"magic.nii", magic, "no NIfTI-1 magic"}};
