@@ -50,6 +50,12 @@ printf 'not a slice' >"$work/dicom/0001.dcm"
 mkfifo "$work/dicom/0002.dcm"
 refused dicom-fifo 66 "dicom/0002.dcm: is a named pipe \(FIFO\) in the folder" -- "$volmesh" mesh "$work/dicom" -o "$out"
 refused info-dicom-fifo 66 "dicom/0002.dcm: is a named pipe" -- "$volmesh" info "$work/dicom"
+# A detached header (NRRD, MetaImage) whose data file is a FIFO: refused by name, not read (it blocked).
+printf 'NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: pipe.raw\n' >"$work/detached.nhdr"
+printf 'ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementType = MET_UCHAR\nElementDataFile = pipe.raw\n' >"$work/detached.mhd"
+mkfifo "$work/pipe.raw"
+refused nrrd-data-fifo 66 "pipe.raw: is a named pipe \(FIFO\)" -- "$volmesh" info "$work/detached.nhdr"
+refused mhd-data-fifo 66 "pipe.raw: is a named pipe \(FIFO\)" -- "$volmesh" mesh "$work/detached.mhd" -o "$out"
 # A symbolic link to a regular file is a file.
 ln -s "$work/balls.nrrd" "$work/link.nrrd"
 timeout 60 "$volmesh" mesh "$work/link.nrrd" -o "$work/link.vtu" --quiet || fail "a link to a regular file: exit $?"

@@ -299,7 +299,9 @@ TEST(Perturb, ASliverFlatOnTheSurfaceIsFlippedAway) {
       const VertexId x = clean.faces[i].v[k], y = clean.faces[i].v[(k + 1) % 3];
       faces_of_edge[{std::min(x, y), std::max(x, y)}].push_back(i);
     }
-  const auto& [edge, two] = *faces_of_edge.begin();
+  // Not a structured binding: the lambda below captures the edge, which C++17 forbids for a binding (clang).
+  const std::pair<VertexId, VertexId> edge = faces_of_edge.begin()->first;
+  const std::vector<std::size_t>& two = faces_of_edge.begin()->second;
   ASSERT_EQ(two.size(), 2u);
   const auto third = [&](const Face& f) {
     for (VertexId v : f.v)
