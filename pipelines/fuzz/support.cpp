@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -64,10 +66,18 @@ void nifti(const std::uint8_t* d, std::size_t n) { image(d, n, "input.nii"); }
 void metaimage(const std::uint8_t* d, std::size_t n) { image(d, n, "input.mha"); }
 void inr(const std::uint8_t* d, std::size_t n) { image(d, n, "input.inr"); }
 
-// One file in a folder of its own, read as a series.
+// One file in a folder of its own, read as a series. The series is read in a child process (GDCM's
+// assertions abort); a sanitizer report there comes back as an Internal error, which is a finding here.
+// The child's coverage does not reach libFuzzer: this target finds crashes, but explores blind.
 void dicom(const std::uint8_t* d, std::size_t n) {
   const fs::path file = scratch(d, n, "dicom/slice.dcm");
-  refusing([&] { read_volume(file.parent_path(), read_options()); });
+  try {
+    read_volume(file.parent_path(), read_options());
+  } catch (const Error& e) {
+    if (e.code() != ErrorCode::Internal) return;
+    std::fprintf(stderr, "%s\n", e.what());
+    std::abort();
+  }
 }
 
 void vdb(const std::uint8_t* d, std::size_t n) {

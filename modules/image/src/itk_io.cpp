@@ -2,6 +2,7 @@
 // ITK types stay in this file; ITK and GDCM exceptions are translated to volmesh::Error here, in one line
 // that starts with the path.
 #include <gdcmDirectory.h>
+#include <gdcmImageReader.h>
 #include <gdcmReader.h>
 #include <gdcmScanner.h>
 #include <gdcmTrace.h>
@@ -23,6 +24,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -35,7 +37,9 @@
 #include <set>
 #include <sstream>
 #include <type_traits>
+#include <variant>
 
+#include "child_process.hpp"
 #include "dicom_file.hpp"
 #include "dicom_geometry.hpp"
 #include "io_detail.hpp"
@@ -1104,9 +1108,7 @@ Volume read_series_as(const std::vector<std::string>& files, const std::string& 
   return stack.irregular.empty() ? volume : resample_stack(stack, volume);
 }
 
-}  // namespace
-
-Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
+Volume read_dicom_series_here(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
   const std::string source = folder.string();
   ScannedFolder scanned;
   scan_folder(folder, scanned);
@@ -1172,6 +1174,133 @@ Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, Rea
     case ScalarType::Float64: return read_series_as<double>(files, source, options, type, stack);
   }
   throw Error(ErrorCode::Internal, source + ": unhandled DICOM pixel type");
+}
+
+// What a child reading a series sends back: 'V', then the voxel type, geometry, notes and voxels; or 'E',
+// then the error's code and message; or 'M' for out of memory.
+template <class T>
+void append(std::string& bytes, const T& value) {
+  bytes.append(reinterpret_cast<const char*>(&value), sizeof value);
+}
+void append_text(std::string& bytes, const std::string& text) {
+  append(bytes, static_cast<std::uint64_t>(text.size()));
+  bytes += text;
+}
+
+std::string encode_volume(const Volume& volume, const ReadNotes& notes) {
+  std::string bytes = "V";
+  append(bytes, volume.type());
+  append(bytes, volume.geometry());
+  append_text(bytes, notes.resampled);
+  std::visit([&](const auto& voxels) { bytes.append(reinterpret_cast<const char*>(voxels.data()), voxels.size() * sizeof voxels[0]); }, volume.storage());
+  return bytes;
+}
+
+std::string encode_error(const Error& e) {
+  std::string bytes = "E";
+  append(bytes, e.code());
+  append_text(bytes, e.what());
+  return bytes;
+}
+
+template <class T>
+T take(const std::string& bytes, std::size_t& at) {
+  T value;
+  if (bytes.size() - at < sizeof value) throw Error(ErrorCode::Internal, "the DICOM reading process sent a short reply");
+  std::memcpy(&value, bytes.data() + at, sizeof value);
+  at += sizeof value;
+  return value;
+}
+std::string take_text(const std::string& bytes, std::size_t& at) {
+  const auto size = take<std::uint64_t>(bytes, at);
+  if (bytes.size() - at < size) throw Error(ErrorCode::Internal, "the DICOM reading process sent a short reply");
+  at += size;
+  return bytes.substr(at - size, size);
+}
+
+template <class T>
+Volume voxels_as(const ImageGeometry& g, const std::string& bytes, std::size_t at) {
+  if ((bytes.size() - at) != static_cast<std::size_t>(g.voxel_count()) * sizeof(T))
+    throw Error(ErrorCode::Internal, "the DICOM reading process sent the wrong number of voxel bytes");
+  std::vector<T> voxels(static_cast<std::size_t>(g.voxel_count()));
+  std::memcpy(voxels.data(), bytes.data() + at, voxels.size() * sizeof(T));
+  return Volume(g, std::move(voxels));
+}
+
+Volume decode_volume(const std::string& bytes, ReadNotes* notes) {
+  std::size_t at = 1;
+  if (bytes.empty()) throw Error(ErrorCode::Internal, "the DICOM reading process sent nothing");
+  if (bytes[0] == 'M') throw std::bad_alloc();
+  if (bytes[0] == 'E') {
+    const auto code = take<ErrorCode>(bytes, at);
+    throw Error(code, take_text(bytes, at));
+  }
+  const auto type = take<ScalarType>(bytes, at);
+  const auto g = take<ImageGeometry>(bytes, at);
+  const std::string resampled = take_text(bytes, at);
+  if (notes) notes->resampled = resampled;
+  switch (type) {
+    case ScalarType::UInt8: return voxels_as<std::uint8_t>(g, bytes, at);
+    case ScalarType::Int8: return voxels_as<std::int8_t>(g, bytes, at);
+    case ScalarType::UInt16: return voxels_as<std::uint16_t>(g, bytes, at);
+    case ScalarType::Int16: return voxels_as<std::int16_t>(g, bytes, at);
+    case ScalarType::UInt32: return voxels_as<std::uint32_t>(g, bytes, at);
+    case ScalarType::Int32: return voxels_as<std::int32_t>(g, bytes, at);
+    case ScalarType::Float32: return voxels_as<float>(g, bytes, at);
+    case ScalarType::Float64: return voxels_as<double>(g, bytes, at);
+  }
+  throw Error(ErrorCode::Internal, "the DICOM reading process sent an unknown voxel type");
+}
+
+// After GDCM stopped the process reading a series: the first file of the folder it also stops on when
+// reading that file alone, header and pixels (empty if none does, or the folder holds too many to try).
+std::string file_gdcm_stops_on(const fs::path& folder) {
+  gdcm::Directory directory;
+  directory.Load(folder.string(), false);
+  std::vector<std::string> files = directory.GetFilenames();
+  if (files.size() > 10000) return {};
+  std::sort(files.begin(), files.end());
+  for (const std::string& file : files) {
+    if (!check_dicom_lengths(file)) continue;
+    const ChildOutcome alone = run_in_child([&] {
+      gdcm::ImageReader reader;
+      reader.SetFileName(file.c_str());
+      reader.Read();
+      return std::string();
+    });
+    if (!alone.completed) return file;
+  }
+  return {};
+}
+
+}  // namespace
+
+// GDCM fails assertions (and so aborts the process) on damage it does not expect, in many places (the
+// dicom fuzz target found one after another: a preamble with nothing after it, a retired Recognition Code
+// holding a UID, ...), and Debian builds it with assertions. So a series is read in a child process: a
+// damaged file costs the child, not the caller, and becomes one error line naming the file.
+Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
+  const ChildOutcome child = run_in_child([&] {
+    try {
+      ReadNotes child_notes;
+      const Volume volume = read_dicom_series_here(folder, options, &child_notes);
+      return encode_volume(volume, child_notes);
+    } catch (const Error& e) {
+      return encode_error(e);
+    } catch (const std::bad_alloc&) {
+      return std::string("M");
+    }
+  });
+  if (child.completed) return decode_volume(child.output, notes);
+  const std::string how = child.signal == SIGABRT ? std::string("aborted")
+                        : child.signal != 0        ? "stopped with signal " + std::to_string(child.signal)
+                                                   : "failed (exit status " + std::to_string(child.exit_status) + ")";
+  if (stopped_by_sanitizer(child.stderr_end))
+    throw Error(ErrorCode::Internal, folder.string() + ": internal error reading the DICOM series: " + failure_message(child.stderr_end));
+  const std::string culprit = file_gdcm_stops_on(folder);
+  const std::string what = child.stderr_end.empty() ? std::string() : ": " + failure_message(child.stderr_end);
+  throw Error(ErrorCode::BadData, (culprit.empty() ? folder.string() + ": a damaged DICOM file in the folder" : culprit + ": damaged DICOM file") +
+                                      ": GDCM (the DICOM library) " + how + " reading it" + what);
 }
 
 namespace {

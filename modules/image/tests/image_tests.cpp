@@ -328,6 +328,26 @@ TEST(DicomGeometry, SliceEndingAfterItsPreambleIsRefused) {
   }
 }
 
+// GDCM fails assertions (an abort of the whole process) on damage it does not expect; the dicom fuzz
+// target found one after another. One: the tag of the SOP Instance UID (0008,0018) turned into the retired
+// Recognition Code (0008,0010), which GDCM asserts is "ACR-NEMA". The series is read in a child process,
+// so it is one error naming the slice, and the caller lives on.
+TEST(DicomGeometry, SliceGdcmAbortsOnIsRefusedNamingIt) {
+  const fs::path folder = write_stack("dicom_gdcm_abort");
+  const fs::path file = slice_file(folder, 3);
+  std::string bytes = file_bytes(file);
+  const std::size_t uid = bytes.find(std::string("\x08\x00\x18\x00", 4));  // implicit VR: the tag, then its length
+  ASSERT_NE(uid, std::string::npos) << "no SOP Instance UID in the slice GDCM wrote";
+  bytes[uid + 2] = '\x10';
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+  expect_error([&] { read_volume(folder); }, ErrorCode::BadData, file.string(), "GDCM (the DICOM library) aborted reading it: assertion");
+  // The other slices are still read as before, without it.
+  fs::remove(file);
+  ReadOptions resample;
+  resample.dicom_resample = true;
+  EXPECT_EQ(read_volume(folder, resample).geometry().size[2], 6);
+}
+
 // Resampled, a tilted stack is the same linear field on an orthogonal grid: every grid point inside two
 // slices' footprints has the value the sheared stack puts there.
 TEST(DicomGeometry, TiltedSeriesIsResampledOntoAnOrthogonalGridOnRequest) {
