@@ -266,9 +266,10 @@ std::uint64_t vtk_type_bytes(const std::string& type) {
 //   (SIGSEGV in vtkXMLReader::ReadXMLInformation);
 // - appended data: VTK sizes its buffers from the block headers before reading the blocks (an 8 KB file
 //   whose header claimed 2^32 compressed blocks made it allocate and fill 32 GB, a block size of 0 divided
-//   by zero). With a compressor, [number of blocks, block size, last block size, compressed size of each
-//   block] must fit in the appended section and the compressed blocks with them; without, the byte count
-//   the array starts with;
+//   by zero, a block size of 2^64 ran it out of memory). With a compressor, [number of blocks, block size,
+//   last block size, compressed size of each block] must fit in the appended section and the compressed
+//   blocks with them, each block no larger than its compressor can expand its bytes to; without, the
+//   byte count the array starts with;
 // - the tuples an appended array must hold: VTK reads that many values whatever the array's header says,
 //   so an array shorter than its piece's NumberOfPoints or NumberOfCells made it read past its buffer
 //   (SIGSEGV in vtkXMLDataParser::ReadBlock). Known from the section the array is in: Points and
@@ -295,7 +296,11 @@ void check_before_vtk(const fs::path& path) {
   // Big-endian files are not what volmesh or VTK on this machine write: their appended data are left to VTK.
   const bool check_appended = appended != std::string::npos && xml_attribute(vtk_file, "byte_order") != "BigEndian";
   const std::size_t word = xml_attribute(vtk_file, "header_type") == "UInt64" ? 8 : 4;
-  const bool compressed = !xml_attribute(vtk_file, "compressor").empty();
+  const std::string compressor = xml_attribute(vtk_file, "compressor");
+  const bool compressed = !compressor.empty();
+  // The most a compressor's output expands back to, per byte: deflate 1032 (its format's limit), LZ4 255;
+  // LZMA has no small bound, so a generous one.
+  const std::uint64_t expansion = compressor == "vtkZLibDataCompressor" ? 1032 : compressor == "vtkLZ4DataCompressor" ? 256 : 1 << 16;
   const auto read_word = [&](std::size_t at) {
     std::uint64_t v = 0;
     for (std::size_t b = 0; b < word; ++b) v |= static_cast<std::uint64_t>(static_cast<unsigned char>(text[at + b])) << (8 * b);
@@ -352,6 +357,13 @@ void check_before_vtk(const fs::path& path) {
         const std::uint64_t size = read_word(at + (3 + b) * word);
         if (size > room) throw Error(ErrorCode::BadData, array + ": its compressed blocks are longer than the file");
         room -= size;
+        // VTK allocates a block's uncompressed size before inflating it: 2^64 - 3 * 2^32 claimed for a few
+        // bytes ran it out of memory (found by the vtu fuzz target). No block holds more than its
+        // compressor can expand its stored bytes to.
+        const std::uint64_t uncompressed = b + 1 == blocks && last_size != 0 ? last_size : block_size;
+        if (uncompressed / expansion > size + 1024)
+          throw Error(ErrorCode::BadData, array + ": block " + std::to_string(b) + " claims " + std::to_string(uncompressed) + " bytes from " +
+                                              std::to_string(size) + " compressed ones, more than " + compressor + " can expand them to");
       }
       // A last block size of 0 means the last block is full (VTK's convention).
       if (blocks > 0 && (__builtin_mul_overflow(blocks - 1, block_size, &stored) ||

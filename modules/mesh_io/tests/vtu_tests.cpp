@@ -205,6 +205,30 @@ TEST(Vtu, ArrayWithoutAKnownTypeIsRefused) {
   }
 }
 
+// VTK allocates a block's uncompressed size before inflating it: a block claiming 2^40 bytes from a few
+// compressed ones ran it out of memory (found by the vtu fuzz target).
+TEST(Vtu, BlockClaimingMoreThanItsCompressorCanExpandToIsRefused) {
+  TempFolder folder;
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  std::string bytes = read_bytes(folder.path() / "box.vtu");
+  const std::size_t start = bytes.find('_', bytes.find("<AppendedData")) + 1;
+  // The first appended array (offset 0): one block; its size 2^40, the last block full (0).
+  ASSERT_EQ(bytes[start], '\x01');
+  for (int b = 0; b < 8; ++b) {
+    bytes[start + 8 + b] = b == 5 ? '\x01' : '\0';
+    bytes[start + 16 + b] = '\0';
+  }
+  write_bytes(folder.path() / "inflated.vtu", bytes);
+  try {
+    read_mesh(folder.path() / "inflated.vtu");
+    FAIL() << "read without error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+    EXPECT_NE(std::string(e.what()).find("claims 1099511627776 bytes from"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("more than vtkZLibDataCompressor can expand them to"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Vtu, GarbageFileIsBadData) {
   TempFolder folder;
   std::string noise;
