@@ -130,11 +130,12 @@ class Refiner final : public Inserter {
 
   void guard_junctions(RefineStats& stats) {
     if (!follows_junctions()) return;
-    std::int64_t previous_far = std::numeric_limits<std::int64_t>::max();
+    std::int64_t previous_far = 0;  // of the round before; none before round 1
     for (int round = 0;; ++round) {
       const JunctionScan scan = junction_points(complex_, criteria_.junction_distance_mm);
       if (round == 0) stats.junction_edges_far_before = scan.far;
-      if (scan.points.empty() || round == kJunctionRounds || stats.hit_max_vertices || 10 * scan.far > 9 * previous_far) break;
+      // (A start of "infinitely many" made 9 * INT64_MAX overflow: UndefinedBehaviorSanitizer.)
+      if (scan.points.empty() || round == kJunctionRounds || stats.hit_max_vertices || (round > 0 && 10 * scan.far > 9 * previous_far)) break;
       previous_far = scan.far;
       std::int64_t inserted = 0;
       const double spacing_mm = std::max(0.5 * criteria_.junction_distance_mm, criteria_.min_size_mm);
