@@ -25,6 +25,9 @@ option(VOLMESH_FUZZ "Build the libFuzzer targets of pipelines/fuzz (clang; with 
 if(VOLMESH_SANITIZE OR VOLMESH_FUZZ)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # Every test process reads the fuzzers' leak suppressions (leaks inside libraries, each explained there),
+  # without the statistics of matches LSan would add to stderr, which the one-line tests count.
+  set(VOLMESH_TEST_ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/pipelines/fuzz/lsan.supp:print_suppressions=0")
 endif()
 if(VOLMESH_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -63,7 +66,11 @@ function(volmesh_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/support)  # helpers shared by the suites
   target_compile_definitions(${name} PRIVATE VOLMESH_TESTDATA_DIR="${VOLMESH_TESTDATA_DIR}")
   target_compile_options(${name} PRIVATE -Wall -Wextra)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if(VOLMESH_TEST_ENVIRONMENT)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "${VOLMESH_TEST_ENVIRONMENT}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 add_subdirectory(modules/core)

@@ -36,7 +36,7 @@ expect_damaged() {
     [ "$rc" -eq 65 ] || fail "$name $command: exit $rc, expected 65: $(head -c 300 "$work/err")"
     [ "$(grep -c . "$work/err")" -eq 1 ] || fail "$name $command: not one line: $(head -c 300 "$work/err")"
     grep -Eq -- "^volmesh: error: $file: $pattern" "$work/err" || fail "$name $command: message lacks /$pattern/: $(head -c 300 "$work/err")"
-    [ "$rss" -lt 200 ] || fail "$name $command: $rss MB"
+    ! memory_bounds_apply || [ "$rss" -lt 200 ] || fail "$name $command: $rss MB"
     [ -z "$(ls -A "$work/refused")" ] || fail "$name $command: left $(ls -A "$work/refused")"
   done
 }

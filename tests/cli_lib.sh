@@ -42,3 +42,8 @@ expect_refused() {
   [ "$(grep -c . <<<"$err")" -le 1 ] || fail "$name: more than one line: $err"
   [ -z "$(ls -A "$work/refused" 2>/dev/null)" ] || fail "$name: left files: $(ls -A "$work/refused")"
 }
+
+# The sanitizer build's tests run with VOLMESH_TEST_SANITIZED set (top CMakeLists.txt): AddressSanitizer
+# reserves terabytes of address space and keeps freed memory in quarantine, so address-space caps
+# (ulimit -v) and peak-memory bounds measure it, not volmesh; they are checked only without it.
+memory_bounds_apply() { [ -z "${VOLMESH_TEST_SANITIZED:-}" ]; }

@@ -85,7 +85,7 @@ PY
 # "volmesh: error: NAME: ..." matching PATTERN.
 refused() {
   local name=$1 status=$2 pattern=$3 err rc
-  err=$( (ulimit -v 500000; "$volmesh" info "$name" 2>&1 >/dev/null) ); rc=$?
+  err=$( (! memory_bounds_apply || ulimit -v 500000; "$volmesh" info "$name" 2>&1 >/dev/null) ); rc=$?
   [ $rc -eq "$status" ] || fail "$name: exit $rc, expected $status ($err)"
   [ "$(printf '%s\n' "$err" | wc -l)" -eq 1 ] || fail "$name: stderr is not one line: $err"
   grep -Eq -- "^volmesh: error: $name: .*$pattern" <<<"$err" || fail "$name: message lacks the file or /$pattern/: $err"

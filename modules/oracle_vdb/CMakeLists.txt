@@ -14,6 +14,16 @@ if(VOLMESH_TESTS)
   volmesh_test(oracle_vdb_tests SOURCES tests/oracle_vdb_tests.cpp DEPS volmesh::oracle_vdb OpenVDB::openvdb)
 endif()
 
+if((VOLMESH_SANITIZE OR VOLMESH_FUZZ) AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  # The files that compile OpenVDB (and so oneTBB) headers leave some checks out of those headers; the
+  # file says which and why.
+  set(ignore -fsanitize-ignorelist=${CMAKE_SOURCE_DIR}/pipelines/fuzz/ubsan_ignore.txt)
+  target_compile_options(volmesh_oracle_vdb PRIVATE ${ignore})
+  if(VOLMESH_TESTS)
+    target_compile_options(oracle_vdb_tests PRIVATE ${ignore})
+  endif()
+endif()
+
 if(VOLMESH_BENCH)
   add_executable(vdb_memory_bench bench/vdb_memory_bench.cpp)
   target_link_libraries(vdb_memory_bench PRIVATE volmesh::oracle_vdb)

@@ -19,8 +19,12 @@ targets=("$@")
 
 build=$root/build-fuzz
 export CCACHE_BASEDIR=$root
+# A new build leaves the tests out (fewer units to compile); one configured with -DVOLMESH_TESTS=ON keeps
+# them, and then runs the whole suite under the same sanitizers (ctest in build-fuzz/).
+tests=()
+[ -f "$build/CMakeCache.txt" ] || tests=(-DVOLMESH_TESTS=OFF)
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-  -DVOLMESH_FUZZ=ON -DVOLMESH_TESTS=OFF >/dev/null
+  -DVOLMESH_FUZZ=ON "${tests[@]}" >/dev/null
 cmake --build "$build" -j "$(nproc)" --target $(printf 'fuzz_%s ' "${targets[@]}")
 
 export ASAN_OPTIONS=detect_leaks=1:allocator_may_return_null=1
@@ -30,6 +34,9 @@ failed=0
 for t in "${targets[@]}"; do
   corpus=$build/corpus/$t findings=$build/findings/$t log=$build/fuzz-$t.log
   mkdir -p "$corpus" "$findings"
+  # Only this run's findings count: those of an earlier run stay, for reading, but do not fail this one.
+  stamp=$build/findings/.start-$t
+  touch "$stamp"
   status=0
   asan=$ASAN_OPTIONS
   # VTK has no frame pointers: the suppression of its reader's leak (lsan.supp) needs full stacks.
@@ -39,7 +46,7 @@ for t in "${targets[@]}"; do
     -artifact_prefix="$findings/" "$corpus" "$root/pipelines/fuzz/corpus/$t" >"$log" 2>&1 || status=$?
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   speed=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
-  found=$(find "$findings" -type f | wc -l)
+  found=$(find "$findings" -type f -newer "$stamp" | wc -l)
   echo "$t: ${runs:-?} executions, ${speed:-?}/s, corpus $(find "$corpus" -type f | wc -l) files, findings $found (exit $status; log $log)"
   if [ "$status" -ne 0 ] || [ "$found" -ne 0 ]; then failed=1; fi
 done

@@ -25,6 +25,7 @@
 
 #include "dicom_tags.hpp"
 #include "file_size_limit.hpp"
+#include "sanitizers.hpp"
 
 namespace volmesh {
 namespace {
@@ -674,6 +675,7 @@ std::string inr_header(const std::string& dims) {
 
 // In a child process (a death test), so that the cap and a failure stay there.
 void expect_refused_in_1_gib(const fs::path& path, const std::string& says) {
+  if (::test_support::kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's shadow memory does not fit a 1 GiB address space";
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(read_with_1_gib_and_exit(path), ::testing::ExitedWithCode(0), says) << path;
 }

@@ -13,6 +13,7 @@
 #include "criteria_eval.hpp"
 #include "initial_sample.hpp"
 #include "levels.hpp"
+#include "sanitizers.hpp"
 #include "volmesh/mesher/manifold.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
@@ -161,6 +162,7 @@ TEST(InitialSample, MeetsEveryBoundaryComponent) {
 // Pumping breaks ties between cells by comparing handles, and CGAL's vertex removal keeps maps keyed by
 // them: both must follow the order of creation, not of addresses, or the mesh follows the heap layout.
 TEST(Triangulation, HandlesCompareInTheOrderTheyWereCreatedWhateverTheHeap) {
+  if (::test_support::kAddressSanitizer) GTEST_SKIP() << "AddressSanitizer's allocator ignores mallopt: no heap layout to set up";
   // Blocks of more than 4 KiB then come from mmap, which hands out addresses downwards, smaller ones from
   // the heap, upwards: CGAL's growing blocks are no longer in address order.
   ASSERT_EQ(mallopt(M_MMAP_THRESHOLD, 4096), 1);
