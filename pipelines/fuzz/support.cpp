@@ -68,7 +68,8 @@ void inr(const std::uint8_t* d, std::size_t n) { image(d, n, "input.inr"); }
 
 // One file in a folder of its own, read as a series. The series is read in a child process (GDCM's
 // assertions abort); a sanitizer report there comes back as an Internal error, which is a finding here.
-// The child's coverage does not reach libFuzzer: this target finds crashes, but explores blind.
+// The child's coverage does not reach libFuzzer: it guides the fuzzer through the check of the file's
+// elements, which runs before the fork; past it the target finds crashes without guidance.
 void dicom(const std::uint8_t* d, std::size_t n) {
   const fs::path file = scratch(d, n, "dicom/slice.dcm");
   try {

@@ -984,21 +984,33 @@ std::string tag_value(const gdcm::Scanner& scanner, const std::string& file, con
   return value ? trimmed(value) : std::string();
 }
 
-void scan_folder(const fs::path& folder, ScannedFolder& scanned) {
-  const std::string source = folder.string();
+// The files of a folder, and those of them that look like DICOM and whose elements all fit the file
+// (check_dicom_lengths: our own code, which a damaged file reaches before GDCM does).
+struct DicomFolder {
+  std::vector<std::string> files;
+  std::vector<std::string> candidates;
+};
+
+DicomFolder dicom_files(const fs::path& folder) {
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) throw Error(ErrorCode::NoInput, source + ": no such folder");
+  if (!fs::is_directory(folder, ec)) throw Error(ErrorCode::NoInput, folder.string() + ": no such folder");
   gdcm::Directory directory;
-  directory.Load(source, false);
+  directory.Load(folder.string(), false);
+  DicomFolder listed;
+  listed.files = directory.GetFilenames();
+  for (const std::string& file : listed.files)
+    if (check_dicom_lengths(file)) listed.candidates.push_back(file);
+  return listed;
+}
+
+void scan_folder(const fs::path& folder, const DicomFolder& listed, ScannedFolder& scanned) {
+  const std::string source = folder.string();
   for (const gdcm::Tag& tag : {kSeriesUid, kDescription, kModality, kRows, kColumns, kPosition, kOrientation, kPixelSpacing,
                                kSamplesPerPixel, kBitsAllocated, kFrames})
     scanned.scanner.AddTag(tag);
-  std::vector<std::string> candidates;
-  for (const std::string& file : directory.GetFilenames())
-    if (check_dicom_lengths(file)) candidates.push_back(file);
-  if (!scanned.scanner.Scan(candidates))
+  if (!scanned.scanner.Scan(listed.candidates))
     throw Error(ErrorCode::BadData, source + ": cannot scan the folder for DICOM files");
-  for (const std::string& file : directory.GetFilenames()) {
+  for (const std::string& file : listed.files) {
     if (!scanned.scanner.IsKey(file.c_str())) continue;
     // Objects without pixel rows (structured reports, presentation states, key-object selections) share
     // the folder with the images but are no slice of any volume.
@@ -1108,10 +1120,10 @@ Volume read_series_as(const std::vector<std::string>& files, const std::string& 
   return stack.irregular.empty() ? volume : resample_stack(stack, volume);
 }
 
-Volume read_dicom_series_here(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
+Volume read_dicom_series_here(const fs::path& folder, const DicomFolder& listed, const ReadOptions& options, ReadNotes* notes) {
   const std::string source = folder.string();
   ScannedFolder scanned;
-  scan_folder(folder, scanned);
+  scan_folder(folder, listed, scanned);
   const std::vector<DicomSeriesInfo> series = series_of(scanned);
   std::string uid = options.dicom_series_uid;
   if (uid.empty()) {
@@ -1254,14 +1266,11 @@ Volume decode_volume(const std::string& bytes, ReadNotes* notes) {
 
 // After GDCM stopped the process reading a series: the first file of the folder it also stops on when
 // reading that file alone, header and pixels (empty if none does, or the folder holds too many to try).
-std::string file_gdcm_stops_on(const fs::path& folder) {
-  gdcm::Directory directory;
-  directory.Load(folder.string(), false);
-  std::vector<std::string> files = directory.GetFilenames();
+std::string file_gdcm_stops_on(const DicomFolder& listed) {
+  std::vector<std::string> files = listed.candidates;
   if (files.size() > 10000) return {};
   std::sort(files.begin(), files.end());
   for (const std::string& file : files) {
-    if (!check_dicom_lengths(file)) continue;
     const ChildOutcome alone = run_in_child([&] {
       gdcm::ImageReader reader;
       reader.SetFileName(file.c_str());
@@ -1279,11 +1288,14 @@ std::string file_gdcm_stops_on(const fs::path& folder) {
 // dicom fuzz target found one after another: a preamble with nothing after it, a retired Recognition Code
 // holding a UID, ...), and Debian builds it with assertions. So a series is read in a child process: a
 // damaged file costs the child, not the caller, and becomes one error line naming the file.
+// The files' own structure is checked here, before the fork, so that a damaged element is refused (and
+// seen by the dicom fuzz target's coverage) without a child.
 Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
+  const DicomFolder listed = dicom_files(folder);
   const ChildOutcome child = run_in_child([&] {
     try {
       ReadNotes child_notes;
-      const Volume volume = read_dicom_series_here(folder, options, &child_notes);
+      const Volume volume = read_dicom_series_here(folder, listed, options, &child_notes);
       return encode_volume(volume, child_notes);
     } catch (const Error& e) {
       return encode_error(e);
@@ -1297,7 +1309,7 @@ Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, Rea
                                                    : "failed (exit status " + std::to_string(child.exit_status) + ")";
   if (stopped_by_sanitizer(child.stderr_end))
     throw Error(ErrorCode::Internal, folder.string() + ": internal error reading the DICOM series: " + failure_message(child.stderr_end));
-  const std::string culprit = file_gdcm_stops_on(folder);
+  const std::string culprit = file_gdcm_stops_on(listed);
   const std::string what = child.stderr_end.empty() ? std::string() : ": " + failure_message(child.stderr_end);
   throw Error(ErrorCode::BadData, (culprit.empty() ? folder.string() + ": a damaged DICOM file in the folder" : culprit + ": damaged DICOM file") +
                                       ": GDCM (the DICOM library) " + how + " reading it" + what);
@@ -1402,7 +1414,7 @@ namespace volmesh {
 std::vector<DicomSeriesInfo> list_dicom_series(const std::filesystem::path& folder) {
   check_input_file(folder);
   detail::ScannedFolder scanned;
-  detail::scan_folder(folder, scanned);
+  detail::scan_folder(folder, detail::dicom_files(folder), scanned);
   return detail::series_of(scanned);
 }
 
