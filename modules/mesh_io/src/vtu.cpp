@@ -285,10 +285,14 @@ void check_before_vtk(const fs::path& path) {
 
   std::size_t start = 0, end = 0;  // the appended bytes, after the '_' marker
   if (appended != std::string::npos) {
-    const std::size_t marker = text.find('_', text.find('>', appended));
+    // Only blanks may come between the start tag and the '_' that starts the data: with other bytes there,
+    // VTK started its offsets elsewhere and read a block header out of the data (an allocation of 12 TB,
+    // found by the vtu fuzz target).
+    const std::size_t tag_end = text.find('>', appended);
+    const std::size_t marker = tag_end == std::string::npos ? std::string::npos : text.find_first_not_of(" \t\r\n", tag_end + 1);
     const std::size_t close = text.rfind("</AppendedData>");
-    if (marker == std::string::npos || close == std::string::npos || close < marker)
-      throw Error(ErrorCode::BadData, name + ": the appended data has no '_' start or no end");
+    if (marker == std::string::npos || text[marker] != '_' || close == std::string::npos || close < marker)
+      throw Error(ErrorCode::BadData, name + ": the appended data does not start with '_' after its tag, or has no end");
     start = marker + 1, end = close;
   }
   const std::size_t file_tag = head.find("<VTKFile");

@@ -229,6 +229,25 @@ TEST(Vtu, BlockClaimingMoreThanItsCompressorCanExpandToIsRefused) {
   }
 }
 
+// Bytes between the <AppendedData> tag and its '_' made VTK start its offsets elsewhere and read a block
+// header out of the data: it allocated 12 TB (found by the vtu fuzz target).
+TEST(Vtu, BytesBeforeTheAppendedDataMarkerAreRefused) {
+  TempFolder folder;
+  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  std::string bytes = read_bytes(folder.path() / "box.vtu");
+  const std::size_t tag_end = bytes.find('>', bytes.find("<AppendedData"));
+  ASSERT_EQ(bytes.find_first_not_of(" \n", tag_end + 1), bytes.find('_', tag_end)) << "VTK wrote something before '_'";
+  bytes.insert(tag_end + 1, "\n  File ty");
+  write_bytes(folder.path() / "shifted.vtu", bytes);
+  try {
+    read_mesh(folder.path() / "shifted.vtu");
+    FAIL() << "read without error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
+    EXPECT_NE(std::string(e.what()).find("does not start with '_'"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Vtu, GarbageFileIsBadData) {
   TempFolder folder;
   std::string noise;
