@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 
@@ -65,6 +66,9 @@ ChildOutcome run_in_child(const std::function<std::string()>& work) {
     throw Error(ErrorCode::Internal, std::string("cannot start a child process: ") + std::strerror(e));
   }
   if (pid == 0) {
+    // An abort must end the child, not run a handler of the caller's (libFuzzer's, in the fuzz targets,
+    // wrote the child's input out as a crash of its own). Cancel signals keep the caller's handlers.
+    std::signal(SIGABRT, SIG_DFL);
     ::close(fds[0]);
     if (errors) ::dup2(::fileno(errors), STDERR_FILENO);
     int status = 0;
