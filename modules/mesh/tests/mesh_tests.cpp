@@ -1,11 +1,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <set>
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/primitives.hpp"
 #include "volmesh/mesh/quality.hpp"
+#include "volmesh/mesh/surface_topology.hpp"
+#include "volmesh/mesh/tissue_surface.hpp"
 
 namespace volmesh {
 namespace {
@@ -77,6 +81,73 @@ TEST(BallMesh, BoundaryOnTheSphereAndVolumeClose) {
 
 // Issue 15, row 15: a cancel during the check (seconds on a large mesh, after the last mesher stage) waited
 // for all of it. The check polls the reporter and reports its progress.
+// The volume a closed, outward-oriented triangle surface encloses (the divergence theorem): the tissue's.
+double enclosed_volume(const TissueSurface& s) {
+  double six_v = 0;
+  for (const auto& t : s.triangles) six_v += dot(s.points[t[0]], cross(s.points[t[1]], s.points[t[2]]));
+  return six_v / 6;
+}
+
+std::vector<SurfaceTriangle> keyed(const TissueSurface& s) {
+  std::vector<SurfaceTriangle> triangles;
+  for (const auto& t : s.triangles) triangles.push_back({s.mesh_vertex[t[0]], s.mesh_vertex[t[1]], s.mesh_vertex[t[2]]});
+  return triangles;
+}
+
+// Euler characteristic V - E + F of a triangle surface.
+int euler_characteristic(const TissueSurface& s) {
+  std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+  for (const auto& t : s.triangles)
+    for (int k = 0; k < 3; ++k) edges.insert({std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])});
+  return static_cast<int>(s.points.size()) - static_cast<int>(edges.size()) + static_cast<int>(s.triangles.size());
+}
+
+TEST(TissueSurface, EachTissueOfTheBoxIsClosedOutwardAndEnclosesItsVolume) {
+  const TetMesh mesh = two_label_box();
+  std::map<MeshLabel, TissueSurface> surfaces;
+  for (const MeshLabel label : {3, 7}) {
+    const TissueSurface s = tissue_surface(mesh, label);
+    EXPECT_TRUE(nonmanifold_edges(keyed(s)).empty()) << label;
+    EXPECT_TRUE(pinched_vertices(keyed(s)).empty()) << label;
+    EXPECT_EQ(euler_characteristic(s), 2) << label;
+    // Outward: a positive enclosed volume, and it is the tissue's (1 mm^3 each).
+    EXPECT_NEAR(enclosed_volume(s), 1.0, 1e-12) << label;
+    for (std::size_t i = 0; i < s.points.size(); ++i) EXPECT_EQ(s.points[i], mesh.points[s.mesh_vertex[i]]);
+    surfaces.emplace(label, s);
+  }
+  // The interface x = 1 is in both, with the same mesh vertices and opposite orientations.
+  std::set<SurfaceTriangle> from_3, from_7;
+  const auto rotated_min_first = [](SurfaceTriangle t) {
+    std::rotate(t.begin(), std::min_element(t.begin(), t.end()), t.end());
+    return t;
+  };
+  for (const MeshLabel label : {3, 7}) {
+    const TissueSurface& s = surfaces.at(label);
+    const std::vector<SurfaceTriangle> triangles = keyed(s);
+    for (std::size_t i = 0; i < triangles.size(); ++i) {
+      if (s.neighbour[i] == 0) continue;
+      EXPECT_EQ(s.neighbour[i], label == 3 ? 7 : 3);
+      SurfaceTriangle t = triangles[i];
+      if (label == 7) std::swap(t[1], t[2]);  // seen from 3
+      (label == 3 ? from_3 : from_7).insert(rotated_min_first(t));
+    }
+  }
+  EXPECT_EQ(from_3.size(), 2u * 4 * 4);  // the interface's 4 x 4 squares, two triangles each
+  EXPECT_EQ(from_3, from_7);
+  EXPECT_THROW(tissue_surface(mesh, 5), Error);
+}
+
+TEST(TissueSurface, BallIsOneClosedSphereAroundItsVolume) {
+  const TetMesh ball = make_ball_mesh({1, -2, 3}, 5, 6);
+  const TissueSurface s = tissue_surface(ball, 1);
+  EXPECT_TRUE(nonmanifold_edges(keyed(s)).empty());
+  EXPECT_EQ(euler_characteristic(s), 2);
+  double volume = 0;
+  for (const Tet& t : ball.tets) volume += signed_volume(ball, t);
+  EXPECT_NEAR(enclosed_volume(s), volume, 1e-9 * volume);  // the divergence theorem: exact up to rounding
+  for (const int n : s.neighbour) EXPECT_EQ(n, 0);
+}
+
 TEST(Check, PollsTheReporterForCancel) {
   struct Recording : Reporter {
     int polls_until_cancel = 1 << 30;
