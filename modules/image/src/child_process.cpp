@@ -1,5 +1,6 @@
 #include "child_process.hpp"
 
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -7,17 +8,17 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 
 #include "volmesh/core/error.hpp"
 
 namespace volmesh::detail {
 
-namespace {
-
-bool write_all(int fd, const std::string& bytes) {
+bool write_exact(int fd, const void* data, std::size_t size) {
+  const char* bytes = static_cast<const char*>(data);
   std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+  while (done < size) {
+    const ssize_t n = ::write(fd, bytes + done, size - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return false;
     done += static_cast<std::size_t>(n);
@@ -25,17 +26,19 @@ bool write_all(int fd, const std::string& bytes) {
   return true;
 }
 
-std::string read_all(int fd) {
-  std::string bytes;
-  char buffer[1 << 16];
-  for (;;) {
-    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+bool read_exact(int fd, void* data, std::size_t size) {
+  char* bytes = static_cast<char*>(data);
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::read(fd, bytes + done, size - done);
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    bytes.append(buffer, static_cast<std::size_t>(n));
+    if (n <= 0) return false;
+    done += static_cast<std::size_t>(n);
   }
-  return bytes;
+  return true;
 }
+
+namespace {
 
 // The last 4 KB of the child's stderr file.
 std::string file_end(std::FILE* file) {
@@ -51,7 +54,7 @@ std::string file_end(std::FILE* file) {
 
 }  // namespace
 
-ChildOutcome run_in_child(const std::function<std::string()>& work) {
+ChildOutcome run_in_child(const std::function<void(int fd)>& work, const std::function<bool(int fd)>& receive) {
   int fds[2];
   if (::pipe(fds) != 0) throw Error(ErrorCode::Internal, std::string("cannot create a pipe: ") + std::strerror(errno));
   // The child's stderr goes to a file (a pipe could fill up and stall a talkative child), read after.
@@ -70,10 +73,12 @@ ChildOutcome run_in_child(const std::function<std::string()>& work) {
     // wrote the child's input out as a crash of its own). Cancel signals keep the caller's handlers.
     std::signal(SIGABRT, SIG_DFL);
     ::close(fds[0]);
-    if (errors) ::dup2(::fileno(errors), STDERR_FILENO);
+    // Without a file for it, the child's stderr goes nowhere: library noise never reaches the terminal.
+    const int err_fd = errors ? ::fileno(errors) : ::open("/dev/null", O_WRONLY);
+    if (err_fd >= 0) ::dup2(err_fd, STDERR_FILENO);
     int status = 0;
     try {
-      if (!write_all(fds[1], work())) status = 74;
+      work(fds[1]);
     } catch (...) {
       status = 70;
     }
@@ -83,17 +88,24 @@ ChildOutcome run_in_child(const std::function<std::string()>& work) {
   }
   ::close(fds[1]);
   ChildOutcome outcome;
-  outcome.output = read_all(fds[0]);
+  bool received = false;
+  std::exception_ptr failure;  // what receive() threw (out of memory), passed on once the child is reaped
+  try {
+    received = receive(fds[0]);
+  } catch (...) {
+    failure = std::current_exception();
+  }
+  // Closed before waiting: a child still writing then stops (EPIPE) instead of blocking for good.
   ::close(fds[0]);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) {
-    outcome.completed = true;
-  } else {
-    outcome.output.clear();
-    outcome.signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
-    outcome.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 0;
+  outcome.signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+  outcome.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 0;
+  outcome.completed = WIFEXITED(status) && WEXITSTATUS(status) == 0 && received;
+  if (failure) {
+    if (errors) std::fclose(errors);
+    std::rethrow_exception(failure);
   }
   if (errors) {
     if (!outcome.completed) outcome.stderr_end = file_end(errors);

@@ -2,6 +2,7 @@
 // Debian builds it with them) in a child process, so that the caller gets an error instead of dying.
 #pragma once
 
+#include <cstddef>
 #include <functional>
 #include <string>
 
@@ -9,18 +10,23 @@ namespace volmesh::detail {
 
 // What became of the child.
 struct ChildOutcome {
-  bool completed = false;  // work() returned; its bytes are in `output`
+  bool completed = false;  // the child exited normally and the caller's receive() took a whole answer
   int signal = 0;          // the signal that ended the child, when it did not complete (0: it exited)
-  int exit_status = 0;     // its exit status, when it exited without completing
-  std::string output;
+  int exit_status = 0;     // its exit status, when it exited
   std::string stderr_end;  // the last 4 KB the child wrote to stderr (an assertion's message, a sanitizer's report)
 };
 
-// Runs work() in a fork()ed child and returns the bytes it returned, or how the child ended. The child
-// shares nothing with the caller after the fork: whatever work() changes stays in the child, so it must
-// report everything through the bytes it returns. An exception escaping work() ends the child with exit
-// status 70. Throws Error(Internal) if the child cannot be started.
-ChildOutcome run_in_child(const std::function<std::string()>& work);
+// Runs work(fd) in a fork()ed child, which writes its answer to fd, while the caller's receive(fd) reads
+// it as it comes (a volume is never held whole in a buffer on either side) and returns whether it got a
+// whole answer. The child shares nothing with the caller after the fork: whatever work() changes stays in
+// the child. An exception escaping work() ends the child with exit status 70. Throws Error(Internal) if
+// the child cannot be started.
+ChildOutcome run_in_child(const std::function<void(int fd)>& work, const std::function<bool(int fd)>& receive);
+
+// Exactly `size` bytes to or from a pipe (retrying interrupted and partial transfers); false at its end or
+// on an error.
+bool write_exact(int fd, const void* data, std::size_t size);
+bool read_exact(int fd, void* data, std::size_t size);
 
 // What stopped the child, from the end of its stderr: the last "Assertion `...' failed." message, or a
 // sanitizer's SUMMARY line, or the last line; printable, at most 160 bytes.

@@ -1188,80 +1188,72 @@ Volume read_dicom_series_here(const fs::path& folder, const DicomFolder& listed,
   throw Error(ErrorCode::Internal, source + ": unhandled DICOM pixel type");
 }
 
-// What a child reading a series sends back: 'V', then the voxel type, geometry, notes and voxels; or 'E',
-// then the error's code and message; or 'M' for out of memory.
+// What a child reading a series writes to its pipe: 'V', the voxel type, the geometry, the notes and then
+// the voxels straight from the volume; or 'E', the error's code and message; or 'M' for out of memory.
 template <class T>
-void append(std::string& bytes, const T& value) {
-  bytes.append(reinterpret_cast<const char*>(&value), sizeof value);
+void send(int fd, const T& value) {
+  if (!write_exact(fd, &value, sizeof value)) throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
 }
-void append_text(std::string& bytes, const std::string& text) {
-  append(bytes, static_cast<std::uint64_t>(text.size()));
-  bytes += text;
-}
-
-std::string encode_volume(const Volume& volume, const ReadNotes& notes) {
-  std::string bytes = "V";
-  append(bytes, volume.type());
-  append(bytes, volume.geometry());
-  append_text(bytes, notes.resampled);
-  std::visit([&](const auto& voxels) { bytes.append(reinterpret_cast<const char*>(voxels.data()), voxels.size() * sizeof voxels[0]); }, volume.storage());
-  return bytes;
+void send_text(int fd, const std::string& text) {
+  send(fd, static_cast<std::uint64_t>(text.size()));
+  if (!write_exact(fd, text.data(), text.size())) throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
 }
 
-std::string encode_error(const Error& e) {
-  std::string bytes = "E";
-  append(bytes, e.code());
-  append_text(bytes, e.what());
-  return bytes;
+void send_volume(int fd, const Volume& volume, const ReadNotes& notes) {
+  send(fd, 'V');
+  send(fd, volume.type());
+  send(fd, volume.geometry());
+  send_text(fd, notes.resampled);
+  std::visit(
+      [&](const auto& voxels) {
+        if (!write_exact(fd, voxels.data(), voxels.size() * sizeof voxels[0]))
+          throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
+      },
+      volume.storage());
 }
 
-template <class T>
-T take(const std::string& bytes, std::size_t& at) {
-  T value;
-  if (bytes.size() - at < sizeof value) throw Error(ErrorCode::Internal, "the DICOM reading process sent a short reply");
-  std::memcpy(&value, bytes.data() + at, sizeof value);
-  at += sizeof value;
-  return value;
+void send_error(int fd, const Error& e) {
+  send(fd, 'E');
+  send(fd, e.code());
+  send_text(fd, e.what());
 }
-std::string take_text(const std::string& bytes, std::size_t& at) {
-  const auto size = take<std::uint64_t>(bytes, at);
-  if (bytes.size() - at < size) throw Error(ErrorCode::Internal, "the DICOM reading process sent a short reply");
-  at += size;
-  return bytes.substr(at - size, size);
-}
+
+// What the parent made of the answer: the volume, or the child's error, or its running out of memory.
+struct SeriesAnswer {
+  Volume volume;
+  ReadNotes notes;
+  std::optional<Error> error;
+  bool out_of_memory = false;
+};
 
 template <class T>
-Volume voxels_as(const ImageGeometry& g, const std::string& bytes, std::size_t at) {
-  if ((bytes.size() - at) != static_cast<std::size_t>(g.voxel_count()) * sizeof(T))
-    throw Error(ErrorCode::Internal, "the DICOM reading process sent the wrong number of voxel bytes");
-  std::vector<T> voxels(static_cast<std::size_t>(g.voxel_count()));
-  std::memcpy(voxels.data(), bytes.data() + at, voxels.size() * sizeof(T));
-  return Volume(g, std::move(voxels));
+bool take(int fd, T& value) {
+  return read_exact(fd, &value, sizeof value);
+}
+bool take_text(int fd, std::string& text) {
+  std::uint64_t size = 0;
+  if (!take(fd, size) || size > (std::uint64_t{1} << 20)) return false;
+  text.resize(size);
+  return read_exact(fd, text.data(), text.size());
 }
 
-Volume decode_volume(const std::string& bytes, ReadNotes* notes) {
-  std::size_t at = 1;
-  if (bytes.empty()) throw Error(ErrorCode::Internal, "the DICOM reading process sent nothing");
-  if (bytes[0] == 'M') throw std::bad_alloc();
-  if (bytes[0] == 'E') {
-    const auto code = take<ErrorCode>(bytes, at);
-    throw Error(code, take_text(bytes, at));
+// Reads the answer as it comes: the voxels go straight into the volume, allocated once at its size.
+bool receive_series(int fd, SeriesAnswer& answer) {
+  char tag = 0;
+  if (!take(fd, tag)) return false;
+  if (tag == 'M') return answer.out_of_memory = true;
+  if (tag == 'E') {
+    ErrorCode code{};
+    std::string message;
+    if (!take(fd, code) || !take_text(fd, message)) return false;
+    answer.error.emplace(code, message);
+    return true;
   }
-  const auto type = take<ScalarType>(bytes, at);
-  const auto g = take<ImageGeometry>(bytes, at);
-  const std::string resampled = take_text(bytes, at);
-  if (notes) notes->resampled = resampled;
-  switch (type) {
-    case ScalarType::UInt8: return voxels_as<std::uint8_t>(g, bytes, at);
-    case ScalarType::Int8: return voxels_as<std::int8_t>(g, bytes, at);
-    case ScalarType::UInt16: return voxels_as<std::uint16_t>(g, bytes, at);
-    case ScalarType::Int16: return voxels_as<std::int16_t>(g, bytes, at);
-    case ScalarType::UInt32: return voxels_as<std::uint32_t>(g, bytes, at);
-    case ScalarType::Int32: return voxels_as<std::int32_t>(g, bytes, at);
-    case ScalarType::Float32: return voxels_as<float>(g, bytes, at);
-    case ScalarType::Float64: return voxels_as<double>(g, bytes, at);
-  }
-  throw Error(ErrorCode::Internal, "the DICOM reading process sent an unknown voxel type");
+  ScalarType type{};
+  ImageGeometry g;
+  if (tag != 'V' || !take(fd, type) || !take(fd, g) || !take_text(fd, answer.notes.resampled)) return false;
+  answer.volume = Volume(g, type);
+  return std::visit([&](auto& voxels) { return read_exact(fd, voxels.data(), voxels.size() * sizeof voxels[0]); }, answer.volume.storage());
 }
 
 // After GDCM stopped the process reading a series: the first file of the folder it also stops on when
@@ -1271,12 +1263,13 @@ std::string file_gdcm_stops_on(const DicomFolder& listed) {
   if (files.size() > 10000) return {};
   std::sort(files.begin(), files.end());
   for (const std::string& file : files) {
-    const ChildOutcome alone = run_in_child([&] {
-      gdcm::ImageReader reader;
-      reader.SetFileName(file.c_str());
-      reader.Read();
-      return std::string();
-    });
+    const ChildOutcome alone = run_in_child(
+        [&](int) {
+          gdcm::ImageReader reader;
+          reader.SetFileName(file.c_str());
+          reader.Read();
+        },
+        [](int) { return true; });
     if (!alone.completed) return file;
   }
   return {};
@@ -1292,18 +1285,26 @@ std::string file_gdcm_stops_on(const DicomFolder& listed) {
 // seen by the dicom fuzz target's coverage) without a child.
 Volume read_dicom_series(const fs::path& folder, const ReadOptions& options, ReadNotes* notes) {
   const DicomFolder listed = dicom_files(folder);
-  const ChildOutcome child = run_in_child([&] {
-    try {
-      ReadNotes child_notes;
-      const Volume volume = read_dicom_series_here(folder, listed, options, &child_notes);
-      return encode_volume(volume, child_notes);
-    } catch (const Error& e) {
-      return encode_error(e);
-    } catch (const std::bad_alloc&) {
-      return std::string("M");
-    }
-  });
-  if (child.completed) return decode_volume(child.output, notes);
+  SeriesAnswer answer;
+  const ChildOutcome child = run_in_child(
+      [&](int fd) {
+        try {
+          ReadNotes child_notes;
+          const Volume volume = read_dicom_series_here(folder, listed, options, &child_notes);
+          send_volume(fd, volume, child_notes);
+        } catch (const Error& e) {
+          send_error(fd, e);
+        } catch (const std::bad_alloc&) {
+          send(fd, 'M');
+        }
+      },
+      [&](int fd) { return receive_series(fd, answer); });
+  if (child.completed) {
+    if (answer.out_of_memory) throw std::bad_alloc();
+    if (answer.error) throw *answer.error;
+    if (notes) notes->resampled = answer.notes.resampled;
+    return std::move(answer.volume);
+  }
   const std::string how = child.signal == SIGABRT ? std::string("aborted")
                         : child.signal != 0        ? "stopped with signal " + std::to_string(child.signal)
                                                    : "failed (exit status " + std::to_string(child.exit_status) + ")";
