@@ -73,6 +73,19 @@ function(volmesh_test name)
   endif()
 endfunction()
 
+# volmesh_test_environment([NAME=VALUE ...]): in the sanitizer build, gives the tests added so far in the
+# calling directory VOLMESH_TEST_ENVIRONMENT and the extra variables; elsewhere nothing.
+function(volmesh_test_environment)
+  if(NOT VOLMESH_TEST_ENVIRONMENT)
+    return()
+  endif()
+  get_property(names DIRECTORY PROPERTY TESTS)
+  set(environment ${VOLMESH_TEST_ENVIRONMENT} ${ARGN})
+  if(names)
+    set_tests_properties(${names} PROPERTIES ENVIRONMENT "${environment}")
+  endif()
+endfunction()
+
 add_subdirectory(modules/core)
 add_subdirectory(modules/image)
 add_subdirectory(modules/oracle)

@@ -33,10 +33,5 @@ add_test(NAME cli.convert_damage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_co
 add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_batch.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME slicer.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slicer.sh $<TARGET_FILE:VolmeshTetMesh> $<TARGET_FILE:volmesh>)
 add_test(NAME workflow.snakemake COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/snakemake.sh $<TARGET_FILE:volmesh> ${CMAKE_SOURCE_DIR})
-if(VOLMESH_TEST_ENVIRONMENT)
-  get_property(cli_tests DIRECTORY PROPERTY TESTS)
-  if(cli_tests)
-    # VOLMESH_TEST_SANITIZED: the scripts leave out their memory bounds (tests/cli_lib.sh says why).
-    set_tests_properties(${cli_tests} PROPERTIES ENVIRONMENT "${VOLMESH_TEST_ENVIRONMENT};VOLMESH_TEST_SANITIZED=1")
-  endif()
-endif()
+# VOLMESH_TEST_SANITIZED: the scripts leave out their memory bounds (tests/cli_lib.sh says why).
+volmesh_test_environment(VOLMESH_TEST_SANITIZED=1)
