@@ -28,15 +28,16 @@ using test::TempFolder;
 using test::two_label_box;
 using test::write_bytes;
 
-// The BadData error of reading `path`, whose message must start with the path. Local, not shared with
-// gmsh_tests' expect_bad_data, which also requires "path: " and a given message part.
-void expect_bad_data(const fs::path& path) {
+// The BadData error of reading `path`, whose message must start with the path and hold each of `says`.
+// Local, not shared with gmsh_tests' expect_bad_data, which also requires "path: " and one message part.
+void expect_bad_data(const fs::path& path, std::initializer_list<std::string> says = {}) {
   try {
     read_mesh(path);
     FAIL() << path << " was read without error";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
     EXPECT_EQ(std::string(e.what()).rfind(path.string(), 0), 0u) << e.what();
+    for (const std::string& part : says) EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
   }
 }
 
@@ -144,13 +145,8 @@ TEST(Vtu, BlockHeaderClaimingMoreThanTheFileIsRefusedBeforeVtkReadsIt) {
     for (int b = 0; b < 8; ++b) damaged[start + 8 * word + b] = b == 4 ? '\x01' : b == 0 ? '\x01' : '\0';  // 2^32 + 1
     const fs::path path = folder.path() / (std::string("claims_") + (word ? "size" : "blocks") + ".vtu");
     write_bytes(path, damaged);
-    try {
-      read_mesh(path);
-      ADD_FAILURE() << name << ": read without error";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
-      EXPECT_NE(std::string(e.what()).find(word ? "compressed blocks are longer than the file" : "claims 4294967297 compressed blocks"), std::string::npos) << e.what();
-    }
+    SCOPED_TRACE(name);
+    expect_bad_data(path, {word ? "compressed blocks are longer than the file" : "claims 4294967297 compressed blocks"});
   }
 }
 
@@ -172,13 +168,7 @@ TEST(Vtu, PieceClaimingMoreCellsOrPointsThanItsArraysHoldIsRefused) {
                     "NumberOfPoints=\"" + std::to_string(p) + "\" NumberOfCells=\"" + std::to_string(c) + "\"");
     const fs::path path = folder.path() / (std::string("claims_") + array + ".vtu");
     write_bytes(path, damaged);
-    try {
-      read_mesh(path);
-      ADD_FAILURE() << array << ": read without error";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
-      EXPECT_NE(std::string(e.what()).find(std::string("appended array \"") + array + "\" holds"), std::string::npos) << e.what();
-    }
+    expect_bad_data(path, {std::string("appended array \"") + array + "\" holds"});
   }
 }
 
@@ -194,14 +184,8 @@ TEST(Vtu, ArrayWithoutAKnownTypeIsRefused) {
     std::string damaged = bytes;
     damaged.replace(space, std::string("<Array type=\"String\"").size(), replacement);
     write_bytes(folder.path() / "untyped.vtu", damaged);
-    try {
-      read_mesh(folder.path() / "untyped.vtu");
-      ADD_FAILURE() << replacement << ": read without error";
-    } catch (const Error& e) {
-      EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
-      EXPECT_NE(std::string(e.what()).find("array \"SPACE\" has type"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("not a VTK array type"), std::string::npos) << e.what();
-    }
+    SCOPED_TRACE(replacement);
+    expect_bad_data(folder.path() / "untyped.vtu", {"array \"SPACE\" has type", "not a VTK array type"});
   }
 }
 
@@ -219,14 +203,7 @@ TEST(Vtu, BlockClaimingMoreThanItsCompressorCanExpandToIsRefused) {
     bytes[start + 16 + b] = '\0';
   }
   write_bytes(folder.path() / "inflated.vtu", bytes);
-  try {
-    read_mesh(folder.path() / "inflated.vtu");
-    FAIL() << "read without error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
-    EXPECT_NE(std::string(e.what()).find("claims 1099511627776 bytes from"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("more than vtkZLibDataCompressor can expand them to"), std::string::npos) << e.what();
-  }
+  expect_bad_data(folder.path() / "inflated.vtu", {"claims 1099511627776 bytes from", "more than vtkZLibDataCompressor can expand them to"});
 }
 
 // Bytes between the <AppendedData> tag and its '_' made VTK start its offsets elsewhere and read a block
@@ -239,13 +216,7 @@ TEST(Vtu, BytesBeforeTheAppendedDataMarkerAreRefused) {
   ASSERT_EQ(bytes.find_first_not_of(" \n", tag_end + 1), bytes.find('_', tag_end)) << "VTK wrote something before '_'";
   bytes.insert(tag_end + 1, "\n  File ty");
   write_bytes(folder.path() / "shifted.vtu", bytes);
-  try {
-    read_mesh(folder.path() / "shifted.vtu");
-    FAIL() << "read without error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.code(), ErrorCode::BadData) << e.what();
-    EXPECT_NE(std::string(e.what()).find("does not start with '_'"), std::string::npos) << e.what();
-  }
+  expect_bad_data(folder.path() / "shifted.vtu", {"does not start with '_'"});
 }
 
 TEST(Vtu, GarbageFileIsBadData) {
@@ -270,12 +241,7 @@ TEST(Vtu, FileWithoutTetrahedraIsBadData) {
   write_mesh(two_label_box(), folder.path() / "box.vtu");
   // The faces file is a valid grid of triangles only.
   const fs::path faces = folder.path() / "box.faces.vtu";
-  expect_bad_data(faces);
-  try {
-    read_mesh(faces);
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("no tetrahedra"), std::string::npos) << e.what();
-  }
+  expect_bad_data(faces, {"no tetrahedra"});
 }
 
 TEST(Vtu, MissingFolderIsCannotCreateOutput) {
