@@ -1190,13 +1190,16 @@ Volume read_dicom_series_here(const fs::path& folder, const DicomFolder& listed,
 
 // What a child reading a series writes to its pipe: 'V', the voxel type, the geometry, the notes and then
 // the voxels straight from the volume; or 'E', the error's code and message; or 'M' for out of memory.
+void send_bytes(int fd, const void* data, std::size_t size) {
+  if (!write_exact(fd, data, size)) throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
+}
 template <class T>
 void send(int fd, const T& value) {
-  if (!write_exact(fd, &value, sizeof value)) throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
+  send_bytes(fd, &value, sizeof value);
 }
 void send_text(int fd, const std::string& text) {
   send(fd, static_cast<std::uint64_t>(text.size()));
-  if (!write_exact(fd, text.data(), text.size())) throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
+  send_bytes(fd, text.data(), text.size());
 }
 
 void send_volume(int fd, const Volume& volume, const ReadNotes& notes) {
@@ -1204,12 +1207,7 @@ void send_volume(int fd, const Volume& volume, const ReadNotes& notes) {
   send(fd, volume.type());
   send(fd, volume.geometry());
   send_text(fd, notes.resampled);
-  std::visit(
-      [&](const auto& voxels) {
-        if (!write_exact(fd, voxels.data(), voxels.size() * sizeof voxels[0]))
-          throw Error(ErrorCode::Internal, "the DICOM reading process could not write its answer");
-      },
-      volume.storage());
+  std::visit([&](const auto& voxels) { send_bytes(fd, voxels.data(), voxels.size() * sizeof voxels[0]); }, volume.storage());
 }
 
 void send_error(int fd, const Error& e) {

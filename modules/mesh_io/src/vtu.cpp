@@ -302,8 +302,8 @@ void check_before_vtk(const fs::path& path) {
   const std::size_t word = xml_attribute(vtk_file, "header_type") == "UInt64" ? 8 : 4;
   const std::string compressor = xml_attribute(vtk_file, "compressor");
   const bool compressed = !compressor.empty();
-  // The most a compressor's output expands back to, per byte: deflate 1032 (its format's limit), LZ4 255;
-  // LZMA has no small bound, so a generous one.
+  // The most a compressor's output expands back to, per byte: deflate 1032 (its format's limit), LZ4 255
+  // (256 here); LZMA has no small bound, so a generous one.
   const std::uint64_t expansion = compressor == "vtkZLibDataCompressor" ? 1032 : compressor == "vtkLZ4DataCompressor" ? 256 : 1 << 16;
   const auto read_word = [&](std::size_t at) {
     std::uint64_t v = 0;
@@ -334,12 +334,13 @@ void check_before_vtk(const fs::path& path) {
     if (tag_name != "DataArray" && tag_name != "Array") continue;
 
     const std::string array_name = xml_attribute(tag, "Name");
-    const std::string array = name + ": " + (xml_attribute(tag, "format") == "appended" ? "appended " : "") + "array \"" + array_name + "\"";
+    const bool in_appended_data = xml_attribute(tag, "format") == "appended";
+    const std::string array = name + ": " + (in_appended_data ? "appended " : "") + "array \"" + array_name + "\"";
     const std::string type = xml_attribute(tag, "type");
     const std::uint64_t type_bytes = vtk_type_bytes(type);
     if (type_bytes == 0 && type != "String" && type != "Bit")
       throw Error(ErrorCode::BadData, array + " has type \"" + type + "\", not a VTK array type");
-    if (!check_appended || xml_attribute(tag, "format") != "appended") continue;
+    if (!check_appended || !in_appended_data) continue;
 
     const std::string offset_text = xml_attribute(tag, "offset");
     char* offset_end = nullptr;
