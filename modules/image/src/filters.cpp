@@ -25,7 +25,7 @@ namespace {
 
 // A view of our voxels as an ITK image, without copying (the Volume keeps ownership).
 template <class T>
-typename itk::Image<T, 3>::Pointer as_itk(const Volume& volume, const std::vector<T>& voxels) {
+typename itk::Image<T, 3>::Pointer as_itk(const Volume& volume, const T* voxels) {
   using Import = itk::ImportImageFilter<T, 3>;
   const ImageGeometry& g = volume.geometry();
   auto import = Import::New();
@@ -43,7 +43,7 @@ typename itk::Image<T, 3>::Pointer as_itk(const Volume& volume, const std::vecto
   import->SetOrigin(origin);
   import->SetSpacing(spacing);
   import->SetDirection(direction);
-  import->SetImportPointer(const_cast<T*>(voxels.data()), voxels.size(), false);
+  import->SetImportPointer(const_cast<T*>(voxels), static_cast<itk::SizeValueType>(g.voxel_count()), false);
   import->Update();
   return import->GetOutput();
 }
@@ -102,7 +102,7 @@ Volume extract(const Volume& volume, const IndexBox& box, double fill) {
   std::visit(
       [&](auto& dst) {
         using T = typename std::decay_t<decltype(dst)>::value_type;
-        const auto& src = std::get<std::vector<T>>(volume.storage());
+        const auto& src = std::get<VoxelBuffer<T>>(volume.storage());
         std::fill(dst.begin(), dst.end(), cast_value<T>(fill));
         for (std::int64_t k = std::max<std::int64_t>(box.lo[2], 0); k < std::min(box.hi[2], g.size[2]); ++k)
           for (std::int64_t j = std::max<std::int64_t>(box.lo[1], 0); j < std::min(box.hi[1], g.size[1]); ++j) {
@@ -153,7 +153,7 @@ Volume gaussian_smooth(const Volume& volume, double sigma_mm) {
   volume.visit([&](const auto& voxels) { std::transform(voxels.begin(), voxels.end(), values.begin(), [](auto v) { return static_cast<float>(v); }); });
   using Image = itk::Image<float, 3>;
   auto filter = itk::SmoothingRecursiveGaussianImageFilter<Image, Image>::New();
-  filter->SetInput(as_itk(volume, values));
+  filter->SetInput(as_itk(volume, values.data()));
   filter->SetSigma(sigma_mm);
   try {
     filter->Update();
@@ -172,7 +172,7 @@ Volume resample(const Volume& volume, Vec3 spacing_mm, Interpolation interpolati
     using T = typename std::decay_t<decltype(voxels)>::value_type;
     using Image = itk::Image<T, 3>;
     auto filter = itk::ResampleImageFilter<Image, Image>::New();
-    filter->SetInput(as_itk(volume, voxels));
+    filter->SetInput(as_itk(volume, voxels.data()));
     if (interpolation == Interpolation::Nearest)
       filter->SetInterpolator(itk::NearestNeighborInterpolateImageFunction<Image, double>::New());
     else
@@ -219,7 +219,7 @@ void unite(std::vector<std::uint32_t>& parent, std::uint32_t a, std::uint32_t b)
 // also (j-1, k-1), (j+1, k-1) for 26-connectivity, where runs touch when their x ranges overlap
 // or (26) meet at a corner. Work and memory go with the number of runs, not voxels: label maps have few.
 template <typename T>
-Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool full, bool with_ids) {
+Components label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, bool full, bool with_ids) {
   const auto& size = volume.geometry().size;
   const std::int64_t nx = size[0], ny = size[1], nz = size[2];
   struct Run {
@@ -279,7 +279,7 @@ Components label_runs(const Volume& volume, const std::vector<T>& voxels, bool f
     return result;
   }
   result.ids = Volume(volume.geometry(), ScalarType::UInt32);
-  auto& ids = std::get<std::vector<std::uint32_t>>(result.ids.storage());
+  auto& ids = std::get<VoxelBuffer<std::uint32_t>>(result.ids.storage());
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
     if (number[root] == 0) {
@@ -318,7 +318,7 @@ std::map<std::int64_t, DroppedComponents> drop_small_components(Volume& volume, 
   std::map<std::int64_t, DroppedComponents> dropped;
   if (min_voxels <= 1) return dropped;
   const Components components = connected_components(volume);
-  const auto& ids = std::get<std::vector<std::uint32_t>>(components.ids.storage());
+  const auto& ids = std::get<VoxelBuffer<std::uint32_t>>(components.ids.storage());
   std::vector<std::int64_t> size;
   for (const std::uint32_t id : ids) {
     if (id >= size.size()) size.resize(id + 1, 0);

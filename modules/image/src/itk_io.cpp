@@ -1330,7 +1330,7 @@ std::string ds(double value) {
 }
 
 template <class T>
-void write_series_as(const Volume& volume, const std::vector<T>& voxels, const fs::path& folder,
+void write_series_as(const Volume& volume, const VoxelBuffer<T>& voxels, const fs::path& folder,
                      const DicomWriteOptions& options) {
   using Slice = itk::Image<T, 3>;
   const ImageGeometry& g = volume.geometry();
@@ -1428,9 +1428,9 @@ void write_dicom_series(const Volume& volume, const std::filesystem::path& folde
   AtomicOutput out(folder);
   std::filesystem::create_directory(out.temporary(), ec);
   if (ec) throw Error(ErrorCode::CannotCreateOutput, target + ": cannot create folder: " + ec.message());
-  if (const auto* v = std::get_if<std::vector<std::int16_t>>(&volume.storage()))
+  if (const auto* v = std::get_if<VoxelBuffer<std::int16_t>>(&volume.storage()))
     detail::write_series_as(volume, *v, out.temporary(), options);
-  else if (const auto* u = std::get_if<std::vector<std::uint16_t>>(&volume.storage()))
+  else if (const auto* u = std::get_if<VoxelBuffer<std::uint16_t>>(&volume.storage()))
     detail::write_series_as(volume, *u, out.temporary(), options);
   else
     throw Error(ErrorCode::InvalidArgument, target + ": DICOM series are written from int16 or uint16 voxels, not " +

@@ -41,14 +41,14 @@ namespace {
 // The variant's alternatives are listed in ScalarType order, so the index is the type.
 Volume::Storage make_storage(ScalarType type, std::size_t count) {
   switch (type) {
-    case ScalarType::UInt8: return std::vector<std::uint8_t>(count);
-    case ScalarType::Int8: return std::vector<std::int8_t>(count);
-    case ScalarType::UInt16: return std::vector<std::uint16_t>(count);
-    case ScalarType::Int16: return std::vector<std::int16_t>(count);
-    case ScalarType::UInt32: return std::vector<std::uint32_t>(count);
-    case ScalarType::Int32: return std::vector<std::int32_t>(count);
-    case ScalarType::Float32: return std::vector<float>(count);
-    case ScalarType::Float64: return std::vector<double>(count);
+    case ScalarType::UInt8: return VoxelBuffer<std::uint8_t>(std::vector<std::uint8_t>(count));
+    case ScalarType::Int8: return VoxelBuffer<std::int8_t>(std::vector<std::int8_t>(count));
+    case ScalarType::UInt16: return VoxelBuffer<std::uint16_t>(std::vector<std::uint16_t>(count));
+    case ScalarType::Int16: return VoxelBuffer<std::int16_t>(std::vector<std::int16_t>(count));
+    case ScalarType::UInt32: return VoxelBuffer<std::uint32_t>(std::vector<std::uint32_t>(count));
+    case ScalarType::Int32: return VoxelBuffer<std::int32_t>(std::vector<std::int32_t>(count));
+    case ScalarType::Float32: return VoxelBuffer<float>(std::vector<float>(count));
+    case ScalarType::Float64: return VoxelBuffer<double>(std::vector<double>(count));
   }
   throw Error(ErrorCode::Internal, "unknown voxel type");
 }
@@ -79,6 +79,10 @@ const void* Volume::data() const {
 
 void* Volume::data() {
   return std::visit([](auto& v) { return static_cast<void*>(v.data()); }, voxels_);
+}
+
+bool Volume::borrowed() const {
+  return std::visit([](const auto& v) { return v.borrowed(); }, voxels_);
 }
 
 void Volume::check_count() const {

@@ -12,6 +12,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <random>
 #include <set>
 #include <sstream>
@@ -114,6 +115,32 @@ INSTANTIATE_TEST_SUITE_P(Formats, RoundTrip, ::testing::Values(".nrrd", ".nii", 
                              if (c == '.') c = '_';
                            return name;
                          });
+
+// A borrowed volume (the Python module's numpy arrays) reads the lender's memory in place, keeps it alive,
+// and never writes into it: the first edit copies.
+TEST(Volume, BorrowedVoxelsAreReadInPlaceAndCopiedOnWrite) {
+  ImageGeometry g;
+  g.size = {4, 5, 6};
+  g.spacing_mm = {0.5, 1, 2};
+  auto lender = std::make_shared<std::vector<std::int16_t>>(120);
+  for (std::size_t n = 0; n < lender->size(); ++n) (*lender)[n] = static_cast<std::int16_t>(n * 3);
+  const std::int16_t* memory = lender->data();
+  Volume v = Volume::borrow(g, memory, lender);
+  std::weak_ptr<std::vector<std::int16_t>> alive = lender;
+  lender.reset();
+  ASSERT_FALSE(alive.expired()) << "the volume keeps its lender alive";
+  EXPECT_TRUE(v.borrowed());
+  EXPECT_EQ(v.type(), ScalarType::Int16);
+  EXPECT_EQ(static_cast<const Volume&>(v).data(), memory);
+  EXPECT_EQ(v.value(v.linear_index(3, 2, 1)), 3 * (3 + 4 * (2 + 5 * 1)));
+  EXPECT_EQ(gaussian_smooth(v, 1.0).geometry().size, g.size);  // filters read it through ITK without a copy
+  EXPECT_TRUE(v.borrowed());
+  std::get<VoxelBuffer<std::int16_t>>(v.storage())[5] = -1;
+  EXPECT_FALSE(v.borrowed());
+  EXPECT_TRUE(alive.expired()) << "an owned copy no longer needs the lender";
+  EXPECT_EQ(v.value(5), -1);
+  EXPECT_EQ(v.value(6), 18);
+}
 
 TEST(DicomSeries, RoundTripKeepsGeometryAndHounsfieldUnits) {
   const fs::path folder = fresh_folder("dicom_roundtrip") / "series";
@@ -912,7 +939,7 @@ TEST(BadInput, NonOrthonormalDirection) {
 TEST(BadInput, NaNVoxels) {
   const fs::path folder = fresh_folder("nan");
   Volume v = ramp<float>(test_geometry(), 1, 0);
-  std::get<std::vector<float>>(v.storage())[17] = std::numeric_limits<float>::quiet_NaN();
+  std::get<VoxelBuffer<float>>(v.storage())[17] = std::numeric_limits<float>::quiet_NaN();
   for (const char* ext : {".inr", ".nrrd", ".nii.gz", ".mha"}) {
     const fs::path path = folder / (std::string("nan") + ext);
     write_volume(v, path);
@@ -972,9 +999,9 @@ TEST(BadInput, AllZeroLabelMap) {
 // error (exit 70, "cannot create std::vector larger than max_size()").
 TEST(BadInput, LabelBeyondInt32IsRefused) {
   Volume big(test_geometry(), ScalarType::UInt32);
-  std::get<std::vector<std::uint32_t>>(big.storage())[5] = 3000000000u;
+  std::get<VoxelBuffer<std::uint32_t>>(big.storage())[5] = 3000000000u;
   expect_error([&] { check_label_map(big, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd", "label 3000000000 is outside");
-  std::get<std::vector<std::uint32_t>>(big.storage())[5] = 2147483647u;
+  std::get<VoxelBuffer<std::uint32_t>>(big.storage())[5] = 2147483647u;
   check_label_map(big, "seg.nrrd");
 }
 
@@ -1055,7 +1082,7 @@ TEST(Filters, CropToObjectEnclosesObjectWithMargin) {
   ImageGeometry g = test_geometry();
   g.size = {10, 10, 10};
   Volume v(g, ScalarType::UInt8);
-  auto& voxels = std::get<std::vector<std::uint8_t>>(v.storage());
+  auto& voxels = std::get<VoxelBuffer<std::uint8_t>>(v.storage());
   voxels[static_cast<std::size_t>(v.linear_index(0, 4, 5))] = 3;  // touches the border at i = 0
   voxels[static_cast<std::size_t>(v.linear_index(2, 6, 5))] = 3;
   const Volume c = crop_to_object(v, 0, true, 1, 0);
@@ -1070,7 +1097,7 @@ TEST(Filters, GaussianSmoothingPreservesMassAndLowersPeak) {
   g.size = {21, 21, 21};
   g.spacing_mm = {1, 1, 2};
   Volume v(g, ScalarType::Float32);
-  std::get<std::vector<float>>(v.storage())[static_cast<std::size_t>(v.linear_index(10, 10, 10))] = 1000;
+  std::get<VoxelBuffer<float>>(v.storage())[static_cast<std::size_t>(v.linear_index(10, 10, 10))] = 1000;
   const Volume s = gaussian_smooth(v, 1.5);
   EXPECT_EQ(s.type(), ScalarType::Float32);
   double sum = 0, peak = 0;
@@ -1100,7 +1127,7 @@ TEST(Filters, ConnectedComponentsPerLabel) {
   ImageGeometry g;
   g.size = {8, 8, 8};
   Volume v(g, ScalarType::UInt16);
-  auto& voxels = std::get<std::vector<std::uint16_t>>(v.storage());
+  auto& voxels = std::get<VoxelBuffer<std::uint16_t>>(v.storage());
   const auto set = [&](int i, int j, int k, std::uint16_t value) { voxels[static_cast<std::size_t>(v.linear_index(i, j, k))] = value; };
   set(1, 1, 1, 7);
   set(1, 1, 2, 7);  // face neighbour: same component
@@ -1131,7 +1158,7 @@ TEST(Filters, SmallComponentsTakeTheirNeighboursLabel) {
   ImageGeometry g;
   g.size = {20, 10, 10};
   Volume v(g, ScalarType::UInt16);
-  auto& voxels = std::get<std::vector<std::uint16_t>>(v.storage());
+  auto& voxels = std::get<VoxelBuffer<std::uint16_t>>(v.storage());
   const auto at = [&](int i, int j, int k) -> std::uint16_t& { return voxels[static_cast<std::size_t>(v.linear_index(i, j, k))]; };
   for (int k = 1; k < 9; ++k)
     for (int j = 1; j < 9; ++j)
@@ -1160,7 +1187,7 @@ TEST(Filters, SmallComponentsTakeTheirNeighboursLabel) {
   // Nothing under the bound, nothing dropped; 0 and 1 drop nothing either.
   Volume same = original;
   EXPECT_TRUE(drop_small_components(same, 1).empty());
-  EXPECT_EQ(std::get<std::vector<std::uint16_t>>(same.storage()), std::get<std::vector<std::uint16_t>>(original.storage()));
+  EXPECT_EQ(std::get<VoxelBuffer<std::uint16_t>>(same.storage()), std::get<VoxelBuffer<std::uint16_t>>(original.storage()));
 }
 
 // Against a flood fill that visits the 6 or 26 neighbours: the same partition of the voxels, numbered in
@@ -1197,7 +1224,7 @@ TEST(Filters, ConnectedComponentsMatchAFloodFill) {
       }
     }
     const Components components = connected_components(v, full);
-    EXPECT_EQ(std::get<std::vector<std::uint32_t>>(components.ids.storage()), reference) << (full ? "26" : "6") << "-connectivity";
+    EXPECT_EQ(std::get<VoxelBuffer<std::uint32_t>>(components.ids.storage()), reference) << (full ? "26" : "6") << "-connectivity";
     std::map<std::int64_t, int> counts;
     std::set<std::uint32_t> seen;
     for (std::size_t n = 0; n < labels.size(); ++n)

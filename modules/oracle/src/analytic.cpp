@@ -79,7 +79,7 @@ Volume AnalyticOracle::node_classes(Vec3& spacing) const {
   Volume classes(grid, ScalarType::UInt16);
   std::map<Label, std::uint16_t> class_of;
   for (std::size_t i = 0; i < labels_.size(); ++i) class_of[labels_[i]] = static_cast<std::uint16_t>(i + 1);
-  auto& c = std::get<std::vector<std::uint16_t>>(classes.storage());
+  auto& c = std::get<VoxelBuffer<std::uint16_t>>(classes.storage());
   std::size_t n = 0;
   for (std::int64_t k = 0; k < grid.size[2]; ++k)
     for (std::int64_t j = 0; j < grid.size[1]; ++j)

@@ -56,7 +56,7 @@ std::pair<Volume, Vec3> GreyLevelOracle::node_classes() const {
   ImageGeometry nodes;
   for (int a = 0; a < 3; ++a) nodes.size[a] = hi[a] - lo[a] + 1;
   Volume classes(nodes, ScalarType::UInt8);
-  auto& c = std::get<std::vector<std::uint8_t>>(classes.storage());
+  auto& c = std::get<VoxelBuffer<std::uint8_t>>(classes.storage());
   std::size_t n = 0;
   for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j)

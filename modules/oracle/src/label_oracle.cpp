@@ -218,8 +218,8 @@ void LabelOracle::smooth(double sigma_mm) {
       for (std::int64_t j = 0; j < g.size[1]; ++j)
         for (std::int64_t i = 0; i < g.size[0]; ++i, ++m)
           indicator[m] = classes_[grid_.index(crop.lo[0] + i, crop.lo[1] + j, crop.lo[2] + k)] == c;
-    const Volume smoothed = gaussian_smooth(Volume(g, std::move(indicator)), sigma_mm);
-    crop.values = std::get<std::vector<float>>(smoothed.storage());
+    Volume smoothed = gaussian_smooth(Volume(g, std::move(indicator)), sigma_mm);
+    crop.values = std::move(std::get<VoxelBuffer<float>>(smoothed.storage())).to_vector();
   }
   // The background's indicator is what the labels leave: 1 - sum of theirs (indicators sum to 1 before
   // smoothing, and smoothing is linear), 1 beyond every label's box.

@@ -39,7 +39,7 @@ std::array<double, 3> lattice_point(std::size_t cell, int index, int points) {
 
 std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing) {
   const Components components = connected_components(node_labels);
-  const auto& ids = std::get<std::vector<std::uint32_t>>(components.ids.storage());
+  const auto& ids = std::get<VoxelBuffer<std::uint32_t>>(components.ids.storage());
   const auto& size = node_labels.geometry().size;
   const std::int64_t stride[3] = {1, size[0], size[0] * size[1]};
 
@@ -111,7 +111,7 @@ std::map<Label, double> grid_volumes(const Oracle& oracle, const Volume& node_la
 ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep,
                                       int volume_samples) {
   const Components components = connected_components(node_labels);
-  const auto& ids = std::get<std::vector<std::uint32_t>>(components.ids.storage());
+  const auto& ids = std::get<VoxelBuffer<std::uint32_t>>(components.ids.storage());
   const auto& size = node_labels.geometry().size;
   const auto node = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return node_point(origin, spacing, i, j, k); };
   // Nodes and first node per component (ids are numbered in scan order of their first node).

@@ -285,7 +285,7 @@ TEST(GreyOracle, ObjectTouchingTheBorderIsClosed) {
   options.outside_value = 0;
   // All voxels are inside: the surface is in the padding layer, so a line through the image crosses twice.
   Volume mixed = full;
-  std::get<std::vector<float>>(mixed.storage())[0] = 0;
+  std::get<VoxelBuffer<float>>(mixed.storage())[0] = 0;
   const GreyLevelOracle o(mixed, options, "border");
   std::vector<Crossing> c;
   o.crossings({-3, 2, 2}, {6, 2, 2}, c);
@@ -372,7 +372,7 @@ TEST(GreyOracle, OneVoxelInclusionGetsASeed) {
   ImageGeometry g;
   g.size = {9, 9, 9};
   Volume v(g, ScalarType::Float32);
-  std::get<std::vector<float>>(v.storage())[static_cast<std::size_t>(v.linear_index(4, 5, 3))] = 10;
+  std::get<VoxelBuffer<float>>(v.storage())[static_cast<std::size_t>(v.linear_index(4, 5, 3))] = 10;
   GreyOracleOptions options;
   options.iso = 5;
   const GreyLevelOracle o(v, options, "dot");
@@ -400,7 +400,7 @@ TEST(GreyOracle, NaNVoxelsAreRefused) {
   ImageGeometry g;
   g.size = {3, 3, 3};
   Volume v = sample_field([](Vec3 p) { return p.x; }, g);
-  std::get<std::vector<float>>(v.storage())[4] = std::nanf("");
+  std::get<VoxelBuffer<float>>(v.storage())[4] = std::nanf("");
   GreyOracleOptions options;
   options.iso = 1;
   try {
@@ -501,7 +501,7 @@ TEST(LabelOracle, OneVoxelInclusionGetsASeed) {
   ImageGeometry g;
   g.size = {9, 9, 9};
   Volume v(g, ScalarType::UInt8);
-  auto& voxels = std::get<std::vector<std::uint8_t>>(v.storage());
+  auto& voxels = std::get<VoxelBuffer<std::uint8_t>>(v.storage());
   std::fill(voxels.begin(), voxels.end(), 2);
   voxels[static_cast<std::size_t>(v.linear_index(4, 5, 3))] = 7;  // one voxel of 7 inside a block of 2
   const LabelOracle o(v, {}, "dot");
@@ -524,7 +524,7 @@ TEST(LabelOracle, BadInput) {
   };
   expect([&] { LabelOracle(Volume(g, ScalarType::UInt8), {}, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd: label map is empty");
   Volume one(g, ScalarType::UInt8);
-  std::get<std::vector<std::uint8_t>>(one.storage())[5] = 3;
+  std::get<VoxelBuffer<std::uint8_t>>(one.storage())[5] = 3;
   expect([&] { LabelOracle(one, {{7}}, "seg.nrrd"); }, ErrorCode::InvalidArgument, "label 7 does not occur");
   expect([&] { LabelOracle(sample_field([](Vec3) { return 1.0; }, g), {}, "ct.nrrd"); }, ErrorCode::InvalidArgument, "not a label map");
 }
@@ -726,7 +726,7 @@ TEST(LabelOracle, NegativeSmoothingIsRefused) {
   ImageGeometry g;
   g.size = {4, 4, 4};
   Volume one(g, ScalarType::UInt8);
-  std::get<std::vector<std::uint8_t>>(one.storage())[5] = 3;
+  std::get<VoxelBuffer<std::uint8_t>>(one.storage())[5] = 3;
   LabelOracleOptions options;
   options.smooth_sigma_mm = -1;
   EXPECT_THROW(LabelOracle(one, options, "seg.nrrd"), Error);

@@ -48,7 +48,7 @@ int main() {
         ImageGeometry slab_geometry = g;
         slab_geometry.size[2] = depth;
         Volume slab(slab_geometry, ScalarType::UInt8);
-        auto& v = std::get<std::vector<std::uint8_t>>(slab.storage());
+        auto& v = std::get<VoxelBuffer<std::uint8_t>>(slab.storage());
         for (std::int64_t k0 = 0; k0 < n; k0 += depth) {
           std::fill(v.begin(), v.end(), 0);
           for (std::int64_t dk = 0; dk < depth; ++dk)

@@ -188,7 +188,7 @@ TEST(SparseOracle, BadInput) {
   g.size = {4, 4, 4};
   expect([&] { make_sparse_label_oracle(Volume(g, ScalarType::UInt8), {}, "seg.nrrd"); }, ErrorCode::BadData, "seg.nrrd: label map is empty");
   Volume one(g, ScalarType::UInt8);
-  std::get<std::vector<std::uint8_t>>(one.storage())[5] = 3;
+  std::get<VoxelBuffer<std::uint8_t>>(one.storage())[5] = 3;
   LabelOracleOptions smooth;
   smooth.smooth_sigma_mm = 1;
   expect([&] { make_sparse_label_oracle(one, smooth, "seg.nrrd"); }, ErrorCode::InvalidArgument, "seg.nrrd: the sparse (OpenVDB) label oracle has no smoothing");
@@ -324,7 +324,10 @@ TEST(VdbFile, EveryLinearTransformReadsBack) {
       g.origin_mm = origin;
       if (rotated) g.direction = rotation({1, -1, 2}, 0.5);
       Volume v(g, ScalarType::UInt8);
-      std::get<std::vector<std::uint8_t>>(v.storage()).assign(static_cast<std::size_t>(g.voxel_count()), 2);
+      {
+        auto& voxels = std::get<VoxelBuffer<std::uint8_t>>(v.storage());
+        std::fill(voxels.begin(), voxels.end(), std::uint8_t{2});
+      }
       SCOPED_TRACE(to_string(spacing) + " at " + to_string(origin) + (rotated ? ", rotated" : ""));
       write_vdb(v, folder / "frame.vdb", "labels");
       const VolumeSummary read = summarize_vdb(folder / "frame.vdb", "");
