@@ -355,12 +355,68 @@ void check_label_sizes(const MeshOptions& options, const Oracle& oracle, const M
   }
 }
 
-// Reads the input into its oracle, recording the input's hash, geometry, which oracle and the times.
-std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const MeshOptions& options, const std::vector<Label>& labels,
-                                    bool preserve_volumes, MeshRunReport& report, Reporter& reporter) {
-  auto t = std::chrono::steady_clock::now();
+// Options the oracle of an image in memory needs beyond MeshOptions: which labels, and whether their
+// volumes are kept.
+struct OracleChoice {
+  std::vector<Label> labels;
+  bool preserve_volumes = false;
+};
+
+// The oracle of an image in memory: a label map is checked, its small fragments dropped (on a copy of a
+// borrowed image: the lender's memory is never written) and its components counted; then the oracle.
+// Records the geometry, which oracle and the times (the label-map checks count as reading).
+std::unique_ptr<Oracle> volume_oracle(Volume volume, const MeshOptions& options, const OracleChoice& choice, MeshRunReport& report,
+                                      Reporter& reporter, std::chrono::steady_clock::time_point read_start) {
+  report.geometry = volume.geometry();
+  if (!options.iso && is_integer(volume.type())) check_label_map(volume, report.input);
+  if (options.min_component_voxels > 0) {
+    if (!is_integer(volume.type())) throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps: " + report.input + " holds floating-point values");
+    for (const auto& [value, d] : drop_small_components(volume, options.min_component_voxels)) report.dropped_components[static_cast<Label>(value)] = d;
+  }
+  if (!options.iso && is_integer(volume.type())) {
+    for (const auto& [value, count] : component_counts(volume, false)) report.image_components[static_cast<Label>(value)].face_connected = count;
+    for (const auto& [value, count] : component_counts(volume, true)) report.image_components[static_cast<Label>(value)].any_connected = count;
+  }
+  report.read_s = seconds_since(read_start);
+  reporter.progress("read", 1);
+  reporter.throw_if_cancelled("read");
+
+  const auto t = std::chrono::steady_clock::now();
+  reporter.progress("oracle", 0);
+  detail::ImageOracleOptions oracle_options;
+  oracle_options.iso = options.iso;
+  oracle_options.inside_above = options.inside_above;
+  oracle_options.labels = choice.labels;
+  oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
+  oracle_options.preserve_volumes = choice.preserve_volumes;
+  oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
+  std::unique_ptr<Oracle> oracle = detail::make_image_oracle(volume, oracle_options, report.input, &report.sparse_oracle);
+  if (const auto* labels_oracle = dynamic_cast<const LabelOracle*>(oracle.get())) {
+    report.volume_offsets = labels_oracle->volume_offsets();
+    report.oracle_volume_errors = labels_oracle->volume_errors();
+  }
+  report.oracle_s = seconds_since(t);
+  reporter.progress("oracle", 1);
+  reporter.throw_if_cancelled("oracle");
+  return oracle;
+}
+
+// The digest of an image in memory: its voxel type, its size and its voxels' bytes (the geometry is in the
+// report beside it).
+std::string volume_sha256(const Volume& volume) {
+  Sha256 digest;
+  const auto& size = volume.geometry().size;
+  digest.update(std::string(to_string(volume.type())) + " " + std::to_string(size[0]) + "x" + std::to_string(size[1]) + "x" + std::to_string(size[2]) + "\n");
+  digest.update(volume.data(), static_cast<std::size_t>(volume.voxel_count()) * byte_size(volume.type()));
+  return digest.hex();
+}
+
+// Reads the input file (an image, a DICOM folder or a .vdb) into its oracle, recording the input's hash,
+// geometry, which oracle and the times.
+std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const MeshOptions& options, const OracleChoice& choice, MeshRunReport& report,
+                                    Reporter& reporter) {
+  const auto t = std::chrono::steady_clock::now();
   reporter.progress("read", 0);
-  std::unique_ptr<Oracle> oracle;
   if (detail::is_vdb_file(input)) {
     // An OpenVDB file is already the sparse oracle's storage: read straight into it, no dense image.
     if (options.sparse == "off") throw Error(ErrorCode::InvalidArgument, "sparse", "off: " + report.input + " is a .vdb input, which is sparse");
@@ -374,57 +430,28 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     grey.iso = options.iso.value_or(0);
     grey.inside_above = options.inside_above;
     LabelOracleOptions label_options;
-    label_options.labels = labels;
-    oracle = read_vdb_oracle(input, "", grey, label_options, &report.geometry);
+    label_options.labels = choice.labels;
+    std::unique_ptr<Oracle> oracle = read_vdb_oracle(input, "", grey, label_options, &report.geometry);
     report.input_sha256 = sha256_of_path(input);
     report.sparse_oracle = true;
     report.read_s = seconds_since(t);
     reporter.progress("read", 1);
     reporter.throw_if_cancelled("read");
-  } else {
-    ReadOptions read;
-    read.dicom_series_uid = options.dicom_series_uid;
-    read.dicom_resample = options.dicom_resample;
-    ReadNotes notes;
-    // The image is dropped once the oracle holds what it needs: on a large scan it is as big as the oracle.
-    auto volume = std::make_unique<Volume>(read_volume(input, read, &notes));
-    report.input_resampled = notes.resampled;
-    if (!notes.resampled.empty()) reporter.log(LogLevel::Info, report.input + ": resampled onto a regular grid: " + notes.resampled);
-    report.input_sha256 = sha256_of_path(input);
-    report.geometry = volume->geometry();
-    if (!options.iso && is_integer(volume->type())) check_label_map(*volume, report.input);
-    if (options.min_component_voxels > 0) {
-      if (!is_integer(volume->type())) throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps: " + report.input + " holds floating-point values");
-      for (const auto& [value, d] : drop_small_components(*volume, options.min_component_voxels)) report.dropped_components[static_cast<Label>(value)] = d;
-    }
-    if (!options.iso && is_integer(volume->type())) {
-      for (const auto& [value, count] : component_counts(*volume, false)) report.image_components[static_cast<Label>(value)].face_connected = count;
-      for (const auto& [value, count] : component_counts(*volume, true)) report.image_components[static_cast<Label>(value)].any_connected = count;
-    }
-    report.read_s = seconds_since(t);
-    reporter.progress("read", 1);
-    reporter.throw_if_cancelled("read");
-
-    t = std::chrono::steady_clock::now();
-    reporter.progress("oracle", 0);
-    detail::ImageOracleOptions oracle_options;
-    oracle_options.iso = options.iso;
-    oracle_options.inside_above = options.inside_above;
-    oracle_options.labels = labels;
-    oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
-    oracle_options.preserve_volumes = preserve_volumes;
-    oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
-    oracle = detail::make_image_oracle(*volume, oracle_options, report.input, &report.sparse_oracle);
-    if (const auto* labels_oracle = dynamic_cast<const LabelOracle*>(oracle.get())) {
-      report.volume_offsets = labels_oracle->volume_offsets();
-      report.oracle_volume_errors = labels_oracle->volume_errors();
-    }
-    volume.reset();
-    report.oracle_s = seconds_since(t);
+    reporter.progress("oracle", 1);
+    reporter.throw_if_cancelled("oracle");
+    return oracle;
   }
-  reporter.progress("oracle", 1);
-  reporter.throw_if_cancelled("oracle");
-  return oracle;
+  ReadOptions read;
+  read.dicom_series_uid = options.dicom_series_uid;
+  read.dicom_resample = options.dicom_resample;
+  ReadNotes notes;
+  Volume volume = read_volume(input, read, &notes);
+  report.input_resampled = notes.resampled;
+  if (!notes.resampled.empty()) reporter.log(LogLevel::Info, report.input + ": resampled onto a regular grid: " + notes.resampled);
+  report.input_sha256 = sha256_of_path(input);
+  // Moved in: the image is dropped once the oracle holds what it needs (on a large scan it is as big as
+  // the oracle).
+  return volume_oracle(std::move(volume), options, choice, report, reporter, t);
 }
 
 // Voxels a thousand times longer along one axis than another come from no scanner (thick-slice MR reaches
@@ -613,9 +640,19 @@ std::filesystem::path default_report_path(const MeshOptions& options) {
   return options.outputs.front().parent_path() / "report.json";
 }
 
-MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
-  const std::vector<MeshOutput> meshes = check_outputs(input, options);
-  const PresetFactors preset = preset_factors(options.preset);
+namespace {
+
+// What a run settles before reading the image: the options checked, the tissue names, the labels to mesh,
+// the size fields read.
+struct RunSetup {
+  PresetFactors preset;
+  MeshWriteOptions write_options;
+  std::vector<Label> labels;
+  SizeFields size_fields;
+};
+
+RunSetup run_setup(const MeshOptions& options) {
+  RunSetup setup{preset_factors(options.preset), {}, options.labels, {}};
   if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
     throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");
   if (options.order != 1 && options.order != 2) throw Error(ErrorCode::InvalidArgument, "order", std::to_string(options.order) + ": expected 1 (linear tets) or 2 (10-node tets)");
@@ -632,32 +669,46 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     throw Error(ErrorCode::InvalidArgument, "min_component_voxels", std::to_string(options.min_component_voxels) + " must be >= 0");
   if (options.min_component_voxels > 0 && options.iso)
     throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps, not with an isovalue");
-  MeshWriteOptions write_options;
-  std::vector<Label> labels = options.labels;
-  if (!options.tissues.empty()) {
-    for (const auto& [label, name] : read_tissues(options.tissues)) {
-      write_options.label_names[label] = name;
-      if (options.labels.empty()) labels.push_back(label);
-    }
+  if (!options.tissues.empty() && !options.tissue_names.empty())
+    throw Error(ErrorCode::InvalidArgument, "tissue_names", "and a tissues file are both given: give one of them");
+  const std::map<Label, std::string> tissues = options.tissues.empty() ? options.tissue_names : read_tissues(options.tissues);
+  for (const auto& [label, name] : tissues) {
+    if (label <= 0 || label > 65535) throw Error(ErrorCode::InvalidArgument, "tissue_names", std::to_string(label) + ": expected a label in 1..65535");
+    if (name.empty() || name.find_first_of(" \t\r\n") != std::string::npos)
+      throw Error(ErrorCode::InvalidArgument, "tissue_names", "label " + std::to_string(label) + ": \"" + printable_excerpt(name, 60) + "\" is not a name (one word, not empty)");
+    setup.write_options.label_names[label] = name;
+    if (options.labels.empty()) setup.labels.push_back(label);
   }
-  const SizeFields size_fields = read_size_fields(options);
-  MeshRunReport report;
-  report.input = input.string();
+  setup.size_fields = read_size_fields(options);
+  return setup;
+}
+
+// Meshes the image that `read` makes into an oracle, from the criteria to the check: everything of a run
+// but the writing. `before_meshing` sees the oracle first (run_mesh checks the surface patterns' files
+// against its labels there, so that a clash costs no meshing).
+MeshResult mesh_oracle(const std::string& source, const MeshOptions& options, const RunSetup& setup, Reporter& reporter,
+                       const std::function<std::unique_ptr<Oracle>(const OracleChoice&, MeshRunReport&)>& read,
+                       const std::function<void(const Oracle&)>& before_meshing) {
+  MeshResult result;
+  MeshRunReport& report = result.report;
+  report.input = source;
   report.options = options;
+  report.tissue_names = setup.write_options.label_names;
   const auto warn = [&](const std::string& message) {
     report.warnings.push_back(message);
     reporter.log(LogLevel::Warning, message);
   };
 
   // A label map meshed to a volume tolerance gets an oracle whose labels have their voxels' volumes.
-  const bool preserve_volumes = !options.iso && options.volume_tolerance.value_or(preset.volume_tolerance) > 0;
-  const std::unique_ptr<Oracle> oracle = read_oracle(input, options, labels, preserve_volumes, report, reporter);
-  surface_outputs(input, options, meshes, oracle->labels(), write_options);  // refused now rather than after the meshing
+  const OracleChoice choice{setup.labels, !options.iso && options.volume_tolerance.value_or(setup.preset.volume_tolerance) > 0};
+  const std::unique_ptr<Oracle> oracle = read(choice, report);
+  if (before_meshing) before_meshing(*oracle);
   check_anisotropy(report.geometry.spacing_mm, report.input);
+  const SizeFields& size_fields = setup.size_fields;
   if (size_fields.cells_and_facets) check_size_field_covers(*size_fields.cells_and_facets, options.size_field, "size_field", report.geometry, report.input, warn);
   if (size_fields.facets_only) check_size_field_covers(*size_fields.facets_only, options.facet_size_field, "facet_size_field", report.geometry, report.input, warn);
   check_label_sizes(options, *oracle, report);
-  const RefineCriteria criteria = refine_criteria(options, preset, report.geometry.spacing_mm, *oracle, size_fields);
+  const RefineCriteria criteria = refine_criteria(options, setup.preset, report.geometry.spacing_mm, *oracle, size_fields);
   PumpCriteria pump_criteria;
   pump_criteria.target = options.pump_target_angle_deg;
   pump_criteria.time_limit_s = options.pump_time_limit_s;
@@ -665,7 +716,8 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   record_criteria(criteria, options, report);
   report.pump_target_angle_deg = pump_criteria.target;
 
-  const TetMesh mesh = make_mesh(*oracle, criteria, pump_criteria, options, report, reporter);
+  result.mesh = make_mesh(*oracle, criteria, pump_criteria, options, report, reporter);
+  const TetMesh& mesh = result.mesh;
   report.vertices = static_cast<std::int64_t>(mesh.points.size());
   report.tets = static_cast<std::int64_t>(mesh.tets.size());
   report.faces = static_cast<std::int64_t>(mesh.faces.size());
@@ -717,8 +769,15 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
            " face-connected and " + std::to_string(image.any_connected) + " corner-connected ones in the image");
   }
 
-  // Every file to its temporary, then all renamed together (or, on an error or a cancel, none): a run
-  // leaves all its outputs and its report, or nothing.
+  report.peak_rss_mib = peak_rss_mib();
+  return result;
+}
+
+// Writes the mesh to every output (and the report, if `report` is given), each to its temporary, then all
+// renamed together (or, on an error or a cancel, none): a run leaves all its outputs and its report, or
+// nothing. `input` (empty: none) is never overwritten.
+void write_outputs(const std::filesystem::path& input, const TetMesh& mesh, const MeshOptions& options, const std::vector<MeshOutput>& meshes,
+                   const MeshWriteOptions& write_options, MeshRunReport* report, Reporter& reporter) {
   OutputSet files;
   const auto t = std::chrono::steady_clock::now();
   const std::vector<SurfaceOutput> surfaces = surface_outputs(input, options, meshes, tet_labels(mesh), write_options);
@@ -729,12 +788,61 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
     write_mesh(mesh, meshes[k].path, meshes[k].format, write_options, files);
   }
   write_surfaces(mesh, surfaces, write_options, files, reporter, meshes.size(), file_count);
-  report.write_s = seconds_since(t);
-  report.peak_rss_mib = peak_rss_mib();
-  if (!options.report.empty()) write_report(report, options.report, files);
+  if (report) {
+    report->write_s = seconds_since(t);
+    report->peak_rss_mib = peak_rss_mib();
+    if (!options.report.empty()) write_report(*report, options.report, files);
+  }
   files.commit(reporter);
   reporter.progress("write", 1);
-  return report;
+}
+
+// mesh_image writes nothing: an output given to it would be silently dropped.
+void check_no_outputs(const MeshOptions& options) {
+  if (!options.outputs.empty() || !options.report.empty() || !options.formats.empty())
+    throw Error(ErrorCode::InvalidArgument, "outputs", "mesh_image writes no file: write the result with write_mesh_outputs (or use run_mesh)");
+}
+
+}  // namespace
+
+MeshResult mesh_image(Volume volume, const std::string& source, const MeshOptions& options, Reporter& reporter) {
+  check_no_outputs(options);
+  const RunSetup setup = run_setup(options);
+  return mesh_oracle(source, options, setup, reporter, [&](const OracleChoice& choice, MeshRunReport& report) {
+    const auto t = std::chrono::steady_clock::now();
+    reporter.progress("read", 0);
+    report.input_sha256 = volume_sha256(volume);
+    return volume_oracle(std::move(volume), options, choice, report, reporter, t);
+  }, {});
+}
+
+MeshResult mesh_image(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
+  check_no_outputs(options);
+  const RunSetup setup = run_setup(options);
+  return mesh_oracle(input.string(), options, setup, reporter,
+                     [&](const OracleChoice& choice, MeshRunReport& report) { return read_oracle(input, options, choice, report, reporter); }, {});
+}
+
+void write_mesh_outputs(const MeshResult& result, const std::vector<std::filesystem::path>& outputs, const std::vector<std::string>& formats,
+                        Reporter& reporter) {
+  MeshOptions options;
+  options.outputs = outputs;
+  options.formats = formats;
+  const std::vector<MeshOutput> meshes = check_outputs({}, options);
+  MeshWriteOptions write_options;
+  write_options.label_names = result.report.tissue_names;
+  write_outputs({}, result.mesh, options, meshes, write_options, nullptr, reporter);
+}
+
+MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
+  const std::vector<MeshOutput> meshes = check_outputs(input, options);
+  const RunSetup setup = run_setup(options);
+  MeshResult result = mesh_oracle(
+      input.string(), options, setup, reporter,
+      [&](const OracleChoice& choice, MeshRunReport& report) { return read_oracle(input, options, choice, report, reporter); },
+      [&](const Oracle& oracle) { surface_outputs(input, options, meshes, oracle.labels(), setup.write_options); });
+  write_outputs(input, result.mesh, options, meshes, setup.write_options, &result.report, reporter);
+  return std::move(result.report);
 }
 
 }  // namespace volmesh

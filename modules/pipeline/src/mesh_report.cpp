@@ -157,12 +157,16 @@ std::string to_json(const MeshRunReport& r) {
   nlohmann::ordered_json outputs = nlohmann::ordered_json::array(), label_sizes = nlohmann::ordered_json::object();
   for (const auto& out : o.outputs) outputs.push_back(out.string());
   for (const auto& [label, size] : o.label_size_mm) label_sizes[std::to_string(label)] = size;
+  nlohmann::ordered_json given_names = nlohmann::ordered_json::object(), names = nlohmann::ordered_json::object();
+  for (const auto& [label, name] : o.tissue_names) given_names[std::to_string(label)] = name;
+  for (const auto& [label, name] : r.tissue_names) names[std::to_string(label)] = name;
   const auto path_or_null = [](const std::filesystem::path& p) { return p.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(p.string()); };
   j["parameters"] = {{"kind", o.iso ? "grey" : "labels"},
                      {"iso", o.iso ? nlohmann::ordered_json(*o.iso) : nlohmann::ordered_json(nullptr)},
                      {"inside", o.inside_above ? "above" : "below"},
                      {"labels", o.labels},
                      {"tissues", path_or_null(o.tissues)},
+                     {"tissue_names", given_names},
                      {"series", o.dicom_series_uid},
                      {"dicom_resample", o.dicom_resample},
                      {"smooth_sigma_mm", o.smooth_sigma_mm},
@@ -194,6 +198,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"threads", o.threads},
                      {"outputs", outputs},
                      {"formats", o.formats}};
+  j["tissues"] = names;
   j["oracle"] = r.sparse_oracle ? "sparse (OpenVDB)" : "dense";
   j["criteria"] = {{"facet_angle_deg", r.facet_angle_deg},
                    {"facet_size_mm", bound_json(r.facet_size_mm)},

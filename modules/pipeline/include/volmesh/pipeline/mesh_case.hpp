@@ -12,6 +12,8 @@
 #include "volmesh/core/geometry.hpp"
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/image/filters.hpp"
+#include "volmesh/image/volume.hpp"
+#include "volmesh/mesh/tet_mesh.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
 #include "volmesh/mesher/manifold.hpp"
@@ -36,6 +38,8 @@ struct MeshOptions {
   // B A" too; '#' starts a comment). Selects those labels unless `labels` is given, and names them in the
   // outputs (physical groups, element sets, surfaces). A file with control bytes (a binary file) is refused.
   std::filesystem::path tissues;
+  // The same table in memory (library and Python callers); giving both is refused. Names are one word.
+  std::map<Label, std::string> tissue_names;
   double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
   // Label maps: fragments (face-connected components) of fewer voxels than this take their neighbours'
   // label before meshing, as noisy automatic segmentations need (0: keep every component).
@@ -121,6 +125,7 @@ struct MeshRunReport {
   ImageGeometry geometry;
   bool sparse_oracle = false;  // which oracle --sparse chose
   MeshOptions options;       // as given (the criteria below are as used)
+  std::map<Label, std::string> tissue_names;  // the tissues' names as used (from tissues or tissue_names)
   // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
   // left unrefined.
   double facet_angle_deg = 0, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 0, min_size_mm = 0;
@@ -181,6 +186,26 @@ struct MeshRunReport {
 // they were. An error about an option names it by its MeshOptions field (Error::parameter(), e.g.
 // "facet_size_mm"), for the front end to name its own way.
 MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter = null_reporter());
+
+// A mesh made in memory: what mesh_image returns and write_mesh_outputs writes.
+struct MeshResult {
+  TetMesh mesh;
+  MeshRunReport report;  // write_s is 0: nothing is written; tissue_names names the labels in the outputs
+};
+
+// Meshes an image in memory, or the image, DICOM folder or .vdb at `input`, as run_mesh does, with the same
+// checks and errors, but writes nothing: options.outputs, report and formats must be empty
+// (InvalidArgument "outputs"). `volume` is taken by value: move it in, or pass a borrowed one
+// (Volume::borrow; copying it copies no voxel). `source` names the image in messages and the report; the
+// report's input_sha256 is then the digest of the voxel type, size and bytes.
+MeshResult mesh_image(Volume volume, const std::string& source, const MeshOptions& options, Reporter& reporter = null_reporter());
+MeshResult mesh_image(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter = null_reporter());
+
+// Writes `result.mesh` to `outputs` (each format from its extension or `formats`, surface patterns too, as
+// MeshOptions::outputs and formats), all files or none, with the result's tissue names. Checks and errors
+// as run_mesh's outputs.
+void write_mesh_outputs(const MeshResult& result, const std::vector<std::filesystem::path>& outputs, const std::vector<std::string>& formats = {},
+                        Reporter& reporter = null_reporter());
 
 std::string to_text(const MeshRunReport& report);
 std::string to_json(const MeshRunReport& report);
