@@ -22,6 +22,8 @@ packages=(
   libeigen3-dev libcli11-dev nlohmann-json3-dev
   # compressed inputs (.inr.gz, .nii.gz)
   zlib1g-dev
+  # the Python module (pipelines/python): pybind11 and the Debian python3 it is built for, with numpy
+  pybind11-dev python3-dev python3-numpy
 )
 test_packages=(
   # tests and benchmarks; python3 checks JSON output in the end-to-end tests
@@ -31,6 +33,8 @@ test_packages=(
   python3-meshio gmsh python3-gmsh calculix-ccx python3-dolfinx python3-vtk9
   # front ends: the batch workflow runs on Snakemake 7; script(1) gives the progress-bar test a terminal
   snakemake bsdutils
+  # the Python module's tests (pytest; NIfTI round trips with nibabel) and its examples (matplotlib)
+  python3-pytest python3-nibabel python3-matplotlib
 )
 
 # --build: only what building volmesh needs (the container); default: also what the tests need.
