@@ -242,15 +242,19 @@ Volume borrowed_volume(const py::array& array, const ImageGeometry& g) {
     using T = decltype(tag);
     return Volume::borrow(g, static_cast<const T*>(array.data()), nullptr);
   };
+  // By kind and size: numpy has several dtype objects for one C type (int32 and intc...), and __init__.py
+  // has made the byte order native.
   const py::dtype dtype = array.dtype();
-  if (dtype.is(py::dtype::of<std::uint8_t>())) return view(std::uint8_t{});
-  if (dtype.is(py::dtype::of<std::int8_t>())) return view(std::int8_t{});
-  if (dtype.is(py::dtype::of<std::uint16_t>())) return view(std::uint16_t{});
-  if (dtype.is(py::dtype::of<std::int16_t>())) return view(std::int16_t{});
-  if (dtype.is(py::dtype::of<std::uint32_t>())) return view(std::uint32_t{});
-  if (dtype.is(py::dtype::of<std::int32_t>())) return view(std::int32_t{});
-  if (dtype.is(py::dtype::of<float>())) return view(float{});
-  if (dtype.is(py::dtype::of<double>())) return view(double{});
+  const char kind = dtype.kind();
+  const auto size = dtype.itemsize();
+  if (kind == 'u' && size == 1) return view(std::uint8_t{});
+  if (kind == 'i' && size == 1) return view(std::int8_t{});
+  if (kind == 'u' && size == 2) return view(std::uint16_t{});
+  if (kind == 'i' && size == 2) return view(std::int16_t{});
+  if (kind == 'u' && size == 4) return view(std::uint32_t{});
+  if (kind == 'i' && size == 4) return view(std::int32_t{});
+  if (kind == 'f' && size == 4) return view(float{});
+  if (kind == 'f' && size == 8) return view(double{});
   throw py::value_error("volmesh: an array of " + py::cast<std::string>(py::str(static_cast<const py::handle&>(dtype))) +
                         " cannot be meshed: expected uint8, int8, uint16, int16, uint32, int32, float32 or float64");
 }
