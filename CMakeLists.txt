@@ -96,7 +96,11 @@ add_subdirectory(modules/mesher)
 add_subdirectory(modules/pipeline)
 add_subdirectory(pipelines/cli)
 add_subdirectory(pipelines/slicer)
-add_subdirectory(pipelines/python)
+# The Python module is left out of the sanitizer builds: a sanitized extension only loads into a python
+# started with the sanitizer's runtime preloaded.
+if(NOT VOLMESH_SANITIZE AND NOT VOLMESH_FUZZ)
+  add_subdirectory(pipelines/python)
+endif()
 add_subdirectory(pipelines/fuzz)
 if(VOLMESH_BENCH)
   add_subdirectory(pipelines/bench)
