@@ -263,3 +263,22 @@ def test_from_sitk_transposes_the_view_without_copying(monkeypatch):
     hi = np.array([1.0, 2.0, 3.0]) + np.array(geometry["direction"]) @ (np.array([0.5, 0.6, 0.7]) * 14.5)
     np.testing.assert_allclose(mesh.points.min(axis=0), np.minimum(lo, hi), atol=0.05)
     np.testing.assert_allclose(mesh.points.max(axis=0), np.maximum(lo, hi), atol=0.05)
+
+
+def test_calls_from_two_threads_at_once_give_the_sequential_meshes():
+    """Each call has its own oracle, complex and reporter: concurrent calls neither mix nor change results."""
+    arrays = [balls(), balls(radii_mm=(4.0, 8.0))]
+    sequential = [volmesh.mesh(a, spacing=(1.0, 1.1, 0.9)) for a in arrays]
+    concurrent = [None, None]
+
+    def run(k):
+        concurrent[k] = volmesh.mesh(arrays[k], spacing=(1.0, 1.1, 0.9))
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for one, other in zip(sequential, concurrent):
+        np.testing.assert_array_equal(one.points, other.points)
+        np.testing.assert_array_equal(one.tets, other.tets)
