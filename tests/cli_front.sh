@@ -145,6 +145,12 @@ PY
 [ "$(sed -n 2p "$work/v22.msh" | cut -d' ' -f1)" = "2.2" ] || fail "--format msh22 wrote $(sed -n 2p "$work/v22.msh")"
 "$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/bin.msh" --format msh41-binary || fail "msh41-binary: exit $?"
 [ "$(sed -n 2p "$work/bin.msh" | cut -d' ' -f1,2 | tr -d '\r')" = "4.1 1" ] || fail "--format msh41-binary wrote $(sed -n 2p "$work/bin.msh")"
+# The .vtu for 3D Slicer: both files with the string field data SPACE = LPS, which the default leaves out.
+"$volmesh" mesh "$work/balls.nrrd" --quiet --no-pump -o "$work/slicer.vtu" --format vtu-slicer || fail "vtu-slicer: exit $?"
+for f in slicer.vtu slicer.faces.vtu all.vtu all.faces.vtu; do
+  case $f in slicer*) want=1 ;; *) want=0 ;; esac
+  [ "$(grep -ac '<Array type="String" Name="SPACE"' "$work/$f")" = "$want" ] || fail "$f: SPACE field data not $want times"
+done
 
 # Tissue tables: select and name labels (Slicer colour-table lines accepted).
 printf '# label name r g b a\n2 tumour 255 0 0 255\n' >"$work/tissues.txt"

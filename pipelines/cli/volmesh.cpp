@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
                    "(label_<value> when unnamed); the folder must exist")
       ->required();
   mesh->add_option("--format", mesh_options.formats,
-                   "Force the format of the outputs with its extension: msh22, msh41, msh41-binary (also vtu mesh inp feb stl ply)");
+                   "Force the format of the outputs with its extension: msh22, msh41, msh41-binary, vtu-slicer (also vtu mesh inp feb stl ply)");
   mesh->add_option("--tissues", mesh_options.tissues, "Label maps: a table of LABEL NAME lines (or a Slicer colour table): mesh and name those labels");
   mesh->add_option("--preset", mesh_options.preset, "Default sizes from the voxel spacing: coarse, default or fine")
       ->check(CLI::IsMember({"coarse", "default", "fine"}));

@@ -6,8 +6,8 @@
 // index order, and "--returnparameterfile FILE" for the output parameters. Progress goes to stdout as
 // <filter-progress> lines, flushed, so Slicer's progress bar moves.
 //
-// Slicer hands over images as files in LPS (NRRD) and reads the .vtu back; the mesh carries field data
-// SPACE = "LPS", so the model lands on the image.
+// Slicer hands over images as files in LPS (NRRD) and reads the .vtu back; the mesh is written as
+// MeshFormat::VtuSlicer, with field data SPACE = "LPS", so the model lands on the image.
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "volmesh/core/error.hpp"
+#include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
 #include "volmesh/pipeline/console.hpp"
 #include "volmesh/pipeline/mesh_case.hpp"
@@ -380,6 +381,11 @@ int run(int argc, char** argv) {
   options.perturb = !flag(line, "skipPerturbation");
   options.order = flag(line, "quadratic") ? 2 : 1;
   options.outputs = {line.positional.front()};
+  // Slicer names the output .vtu (fileExtensions) and only Slicer reads it: the variant that says SPACE =
+  // "LPS", so Slicer need not fall back on its storage node's default coordinate system (LPS unless set
+  // otherwise, with a warning in its log), which the plain .vtu, written for meshio, leaves it to.
+  if (volmesh::mesh_format_for(options.outputs.front()) == volmesh::MeshFormat::Vtu)
+    options.formats = {std::string(volmesh::to_string(volmesh::MeshFormat::VtuSlicer))};
 
   std::printf("<filter-start><filter-name>%s</filter-name><filter-comment>meshing %s</filter-comment></filter-start>\n", kName,
               (labels.empty() ? scalars : labels).c_str());

@@ -129,42 +129,9 @@ def check_curved(checks, what, mesh, e, name):
         checks.equal(f"{what}: triangle6 mid-edge nodes that are not their edge's node in the tets", wrong, 0)
 
 
-def read_vtu(path, notes):
-    """meshio.read, or, for the one variant this meshio cannot read, a copy it can: VTK writes the "SPACE"
-    field as a String <Array>, which meshio 5 neither finds among the appended blocks (it looks only for
-    <DataArray>) nor has a type for. The copy declares it as a UInt8 <DataArray> over the same bytes, so the
-    rest of the file is read unchanged and SPACE can still be checked."""
-    try:
-        return read(path)
-    except Exception as error:  # meshio raises AssertionError, ReadError, KeyError... for this variant
-        with open(path, "rb") as f:
-            data = f.read()
-        split = data.find(b"<AppendedData")
-        header, rest = (data, b"") if split < 0 else (data[:split], data[split:])
-        if b'<Array type="String"' not in header:
-            raise
-        notes.append(f"{os.path.basename(path)}: meshio {meshio.__version__} cannot read VTK String field data "
-                     f"({type(error).__name__}{': ' if str(error) else ''}{error}); "
-                     "read a copy declaring it as UInt8 bytes")
-        header = header.replace(b'<Array type="String"', b'<DataArray type="UInt8"')
-        header = header.replace(b"</Array>", b"</DataArray>")
-        with tempfile.TemporaryDirectory() as folder:
-            copy = os.path.join(folder, os.path.basename(path))
-            with open(copy, "wb") as f:
-                f.write(header + rest)
-            return read(copy)
-
-
-def field_string(value):
-    array = np.asarray(value).ravel()
-    if array.dtype.kind in "SU":
-        return "".join(str(x) for x in array)
-    return bytes(array.astype(np.uint8).tolist()).rstrip(b"\0").decode()
-
-
-def check_vtu(checks, folder, name, e, notes):
+def check_vtu(checks, folder, name, e):
     path = os.path.join(folder, f"{name}.vtu")
-    mesh = read_vtu(path, notes)
+    mesh = read(path)
     checks.equal(f"{name}.vtu points", len(mesh.points), e.points)
     checks.equal(f"{name}.vtu tets", count_cells(mesh, e.tetra), e.tets)
     checks.equal(f"{name}.vtu Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
@@ -175,10 +142,8 @@ def check_vtu(checks, folder, name, e, notes):
                     len(angles) == e.tets and angles.min() > 0 and angles.max() < 70.6)
     else:
         checks.true(f"{name}.vtu has cell data MinDihedral", False)
-    space = mesh.field_data.get("SPACE")
-    checks.equal(f"{name}.vtu field data SPACE", None if space is None else field_string(space), "LPS")
 
-    faces = read_vtu(os.path.join(folder, f"{name}.faces.vtu"), notes)
+    faces = read(os.path.join(folder, f"{name}.faces.vtu"))
     checks.equal(f"{name}.faces.vtu triangles", count_cells(faces, e.triangle), e.faces)
     checks.equal(f"{name}.faces.vtu LabelPair per triangle", value_counts(faces, "LabelPair", e.triangle),
                  dict(e.pairs))
@@ -189,36 +154,11 @@ def check_vtu(checks, folder, name, e, notes):
         checks.equal(f"{name}.faces.vtu: triangle6 mid-edge nodes that are not their edge's node in the tets", wrong, 0)
 
 
-def read_vtk_legacy(path, notes):
-    """meshio.read, or, where this meshio fails on the field data VTK writes, a copy without them (and False for
-    "the cell data were left out"). meshio 5's legacy reader knows no string arrays (KeyError: 'string' on the
-    "SPACE" field) and misreads binary FIELD arrays after CELL_DATA (UnicodeDecodeError; it reads the file once
-    both are cut). The copy keeps points, cells and cell types: the node order and the geometry. check_vtk checks
-    SPACE and the cell data with VTK itself."""
-    try:
-        return read(path), True
-    except Exception as error:
-        with open(path, "rb") as f:
-            data = f.read()
-        start, end = data.find(b"\nFIELD FieldData 1\nSPACE 1 1 string\n"), data.find(b"\nPOINTS ")
-        cell_data = data.find(b"\nCELL_DATA ")
-        if start < 0 or end < start or cell_data < end:
-            raise
-        notes.append(f"{os.path.basename(path)}: meshio {meshio.__version__} cannot read VTK's field data "
-                     f"({type(error).__name__}: {error}); read a copy without the SPACE field and the cell data")
-        with tempfile.TemporaryDirectory() as folder:
-            copy = os.path.join(folder, os.path.basename(path))
-            with open(copy, "wb") as f:
-                f.write(data[:start] + data[end:cell_data + 1])
-            return read(copy), False
-
-
-def check_vtk_legacy(checks, folder, name, e, notes):
-    mesh, with_cell_data = read_vtk_legacy(os.path.join(folder, f"{name}.vtk"), notes)
+def check_vtk_legacy(checks, folder, name, e):
+    mesh = read(os.path.join(folder, f"{name}.vtk"))
     checks.equal(f"{name}.vtk points", len(mesh.points), e.points)
     checks.equal(f"{name}.vtk tets", count_cells(mesh, e.tetra), e.tets)
-    if with_cell_data:
-        checks.equal(f"{name}.vtk Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
+    checks.equal(f"{name}.vtk Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
     check_curved(checks, f"{name}.vtk", mesh, e, name)
 
 
@@ -337,8 +277,8 @@ def main():
     for name in ("box", "ball", "box2", "ball2"):
         e = Expected(expected[name])
         steps = [
-            (f"{name}.vtu", lambda: check_vtu(checks, folder, name, e, notes)),
-            (f"{name}.vtk", lambda: check_vtk_legacy(checks, folder, name, e, notes)),
+            (f"{name}.vtu", lambda: check_vtu(checks, folder, name, e)),
+            (f"{name}.vtk", lambda: check_vtk_legacy(checks, folder, name, e)),
             (f"{name}.msh", lambda: check_msh(checks, folder, f"{name}.msh", e)),
             (f"{name}_binary.msh", lambda: check_msh(checks, folder, f"{name}_binary.msh", e)),
             (f"{name}_22.msh", lambda: check_msh(checks, folder, f"{name}_22.msh", e)),

@@ -1,7 +1,12 @@
 #!/usr/bin/env python3
 """Opens the .vtu meshes written by write_test_meshes with VTK's own reader and checks what a VTK user
-(ParaView, 3D Slicer) would rely on: counts, the "Label" / "MinDihedral" cell arrays, field data SPACE = LPS,
-the "LabelPair" of every face, positive tets and outward boundary normals.
+(ParaView, 3D Slicer) would rely on: counts, the "Label" / "MinDihedral" cell arrays, the "LabelPair" of every
+face, positive tets and outward boundary normals.
+
+LPS, read where and as 3D Slicer reads it (vtkMRMLModelStorageNode; mesh_io's vtu.cpp cites the lines): the
+default .vtu and .faces.vtu carry no field data (meshio 5.0 reads no string array; Slicer then takes them as
+LPS, its default), the vtu-slicer variant (<name>_slicer.vtu and its .faces.vtu) a string array SPACE = "LPS",
+the legacy .vtk "SPACE=LPS" in its header line, as a vtkPolyDataReader asked IsFilePolyData reports it.
 
 The legacy .vtk files get the same checks of the tets (they hold no faces). The order-2 meshes (box2, ball2)
 must be quadratic tetrahedra (type 24) and triangles (type 22): from VTK's points and connectivity, every tet's
@@ -24,7 +29,7 @@ import tet10
 try:
     from vtkmodules.vtkCommonCore import VTK_DOUBLE, vtkCommand
     from vtkmodules.vtkCommonDataModel import VTK_QUADRATIC_TETRA, VTK_QUADRATIC_TRIANGLE, VTK_TETRA, VTK_TRIANGLE
-    from vtkmodules.vtkIOLegacy import vtkUnstructuredGridReader
+    from vtkmodules.vtkIOLegacy import vtkPolyDataReader, vtkUnstructuredGridReader
     from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
     from vtkmodules.util.numpy_support import vtk_to_numpy
 except ImportError:
@@ -60,10 +65,21 @@ def values(array):
     return [array.GetValue(i) for i in range(array.GetNumberOfValues())]
 
 
-def space_is_lps(grid, path):
-    space = grid.GetFieldData().GetAbstractArray("SPACE")
-    check(space is not None, f"{path}: field data SPACE exists")
-    check(space.GetNumberOfValues() == 1 and space.GetValue(0) == "LPS", f"{path}: SPACE is \"LPS\"")
+def check_space(grid, path):
+    """The LPS marking of each kind of file, as Slicer reads it (see the docstring)."""
+    fields = grid.GetFieldData()
+    if path.endswith(".vtk"):
+        check(fields.GetNumberOfArrays() == 0, f"{path}: no field data")
+        slicer = vtkPolyDataReader()
+        slicer.SetFileName(path)
+        check(not slicer.IsFilePolyData(), f"{path}: not polydata")
+        check("SPACE=LPS" in (slicer.GetHeader() or ""), f"{path}: header says SPACE=LPS ({slicer.GetHeader()!r})")
+    elif "_slicer." in os.path.basename(path):
+        space = fields.GetAbstractArray("SPACE")
+        check(space is not None and space.IsA("vtkStringArray"), f"{path}: field data SPACE is a string array")
+        check(space.GetNumberOfValues() == 1 and space.GetValue(0) == "LPS", f"{path}: SPACE is \"LPS\"")
+    else:
+        check(fields.GetNumberOfArrays() == 0, f"{path}: no field data (meshio 5.0 cannot read the string SPACE)")
 
 
 def cell_points(grid, c):
@@ -133,7 +149,7 @@ def check_mesh(folder, name, expected, extension=".vtu"):
     check(dihedral.GetNumberOfTuples() == n, f"{path}: MinDihedral has one value per cell")
     check(all(0 < a <= 90 for a in values(dihedral)), f"{path}: MinDihedral values are angles in (0, 90] degrees")
 
-    space_is_lps(grid, path)
+    check_space(grid, path)
 
     # VTK's node order for a linear tetrahedron: det(v1 - v0, v2 - v0, v3 - v0) > 0 (an order-2 one's vertices too).
     inverted = [c for c in range(n) if six_volume(cell_points(grid, c)[:4]) <= 0]
@@ -164,7 +180,7 @@ def check_faces(folder, name, expected, mesh):
     inside = grid.GetCellData().GetArray("Label")
     check(inside is not None and values(inside) == [a for a, _ in pair_of],
           f"{path}: Label is the inside label of LabelPair")
-    space_is_lps(grid, path)
+    check_space(grid, path)
 
     # A face's normal points from its inside label to its outside one: away from the centroid of the inside
     # label's tets, for these convex tissues, on the outer boundary.
@@ -197,8 +213,9 @@ def main():
     with open(os.path.join(folder, "expected.json")) as f:
         expected = json.load(f)
     for name in ("box", "ball", "box2", "ball2"):
-        mesh = check_mesh(folder, name, expected[name])
-        check_faces(folder, name, expected[name], mesh)
+        for variant in (name, f"{name}_slicer"):
+            mesh = check_mesh(folder, variant, expected[name])
+            check_faces(folder, variant, expected[name], mesh)
         check_mesh(folder, name, expected[name], ".vtk")
     print(f"check_vtk: {checks} checks passed")
 

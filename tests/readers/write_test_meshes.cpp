@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   for (const auto& [name, mesh, names] : {std::tuple{"box", &box, &box_names}, std::tuple{"ball", &ball, &ball_names},
                                           std::tuple{"box2", &box2, &box_names}, std::tuple{"ball2", &ball2, &ball_names}}) {
     write_mesh(*mesh, folder / (std::string(name) + ".vtu"), *names);
+    write_mesh(*mesh, folder / (std::string(name) + "_slicer.vtu"), MeshFormat::VtuSlicer, *names);
     write_mesh(*mesh, folder / (std::string(name) + ".vtk"), *names);
     write_mesh(*mesh, folder / (std::string(name) + ".feb"), *names);
     write_mesh(*mesh, folder / (std::string(name) + ".msh"), MeshFormat::Msh41Ascii, *names);

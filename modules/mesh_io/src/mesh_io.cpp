@@ -61,15 +61,16 @@ MeshFormat mesh_format_for(const fs::path& path) {
 }
 
 MeshFormat parse_mesh_format(std::string_view name) {
-  for (MeshFormat f : {MeshFormat::Vtu, MeshFormat::VtkLegacy, MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii, MeshFormat::Medit,
+  for (MeshFormat f : {MeshFormat::Vtu, MeshFormat::VtuSlicer, MeshFormat::VtkLegacy, MeshFormat::Msh41Ascii, MeshFormat::Msh41Binary, MeshFormat::Msh22Ascii, MeshFormat::Medit,
                        MeshFormat::Abaqus, MeshFormat::Febio, MeshFormat::Stl, MeshFormat::Ply})
     if (to_string(f) == name) return f;
-  throw Error(ErrorCode::InvalidArgument, "formats", std::string(name) + ": expected vtu, vtk, msh41, msh41-binary, msh22, mesh, inp, feb, stl or ply");
+  throw Error(ErrorCode::InvalidArgument, "formats", std::string(name) + ": expected vtu, vtu-slicer, vtk, msh41, msh41-binary, msh22, mesh, inp, feb, stl or ply");
 }
 
 std::string_view to_string(MeshFormat format) noexcept {
   switch (format) {
     case MeshFormat::Vtu: return "vtu";
+    case MeshFormat::VtuSlicer: return "vtu-slicer";
     case MeshFormat::VtkLegacy: return "vtk";
     case MeshFormat::Msh41Ascii: return "msh41";
     case MeshFormat::Msh41Binary: return "msh41-binary";
@@ -85,7 +86,8 @@ std::string_view to_string(MeshFormat format) noexcept {
 
 std::string_view extension_of(MeshFormat format) noexcept {
   switch (format) {
-    case MeshFormat::Vtu: return ".vtu";
+    case MeshFormat::Vtu:
+    case MeshFormat::VtuSlicer: return ".vtu";
     case MeshFormat::VtkLegacy: return ".vtk";
     case MeshFormat::Msh41Ascii:
     case MeshFormat::Msh41Binary:
@@ -112,12 +114,13 @@ std::string pair_name(const MeshWriteOptions& options, MeshLabel inside, MeshLab
 void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, const MeshWriteOptions& options, OutputSet& outputs) {
   const std::string target = path.string();
   switch (format) {
-    case MeshFormat::Vtu: {
+    case MeshFormat::Vtu:
+    case MeshFormat::VtuSlicer: {
       // The faces file is added (so committed) first: a mesh in place means its faces are too.
       fs::path faces_path = path;
       faces_path.replace_extension(".faces.vtu");
       const fs::path& faces = outputs.add(faces_path);
-      detail::write_vtu(mesh, outputs.add(path), faces, target);
+      detail::write_vtu(mesh, outputs.add(path), faces, format, target);
       break;
     }
     case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, outputs.add(path), target); break;

@@ -88,7 +88,17 @@ class MessageCollector : public vtkCommand {
   std::vector<std::string> pipeline;
 };
 
-// The 3D Slicer convention: field data SPACE = "LPS" says the coordinates are LPS, so it does not flip them.
+// Where 3D Slicer learns that a model's coordinates are LPS, so it does not flip them, as its
+// vtkMRMLModelStorageNode::ReadDataInternal reads it (Libs/MRML/Core/vtkMRMLModelStorageNode.cxx, Slicer main
+// 583e9b3): .vtu (line 290) and .vtp (line 271) from field data, GetCoordinateSystemFromFieldData, which takes
+// only a vtkStringArray named SPACE (line 982) holding "LPS"; legacy .vtk (line 261) from the header line,
+// GetCoordinateSystemFromFileHeader ("SPACE=LPS" anywhere in it, line 962). A file with neither gets the
+// storage node's own coordinate system (lines 436-483): LPS for a file loaded on its own or a CLI module's
+// output (the constructor's default, line 104, since Slicer 4.11; Slicer 4.10 and older read no SPACE at
+// all and took every model as RAS), with a warning in the log; RAS for a scene saved by Slicer 4.10 or older.
+// meshio 5.0 reads no string array: its VTU reader refuses type "String" (meshio/vtu/_vtu.py line 533, and
+// its raw appended-data parser asserts every block is a <DataArray>, line 245), so only the .vtp (which
+// meshio does not read at all) and MeshFormat::VtuSlicer carry this field.
 void add_space_lps(vtkDataObject* data) {
   vtkNew<vtkStringArray> space;
   space->SetName("SPACE");
@@ -187,7 +197,7 @@ vtkDataArray* label_array(vtkUnstructuredGrid* grid) {
   return nullptr;
 }
 
-// The tets with cell data Label and MinDihedral and field data SPACE = LPS: the grid of both VTK formats.
+// The tets with cell data Label and MinDihedral: the grid of both VTK formats.
 vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* points) {
   auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
   grid->SetPoints(points);
@@ -204,13 +214,18 @@ vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* po
   min_dihedral->SetNumberOfValues(static_cast<vtkIdType>(angles.size()));
   for (std::size_t t = 0; t < angles.size(); ++t) min_dihedral->SetValue(static_cast<vtkIdType>(t), angles[t]);
   grid->GetCellData()->AddArray(min_dihedral);
-  add_space_lps(grid);
   return grid;
 }
 
+// File version 4.2, as Slicer writes its own .vtk (most readers do not know 5.1): meshio 5.0 reads a 5.1
+// file's "int" arrays as 64-bit (meshio/vtk/_vtk_51.py line 21) and so loses its place in the Label cell
+// data, where its 4.2 reader takes them as int32. SPACE=LPS goes in the header, where Slicer looks for it
+// in a .vtk (see add_space_lps); a field data string would make meshio fail (it knows no "string" type).
 void write_legacy_grid(vtkUnstructuredGrid* grid, const fs::path& file, const std::string& target) {
   vtkNew<vtkUnstructuredGridWriter> writer;
   writer->SetFileTypeToBinary();
+  writer->SetFileVersion(42);
+  writer->SetHeader("SPACE=LPS mm, volmesh tetrahedral mesh");
   run_writer(writer.Get(), grid, file, target, "VTK");
 }
 
@@ -222,7 +237,7 @@ void write_vtk_legacy(const TetMesh& mesh, const fs::path& file, const std::stri
   write_legacy_grid(tet_grid(mesh, points), file, target);
 }
 
-void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_file, const std::string& target) {
+void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_file, MeshFormat format, const std::string& target) {
   check_edge_nodes(mesh, target);
   const vtkSmartPointer<vtkPoints> points = make_points(mesh);
   const vtkSmartPointer<vtkUnstructuredGrid> grid = tet_grid(mesh, points);
@@ -248,7 +263,10 @@ void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_
   }
   faces->GetCellData()->AddArray(pairs);
   faces->GetCellData()->AddArray(inside);
-  add_space_lps(faces);
+  if (format == MeshFormat::VtuSlicer) {
+    add_space_lps(grid);
+    add_space_lps(faces);
+  }
 
   write_grid(grid, file, target);
   fs::path faces_target = target;

@@ -1,7 +1,16 @@
-// The VTU writer and reader (through VTK) and the quality report (SVG and JSON).
+// The VTU and legacy VTK writers, the VTU reader (through VTK) and the quality report (SVG and JSON).
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <vtkCellData.h>
+#include <vtkFieldData.h>
+#include <vtkIntArray.h>
+#include <vtkNew.h>
+#include <vtkPolyDataReader.h>
+#include <vtkStringArray.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkUnstructuredGridReader.h>
+#include <vtkXMLUnstructuredGridReader.h>
 
 #include <filesystem>
 #include <regex>
@@ -72,18 +81,82 @@ TEST(Vtu, BallRoundTripsExactly) {
   expect_round_trip(make_ball_mesh({10.25, -3.5, 7}, 2.5, 4), folder.path());
 }
 
-TEST(Vtu, FilesNameTheirArraysAndTheLpsSpace) {
+// meshio 5.0 could read no .vtu volmesh wrote: it refuses VTK's String arrays (meshio issue #1370), which the
+// field data SPACE = "LPS" was. The default files hold none; 3D Slicer takes them as LPS by default.
+TEST(Vtu, FilesNameTheirArraysAndHoldNoStringArray) {
   TempFolder folder;
   write_mesh(two_label_box(), folder.path() / "box.vtu");
   // The XML header is text before the appended binary block, so the array names can be read directly.
   const std::string mesh = read_bytes(folder.path() / "box.vtu");
   EXPECT_NE(mesh.find("Name=\"Label\""), std::string::npos);
   EXPECT_NE(mesh.find("Name=\"MinDihedral\""), std::string::npos);
-  EXPECT_NE(mesh.find("Name=\"SPACE\""), std::string::npos);
   const std::string faces = read_bytes(folder.path() / "box.faces.vtu");
   EXPECT_NE(faces.find("Name=\"LabelPair\""), std::string::npos);
   EXPECT_NE(faces.find("NumberOfComponents=\"2\""), std::string::npos);
-  EXPECT_NE(faces.find("Name=\"SPACE\""), std::string::npos);
+  for (const std::string* file : {&mesh, &faces}) {
+    const std::string head = file->substr(0, file->find("<AppendedData"));
+    EXPECT_EQ(head.find("type=\"String\""), std::string::npos) << head;
+    EXPECT_EQ(head.find("<FieldData"), std::string::npos) << head;
+  }
+}
+
+// The SPACE field as 3D Slicer reads it from a .vtu (vtkMRMLModelStorageNode::GetCoordinateSystemFromFieldData:
+// a vtkStringArray named SPACE whose first value holds "LPS"), in both files of the vtu-slicer variant.
+TEST(Vtu, SlicerVariantSaysLpsWhereSlicerReadsIt) {
+  TempFolder folder;
+  const TetMesh box = two_label_box();
+  write_mesh(box, folder.path() / "box.vtu", MeshFormat::VtuSlicer);
+  for (const char* name : {"box.vtu", "box.faces.vtu"}) {
+    vtkNew<vtkXMLUnstructuredGridReader> reader;
+    reader->SetFileName((folder.path() / name).c_str());
+    reader->Update();
+    auto* space = vtkStringArray::SafeDownCast(reader->GetOutput()->GetFieldData()->GetAbstractArray("SPACE"));
+    ASSERT_NE(space, nullptr) << name << ": no string array SPACE in the field data";
+    ASSERT_EQ(space->GetNumberOfValues(), 1) << name;
+    EXPECT_EQ(space->GetValue(0), "LPS") << name;
+  }
+  // volmesh reads it, as it reads the .vtu files written before the default dropped SPACE.
+  const TetMesh back = read_mesh(folder.path() / "box.vtu");
+  ASSERT_EQ(back.tets.size(), box.tets.size());
+  for (std::size_t t = 0; t < box.tets.size(); ++t) EXPECT_EQ(back.tets[t].label, box.tets[t].label) << "tet " << t;
+  expect_same_faces(back.faces, derive_faces(box));
+}
+
+TEST(Vtu, SlicerVariantIsAFormatOfItsOwnWithTheVtuExtension) {
+  EXPECT_EQ(parse_mesh_format("vtu-slicer"), MeshFormat::VtuSlicer);
+  EXPECT_EQ(to_string(MeshFormat::VtuSlicer), "vtu-slicer");
+  EXPECT_EQ(extension_of(MeshFormat::VtuSlicer), ".vtu");
+  EXPECT_EQ(mesh_format_for("a.vtu"), MeshFormat::Vtu);
+}
+
+// meshio 5.0 failed on the legacy file too: on its field data string (it knows no "string" type) and, in file
+// version 5.1, on the Label cell data (it reads 5.1's "int" as 64-bit). Version 4.2, SPACE=LPS in the header,
+// which Slicer reads as vtkMRMLModelStorageNode does: a vtkPolyDataReader asked IsFilePolyData, then GetHeader.
+TEST(VtkLegacy, Version42WithSpaceLpsInTheHeaderAndNoFieldData) {
+  TempFolder folder;
+  const TetMesh box = two_label_box();
+  const fs::path path = folder.path() / "box.vtk";
+  write_mesh(box, path);
+  const std::string bytes = read_bytes(path);
+  EXPECT_EQ(bytes.rfind("# vtk DataFile Version 4.2\n", 0), 0u) << bytes.substr(0, 40);
+  EXPECT_EQ(bytes.find("string"), std::string::npos);
+
+  vtkNew<vtkPolyDataReader> slicer;
+  slicer->SetFileName(path.c_str());
+  EXPECT_FALSE(slicer->IsFilePolyData());
+  ASSERT_NE(slicer->GetHeader(), nullptr);
+  EXPECT_NE(std::string(slicer->GetHeader()).find("SPACE=LPS"), std::string::npos) << slicer->GetHeader();
+
+  vtkNew<vtkUnstructuredGridReader> reader;
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  vtkUnstructuredGrid* grid = reader->GetOutput();
+  ASSERT_EQ(grid->GetNumberOfCells(), static_cast<vtkIdType>(box.tets.size()));
+  EXPECT_EQ(grid->GetFieldData()->GetNumberOfArrays(), 0);
+  auto* labels = vtkIntArray::SafeDownCast(grid->GetCellData()->GetArray("Label"));
+  ASSERT_NE(labels, nullptr) << "no Int32 cell data Label";
+  for (std::size_t t = 0; t < box.tets.size(); ++t) EXPECT_EQ(labels->GetValue(static_cast<vtkIdType>(t)), box.tets[t].label) << "tet " << t;
+  EXPECT_NE(grid->GetCellData()->GetArray("MinDihedral"), nullptr);
 }
 
 TEST(Vtu, ReaderFallsBackToOtherToolsLabelNames) {
@@ -176,10 +249,10 @@ TEST(Vtu, PieceClaimingMoreCellsOrPointsThanItsArraysHoldIsRefused) {
 // vtkXMLReader::ReadXMLInformation; found by the vtu fuzz target, which turned "type" into "vype").
 TEST(Vtu, ArrayWithoutAKnownTypeIsRefused) {
   TempFolder folder;
-  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  write_mesh(two_label_box(), folder.path() / "box.vtu", MeshFormat::VtuSlicer);
   const std::string bytes = read_bytes(folder.path() / "box.vtu");
   const std::size_t space = bytes.find("<Array type=\"String\" Name=\"SPACE\"");
-  ASSERT_NE(space, std::string::npos) << "no SPACE field in the file volmesh wrote";
+  ASSERT_NE(space, std::string::npos) << "no SPACE field in the vtu-slicer file volmesh wrote";
   for (const std::string& replacement : {std::string("<Array vype=\"String\""), std::string("<Array type=\"Strong\"")}) {
     std::string damaged = bytes;
     damaged.replace(space, std::string("<Array type=\"String\"").size(), replacement);

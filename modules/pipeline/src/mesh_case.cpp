@@ -149,7 +149,7 @@ RunFiles mesh_files(const std::vector<MeshOutput>& meshes, const MeshOptions& op
   RunFiles written;
   for (const MeshOutput& out : meshes) {
     written.emplace_back(out.path, "output " + out.path.string());
-    if (out.format == MeshFormat::Vtu)
+    if (extension_of(out.format) == ".vtu")
       written.emplace_back(std::filesystem::path(out.path).replace_extension(".faces.vtu"), "the faces file of " + out.path.string());
   }
   if (!options.report.empty()) written.emplace_back(options.report, "the report");

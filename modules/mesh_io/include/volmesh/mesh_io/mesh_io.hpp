@@ -1,10 +1,15 @@
 // Writing and reading tetrahedral meshes in the formats solvers and viewers read.
 //
 // Formats (by extension, or forced with MeshFormat):
-//   .vtu   VTK XML unstructured grid (through VTK): cell data "Label" (Int32) and "MinDihedral" (Float64),
-//          field data "SPACE" = "LPS" (so 3D Slicer places it over the image); the boundary and interface
-//          triangles go to a second file "<stem>.faces.vtu" with cell data "LabelPair" (2 x Int32)
-//   .vtk   VTK legacy (binary) unstructured grid of the tets, same cell and field data (written only)
+//   .vtu   VTK XML unstructured grid (through VTK): cell data "Label" (Int32) and "MinDihedral" (Float64); the
+//          boundary and interface triangles go to a second file "<stem>.faces.vtu" with cell data "LabelPair"
+//          (2 x Int32). No field data: meshio 5.0 reads no string array, and 3D Slicer (4.11 on) takes a .vtu
+//          without SPACE as LPS, logging a warning. MeshFormat::VtuSlicer ("vtu-slicer", the Slicer module's)
+//          adds field data "SPACE" = "LPS" (a string array, the one form Slicer reads from a .vtu) to both
+//          files, so Slicer places them over the image whatever its default; meshio 5.0 cannot read those.
+//          vtu.cpp's add_space_lps cites where Slicer reads what.
+//   .vtk   VTK legacy (binary, version 4.2) unstructured grid of the tets, same cell data; header line
+//          "SPACE=LPS mm, volmesh tetrahedral mesh", where Slicer reads SPACE in a .vtk (written only)
 //   .msh   Gmsh: 4.1 ASCII (default), 4.1 binary, 2.2 ASCII; one volume entity and physical group per label
 //          (tag = label value), one surface entity and physical group per label pair; physical names from
 //          MeshWriteOptions::label_names
@@ -33,7 +38,7 @@
 //   .obj   ASCII Wavefront OBJ: a first comment line "# SPACE=LPS mm, volmesh tissue <label> <name>", then
 //          v x y z (shortest round-trip decimals) and f a b c (1-based)
 //   .vtp   VTK XML PolyData (through VTK): cell data "Neighbour" (Int32), field data "SPACE" = "LPS",
-//          "Label" (Int32) and "Name" (string)
+//          "Label" (Int32) and "Name" (string); meshio 5.0 has no VTP reader, so its strings cost nothing there
 // Output patterns stand for one such file per tissue: an output path whose file name holds "{label}" or
 // "{name}" (is_surface_pattern) gets, for each label, the placeholder replaced by the label's value or its
 // label_name(); see check_surface_pattern and surface_paths for the rules.
@@ -62,15 +67,15 @@
 
 namespace volmesh {
 
-enum class MeshFormat { Vtu, VtkLegacy, Msh41Ascii, Msh41Binary, Msh22Ascii, Medit, Abaqus, Stl, Ply, Febio };
+enum class MeshFormat { Vtu, VtuSlicer, VtkLegacy, Msh41Ascii, Msh41Binary, Msh22Ascii, Medit, Abaqus, Stl, Ply, Febio };
 
 // The format for `path`'s extension (.msh -> Msh41Ascii). Throws Error(InvalidArgument) for an unknown one.
 MeshFormat mesh_format_for(const std::filesystem::path& path);
 
-// Parses a --format value: vtu, vtk, msh41, msh41-binary, msh22, mesh, inp, feb, stl, ply.
+// Parses a --format value: vtu, vtu-slicer, vtk, msh41, msh41-binary, msh22, mesh, inp, feb, stl, ply.
 MeshFormat parse_mesh_format(std::string_view name);
 std::string_view to_string(MeshFormat format) noexcept;
-// The file extension of a format's files (".msh" for every Gmsh variant).
+// The file extension of a format's files (".msh" for every Gmsh variant, ".vtu" for both VTU ones).
 std::string_view extension_of(MeshFormat format) noexcept;
 
 struct MeshWriteOptions {
