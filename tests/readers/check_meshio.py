@@ -18,7 +18,6 @@ import contextlib
 import io
 import json
 import os
-import struct
 import sys
 import tempfile
 import warnings
@@ -228,32 +227,8 @@ def check_stl(checks, folder, name, e):
     checks.equal(f"{name}.stl triangles", count_cells(mesh, "triangle"), e.faces)
 
 
-def meshio_reads_ply_face_properties():
-    """Whether this meshio reads a binary PLY whose faces carry properties besides vertex_indices (meshio 5
-    reads an element's properties one after the other for all elements, where PLY stores them per element)."""
-    header = ("ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
-              "property double z\nelement face 2\nproperty list uchar int vertex_indices\nproperty int inside_label\n"
-              "property int outside_label\nend_header\n")
-    body = struct.pack("<9d", 0, 0, 0, 1, 0, 0, 0, 1, 0)
-    body += struct.pack("<B3i2i", 3, 0, 1, 2, 5, 0) + struct.pack("<B3i2i", 3, 0, 2, 1, 5, 9)
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "probe.ply")
-        with open(path, "wb") as f:
-            f.write(header.encode() + body)
-        try:
-            mesh = read(path)
-            return (count_cells(mesh, "triangle") == 2 and
-                    np.asarray(mesh.cell_data["outside_label"][0]).tolist() == [0, 9])
-        except Exception:
-            return False
-
-
-def check_ply(checks, folder, name, e, notes, ply_readable):
+def check_ply(checks, folder, name, e):
     file = f"{name}.ply"
-    if not ply_readable:
-        notes.append(f"{file}: skipped, meshio {meshio.__version__} cannot read binary PLY faces with properties "
-                     "besides vertex_indices (checked on a two-triangle probe)")
-        return
     mesh = read(os.path.join(folder, file))
     checks.equal(f"{file} triangles", count_cells(mesh, "triangle"), e.faces)
     inside = value_counts(mesh, "inside_label", "triangle")
@@ -272,7 +247,6 @@ def main():
         expected = json.load(f)
     checks = Checks()
     notes = []
-    ply_readable = meshio_reads_ply_face_properties()
     p2_readable = meshio_reads_medit_p2()
     for name in ("box", "ball", "box2", "ball2"):
         e = Expected(expected[name])
@@ -285,7 +259,7 @@ def main():
             (f"{name}.mesh", lambda: check_medit(checks, folder, name, e, notes, p2_readable)),
             (f"{name}.inp", lambda: check_abaqus(checks, folder, name, e)),
             (f"{name}.stl", lambda: check_stl(checks, folder, name, e)),
-            (f"{name}.ply", lambda: check_ply(checks, folder, name, e, notes, ply_readable)),
+            (f"{name}.ply", lambda: check_ply(checks, folder, name, e)),
         ]
         for file, step in steps:
             try:

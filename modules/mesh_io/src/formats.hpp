@@ -60,13 +60,13 @@ void write_abaqus(const TetMesh& mesh, const std::filesystem::path& file, const 
 // febio.cpp
 void write_febio(const TetMesh& mesh, const std::filesystem::path& file, const MeshWriteOptions& options, const std::string& target);
 
-// surfaces.cpp: STL (binary) and PLY (binary little-endian) of the selected faces
+// surfaces.cpp: STL (binary) and PLY (ASCII) of the selected faces
 void write_stl(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
                const std::string& target);
 void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
                const std::string& target);
 
-// surfaces.cpp: one tissue's closed surface as STL (binary), PLY (binary little-endian) and OBJ (ASCII);
+// surfaces.cpp: one tissue's closed surface as STL (binary), PLY (ASCII) and OBJ (ASCII);
 // `name` is the tissue's, written into the file. The surface is checked (check_tissue_surface) first.
 void write_tissue_stl(const TissueSurface& surface, const std::filesystem::path& file, const std::string& name, const std::string& target);
 void write_tissue_ply(const TissueSurface& surface, const std::filesystem::path& file, const std::string& name, const std::string& target);

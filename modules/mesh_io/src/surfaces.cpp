@@ -1,7 +1,13 @@
 // Surface files of the boundary and interface triangles: binary STL (no labels, the format every slicer,
-// CAD tool and printer reads) and binary little-endian PLY (with the two labels of each triangle); and of one
-// tissue's closed surface: the same two and ASCII OBJ (with the label across each triangle in the PLY).
-// Bytes are written explicitly little-endian, whatever the host, as both binary formats require here.
+// CAD tool and printer reads) and ASCII PLY (with the two labels of each triangle); and of one tissue's
+// closed surface: the same two and ASCII OBJ (with the label across each triangle in the PLY).
+// STL's bytes are written explicitly little-endian, whatever the host, as the format requires.
+//
+// PLY is ASCII because meshio 5.0 misreads binary PLY faces that carry more than their vertex indices: it
+// reads the vertex lists of all faces as one run, then a single value per other face property
+// (meshio/ply/_ply.py, _read_binary, lines 314-324), where PLY stores the faces one after the other, each
+// with all its properties. Its ASCII reader reads a face per line. Shortest round-trip decimals keep every
+// double exactly.
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -39,19 +45,12 @@ std::vector<const Face*> selected_faces(const TetMesh& mesh, std::optional<std::
 
 class LittleEndian {
  public:
-  void u8(std::uint8_t v) { bytes_.push_back(static_cast<char>(v)); }
   void u16(std::uint16_t v) { put(v, 2); }
   void u32(std::uint32_t v) { put(v, 4); }
-  void i32(std::int32_t v) { put(static_cast<std::uint32_t>(v), 4); }
   void f32(float v) {
     std::uint32_t bits;
     std::memcpy(&bits, &v, 4);
     put(bits, 4);
-  }
-  void f64(double v) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &v, 8);
-    put(bits, 8);
   }
   void text(const std::string& s) { bytes_ += s; }
 
@@ -91,6 +90,38 @@ void stl_triangle(LittleEndian& buffer, Vec3 a, Vec3 b, Vec3 c) {
   for (const Vec3& p : {a, b, c})
     for (int k = 0; k < 3; ++k) buffer.f32(static_cast<float>(p[k]));
   buffer.u16(0);
+}
+
+// "<prefix> x y z\n" in the shortest decimals that read back as the same doubles (std::to_chars, whatever
+// the C locale: a host program's decimal comma would make printf's digits unreadable).
+std::string point_line(const char* prefix, const Vec3& p) {
+  std::string line = prefix;
+  char number[32];
+  for (int k = 0; k < 3; ++k) {
+    const auto written = std::to_chars(number, number + sizeof number, p[k]);
+    if (!line.empty()) line += ' ';
+    line.append(number, written.ptr);
+  }
+  return line + '\n';
+}
+
+// The header of an ASCII PLY of `points` double vertices and `faces` triangles with `face_properties` (int
+// properties after vertex_indices), with one comment line per entry of `comments`.
+std::string ply_header(const std::vector<std::string>& comments, std::size_t points, std::size_t faces,
+                       const std::vector<std::string>& face_properties) {
+  std::string header = "ply\nformat ascii 1.0\n";
+  for (const std::string& comment : comments) header += "comment " + comment + "\n";
+  header += "element vertex " + std::to_string(points) + "\nproperty double x\nproperty double y\nproperty double z\nelement face " +
+            std::to_string(faces) + "\nproperty list uchar int vertex_indices\n";
+  for (const std::string& property : face_properties) header += "property int " + property + "\n";
+  return header + "end_header\n";
+}
+
+// "3 a b c" and the face's int properties.
+std::string ply_face(const std::array<std::uint32_t, 3>& v, std::initializer_list<std::int32_t> properties) {
+  std::string line = "3 " + std::to_string(v[0]) + " " + std::to_string(v[1]) + " " + std::to_string(v[2]);
+  for (const std::int32_t p : properties) line += " " + std::to_string(p);
+  return line + '\n';
 }
 
 // The first line of a tissue's file (after the format's comment marker). SPACE=LPS comes first: 3D Slicer
@@ -157,22 +188,15 @@ void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::opti
 
   std::ofstream out = open_for_writing(file, target);
   LittleEndian buffer;
-  buffer.text(
-      "ply\nformat binary_little_endian 1.0\ncomment volmesh boundary and interface triangles, mm; normals point from "
-      "inside_label into outside_label (0 = outside every tissue)\nelement vertex " +
-      std::to_string(used) + "\nproperty double x\nproperty double y\nproperty double z\nelement face " +
-      std::to_string(faces.size()) +
-      "\nproperty list uchar int vertex_indices\nproperty int inside_label\nproperty int outside_label\nend_header\n");
+  buffer.text(ply_header({"volmesh boundary and interface triangles, mm; normals point from inside_label into outside_label (0 = outside every tissue)"},
+                         used, faces.size(), {"inside_label", "outside_label"}));
   for (std::size_t v = 0; v < mesh.points.size(); ++v)
     if (new_id[v] != kUnused) {
-      for (int k = 0; k < 3; ++k) buffer.f64(mesh.points[v][k]);
+      buffer.text(point_line("", mesh.points[v]));
       if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
     }
   for (const Face* f : faces) {
-    buffer.u8(3);
-    for (VertexId v : f->v) buffer.i32(static_cast<std::int32_t>(new_id[v]));
-    buffer.i32(f->inside);
-    buffer.i32(f->outside);
+    buffer.text(ply_face({new_id[f->v[0]], new_id[f->v[1]], new_id[f->v[2]]}, {f->inside, f->outside}));
     if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
   }
   finish(out, buffer, target);
@@ -200,19 +224,15 @@ void write_tissue_ply(const TissueSurface& surface, const std::filesystem::path&
   check_tissue_surface(surface, target);
   std::ofstream out = open_for_writing(file, target);
   LittleEndian buffer;
-  buffer.text("ply\nformat binary_little_endian 1.0\ncomment " + tissue_line(surface, name) +
-              "\ncomment closed surface, normals outward; neighbour: the label across each triangle (0 = outside every tissue)"
-              "\nelement vertex " +
-              std::to_string(surface.points.size()) + "\nproperty double x\nproperty double y\nproperty double z\nelement face " +
-              std::to_string(surface.triangles.size()) + "\nproperty list uchar int vertex_indices\nproperty int neighbour\nend_header\n");
+  buffer.text(ply_header({tissue_line(surface, name),
+                          "closed surface, normals outward; neighbour: the label across each triangle (0 = outside every tissue)"},
+                         surface.points.size(), surface.triangles.size(), {"neighbour"}));
   for (const Vec3& p : surface.points) {
-    for (int k = 0; k < 3; ++k) buffer.f64(p[k]);
+    buffer.text(point_line("", p));
     if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
   }
   for (std::size_t i = 0; i < surface.triangles.size(); ++i) {
-    buffer.u8(3);
-    for (const std::uint32_t v : surface.triangles[i]) buffer.i32(static_cast<std::int32_t>(v));
-    buffer.i32(surface.neighbour[i]);
+    buffer.text(ply_face(surface.triangles[i], {surface.neighbour[i]}));
     if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
   }
   finish(out, buffer, target);
@@ -224,16 +244,8 @@ void write_tissue_obj(const TissueSurface& surface, const std::filesystem::path&
   std::ofstream out = open_for_writing(file, target);
   LittleEndian buffer;
   buffer.text("# " + tissue_line(surface, name) + "\n# closed surface, normals outward (counter-clockwise faces)\n");
-  // std::to_chars: the shortest decimals that read back as the same double, whatever the C locale (a
-  // host program's decimal comma would make printf's digits unreadable).
-  char number[32];
   for (const Vec3& p : surface.points) {
-    buffer.text("v");
-    for (int k = 0; k < 3; ++k) {
-      const auto written = std::to_chars(number, number + sizeof number, p[k]);
-      buffer.text(" " + std::string(number, written.ptr));
-    }
-    buffer.text("\n");
+    buffer.text(point_line("v", p));
     if (buffer.size() > kFlushBytes) buffer.flush_to(out, target);
   }
   for (const auto& t : surface.triangles) {

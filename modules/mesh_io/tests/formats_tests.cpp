@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -377,6 +379,8 @@ struct Ply {
   std::vector<std::array<std::int32_t, 2>> labels;
 };
 
+// The ASCII PLY as written: the header, then a line per vertex ("x y z", read back exactly with from_chars)
+// and per face ("3 a b c inside outside").
 Ply read_ply(const fs::path& path, std::size_t vertex_count, std::size_t face_count) {
   const std::string bytes = read_bytes(path);
   const std::size_t end = bytes.find("end_header\n");
@@ -386,29 +390,32 @@ Ply read_ply(const fs::path& path, std::size_t vertex_count, std::size_t face_co
     return ply;
   }
   ply.header = bytes.substr(0, end + 11);
-  const std::size_t expected_size = ply.header.size() + vertex_count * 24 + face_count * (1 + 12 + 8);
-  if (bytes.size() != expected_size) {
-    ADD_FAILURE() << "size " << bytes.size() << ", expected " << expected_size;
-    return ply;
+  std::istringstream body(bytes.substr(end + 11));
+  std::string line;
+  for (std::size_t i = 0; i < vertex_count && std::getline(body, line); ++i) {
+    std::istringstream fields(line);
+    Vec3 v;
+    for (int k = 0; k < 3; ++k) {
+      std::string number;
+      fields >> number;
+      const auto parsed = std::from_chars(number.data(), number.data() + number.size(), v[k]);
+      EXPECT_TRUE(parsed.ec == std::errc() && parsed.ptr == number.data() + number.size()) << line;
+    }
+    ply.vertices.push_back(v);
   }
-  const char* p = bytes.data() + ply.header.size();
-  ply.vertices.resize(vertex_count);
-  for (Vec3& v : ply.vertices) {
-    std::memcpy(&v.x, p, 8);
-    std::memcpy(&v.y, p + 8, 8);
-    std::memcpy(&v.z, p + 16, 8);
-    p += 24;
-  }
-  for (std::size_t i = 0; i < face_count; ++i) {
-    EXPECT_EQ(*p, 3);
-    std::array<std::int32_t, 3> f;
-    std::array<std::int32_t, 2> l;
-    std::memcpy(f.data(), p + 1, 12);
-    std::memcpy(l.data(), p + 13, 8);
+  for (std::size_t i = 0; i < face_count && std::getline(body, line); ++i) {
+    std::istringstream fields(line);
+    int corners = 0;
+    std::array<std::int32_t, 3> f{};
+    std::array<std::int32_t, 2> l{};
+    fields >> corners >> f[0] >> f[1] >> f[2] >> l[0] >> l[1];
+    EXPECT_TRUE(fields && corners == 3 && (fields >> std::ws).eof()) << line;
     ply.faces.push_back(f);
     ply.labels.push_back(l);
-    p += 21;
   }
+  EXPECT_EQ(ply.vertices.size(), vertex_count);
+  EXPECT_EQ(ply.faces.size(), face_count);
+  EXPECT_FALSE(std::getline(body, line)) << "a line after the faces: " << line;
   return ply;
 }
 
@@ -421,7 +428,8 @@ TEST(PlyWrite, HeaderFacesAndLabels) {
   for (const Face& f : box.faces) used.insert(f.v.begin(), f.v.end());
   const Ply ply = read_ply(folder / "box.ply", used.size(), box.faces.size());
   const std::string header = ply.header;
-  EXPECT_EQ(header.rfind("ply\nformat binary_little_endian 1.0\n", 0), 0u) << header;
+  // ASCII: meshio 5.0 misreads binary faces with properties (surfaces.cpp says how).
+  EXPECT_EQ(header.rfind("ply\nformat ascii 1.0\n", 0), 0u) << header;
   EXPECT_NE(header.find("\nelement vertex " + std::to_string(used.size()) +
                         "\nproperty double x\nproperty double y\nproperty double z\n"),
             std::string::npos)

@@ -108,7 +108,8 @@ ReadSurface read_stl(const fs::path& path) {
   return s;
 }
 
-// The PLY header the writer promises, then the binary body.
+// The PLY header the writer promises, then the ASCII body: "x y z" per point (read back exactly with
+// from_chars), "3 a b c neighbour" per triangle.
 ReadSurface read_ply(const fs::path& path) {
   const std::string bytes = read_bytes(path);
   ReadSurface s;
@@ -127,21 +128,32 @@ ReadSurface read_ply(const fs::path& path) {
   }
   EXPECT_EQ(properties, (std::vector<std::string>{"property double x", "property double y", "property double z",
                                                   "property list uchar int vertex_indices", "property int neighbour"}));
-  std::size_t at = end + 11;
-  EXPECT_EQ(bytes.size(), at + 24 * points + 17 * triangles) << path;
-  if (bytes.size() != at + 24 * points + 17 * triangles) return s;
-  for (std::size_t i = 0; i < points; ++i) {
+  std::istringstream body(bytes.substr(end + 11));
+  std::string line;
+  for (std::size_t i = 0; i < points && std::getline(body, line); ++i) {
+    std::istringstream fields(line);
     Vec3 p;
-    for (int k = 0; k < 3; ++k) p[k] = take<double>(bytes, at);
+    for (int k = 0; k < 3; ++k) {
+      std::string number;
+      fields >> number;
+      const auto parsed = std::from_chars(number.data(), number.data() + number.size(), p[k]);
+      EXPECT_TRUE(parsed.ec == std::errc() && parsed.ptr == number.data() + number.size()) << path << ": " << line;
+    }
     s.points.push_back(p);
   }
-  for (std::size_t i = 0; i < triangles; ++i) {
-    EXPECT_EQ(take<std::uint8_t>(bytes, at), 3);
-    std::array<std::uint32_t, 3> t;
-    for (std::uint32_t& v : t) v = static_cast<std::uint32_t>(take<std::int32_t>(bytes, at));
+  for (std::size_t i = 0; i < triangles && std::getline(body, line); ++i) {
+    std::istringstream fields(line);
+    int corners = 0;
+    std::array<std::uint32_t, 3> t{};
+    MeshLabel neighbour = 0;
+    fields >> corners >> t[0] >> t[1] >> t[2] >> neighbour;
+    EXPECT_TRUE(fields && corners == 3 && (fields >> std::ws).eof()) << path << ": " << line;
     s.triangles.push_back(t);
-    s.neighbour.push_back(take<std::int32_t>(bytes, at));
+    s.neighbour.push_back(neighbour);
   }
+  EXPECT_EQ(s.points.size(), points) << path;
+  EXPECT_EQ(s.triangles.size(), triangles) << path;
+  EXPECT_FALSE(std::getline(body, line)) << path << ": a line after the triangles: " << line;
   return s;
 }
 
@@ -359,7 +371,7 @@ TEST_P(TissueSurfaceFiles, SayLpsAndNameTheTissue) {
       EXPECT_EQ(bytes.substr(0, 36), std::string("SPACE=LPS mm, volmesh tissue 3 bone\0", 36));
       break;
     case SurfaceFormat::Ply:
-      EXPECT_EQ(bytes.rfind("ply\nformat binary_little_endian 1.0\ncomment SPACE=LPS mm, volmesh tissue 3 bone\n", 0), 0u) << bytes.substr(0, 200);
+      EXPECT_EQ(bytes.rfind("ply\nformat ascii 1.0\ncomment SPACE=LPS mm, volmesh tissue 3 bone\n", 0), 0u) << bytes.substr(0, 200);
       break;
     case SurfaceFormat::Obj: EXPECT_EQ(bytes.rfind("# SPACE=LPS mm, volmesh tissue 3 bone\n", 0), 0u) << bytes.substr(0, 200); break;
     case SurfaceFormat::Vtp: {

@@ -22,7 +22,8 @@
 //          label_name()), one Surface per label pair (pair_name()), MeshDomains assigning each part its
 //          material; no Control section, boundary conditions or loads (written only)
 //   .stl   binary STL of every boundary and interface triangle (no labels: use write_surface per pair)
-//   .ply   binary PLY of the same triangles, with per-face properties inside_label and outside_label
+//   .ply   ASCII PLY of the same triangles (shortest round-trip decimals), with per-face properties
+//          inside_label and outside_label (ASCII: meshio 5.0 misreads binary faces with properties)
 // Order 2 (mesh.quadratic()): the mid-edge nodes follow the vertices as nodes (ids keep their order), and the
 // elements are each format's 10-node tetrahedron and 6-node triangle in that format's node order: .msh types 11
 // and 9 (Gmsh lists the edges 23 and 13 in that order: the last two of kTetEdges swapped), .vtu/.vtk types 24
@@ -33,8 +34,8 @@
 // TissueSurface (tissue_surface.hpp: outward triangles, interfaces in both tissues' files with the same
 // vertices), each file naming its label and name and saying SPACE=LPS where its readers look for it:
 //   .stl   binary STL; header "SPACE=LPS mm, volmesh tissue <label> <name>" (Slicer reads SPACE= there)
-//   .ply   binary little-endian PLY: double x y z, faces with property int neighbour (the label across the
-//          triangle, 0 = outside every tissue); comments with SPACE=LPS, the label and the name
+//   .ply   ASCII PLY: double x y z (shortest round-trip decimals), faces with property int neighbour (the
+//          label across the triangle, 0 = outside every tissue); comments with SPACE=LPS, the label and the name
 //   .obj   ASCII Wavefront OBJ: a first comment line "# SPACE=LPS mm, volmesh tissue <label> <name>", then
 //          v x y z (shortest round-trip decimals) and f a b c (1-based)
 //   .vtp   VTK XML PolyData (through VTK): cell data "Neighbour" (Int32), field data "SPACE" = "LPS",
