@@ -1,12 +1,33 @@
 #!/usr/bin/env python3
-"""Opens the exported test meshes with meshio and checks that it finds what expected.json says.
+"""Opens every file write_test_meshes writes with meshio (Debian 12's python3-meshio, 5.0) and checks that it
+finds what expected.json says. meshio must read each file unmodified: one it cannot read is a failure.
 
-Usage: python3 check_meshio.py FOLDER   (FOLDER written by write_test_meshes)
+Usage: /usr/bin/python3 check_meshio.py FOLDER   (FOLDER written by write_test_meshes)
 
-For every format meshio reads: the point and tet counts, the tets per label from the format's label data
-("Label" in .vtu, "gmsh:physical" in .msh, "medit:ref" in .mesh, the element sets in .inp), and the
-triangles per label pair where the format keeps them. Where this meshio cannot read a variant at all, the
-script says why; a file meshio should read and does not is a failure.
+For each mesh (box, ball, and box2, ball2 of order 2):
+- .vtu, .faces.vtu, .vtk, .msh (4.1 ASCII, 4.1 binary, 2.2 ASCII), .mesh, .inp: the point and tet counts, the
+  tets per label from the format's label data ("Label" in .vtu and .vtk, "gmsh:physical" in .msh, "medit:ref"
+  in .mesh, the element sets in .inp), and the triangles per label pair where the format keeps them
+  (.faces.vtu LabelPair, .msh physical groups, .mesh triangle refs);
+- .stl and .ply of the boundary and interface triangles: their points and triangles, and the .ply's
+  triangles per inside and per outside label;
+- each tissue's closed surface, <name>_tissue_<label>.stl .ply .obj: its points and triangles, and the .ply's
+  triangles per label across them (neighbour).
+
+What meshio 5.0 does not read, each checked to be so, so that this list stays true (the day meshio reads one,
+the check fails saying so, and the file joins the ones above):
+- FEBio .feb and VTK XML PolyData .vtp (the tissue surfaces' fourth format): meshio has no reader for either
+  (neither extension is in meshio.extension_to_filetypes). check_febio and check_vtk_surfaces read them.
+- The order-2 .mesh (box2, ball2), the one file of a format meshio reads that it cannot: meshio's ASCII Medit
+  reader knows no TrianglesP2 or TetrahedraP2. It refuses every keyword that is not all letters
+  (meshio/medit/_medit.py lines 201-202, `if not items[0].isalpha(): raise ReadError()`, at volmesh's first P2
+  section), and its keyword table (lines 176-185) has no P2 element either. They are standard libMeshb keywords
+  (GmfTrianglesP2 and GmfTetrahedraP2 in meshio's own medit/_medit_internal.py, lines 33 and 39), which Gmsh
+  reads (check_gmsh): meshio lacks them, volmesh writes nothing non-standard.
+- The vtu-slicer variant (<name>_slicer.vtu), written for 3D Slicer alone: its field data SPACE is a string
+  array, the one form Slicer reads from a .vtu, and meshio's VTU reader reads numeric arrays only (meshio issue
+  #1370; vtu/_vtu.py line 245 for appended data, line 533 otherwise). The default .vtu, checked above, is the
+  same file without it.
 
 The order-2 meshes (box2, ball2) must come back as tetra10 and triangle6 cells in meshio's (VTK's) node order:
 from the nodes meshio gives, the curved volume of the tets (tet10.py) must be volmesh's to 1e-9, that of ball2
@@ -17,9 +38,10 @@ import collections
 import contextlib
 import io
 import json
+import linecache
 import os
 import sys
-import tempfile
+import traceback
 import warnings
 
 import tet10
@@ -95,6 +117,8 @@ class Expected:
         self.curved_volume = entry.get("curved_volume_mm3")
         self.tets = entry["tets"]
         self.faces = entry["faces"]
+        self.face_vertices = entry["face_vertices"]
+        self.tissues = {int(k): v for k, v in entry["tissues"].items()}
         self.tets_per_label = {int(k): v for k, v in entry["tets_per_label"].items()}
         self.names = {int(k): v for k, v in entry["label_names"].items()}
         # Increasing (inside, outside), the order of face_label_pairs() in volmesh.
@@ -143,6 +167,7 @@ def check_vtu(checks, folder, name, e):
         checks.true(f"{name}.vtu has cell data MinDihedral", False)
 
     faces = read(os.path.join(folder, f"{name}.faces.vtu"))
+    checks.equal(f"{name}.faces.vtu points (the mesh's)", len(faces.points), e.points)
     checks.equal(f"{name}.faces.vtu triangles", count_cells(faces, e.triangle), e.faces)
     checks.equal(f"{name}.faces.vtu LabelPair per triangle", value_counts(faces, "LabelPair", e.triangle),
                  dict(e.pairs))
@@ -181,36 +206,34 @@ def check_msh(checks, folder, file, e):
             checks.equal(f"{file} triangles in group {e.pair_name(pair)}", triangles.get(group[0], 0), count)
 
 
-def meshio_reads_medit_p2():
-    """Whether this meshio reads an ASCII Medit file with TetrahedraP2 (meshio 5.0's reader knows no P2 keyword
-    and raises "Unknown keyword"): a one-tet probe."""
-    text = ("MeshVersionFormatted 2\nDimension 3\nVertices\n10\n" +
-            "".join(f"{x} {y} {z} 0\n" for x, y, z in [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (.5, 0, 0),
-                                                      (.5, .5, 0), (0, .5, 0), (0, 0, .5), (.5, 0, .5), (0, .5, .5)]) +
-            "TetrahedraP2\n1\n1 2 3 4 5 6 7 8 9 10 1\nEnd\n")
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "probe.mesh")
-        with open(path, "w") as f:
-            f.write(text)
-        try:
-            return count_cells(read(path), "tetra10") == 1
-        except Exception:
-            return False
+def medit_keyword_refused(path):
+    """Whether meshio's Medit reader stops at the all-letters test of a keyword (medit/_medit.py lines 201-202): in
+    a file volmesh writes, only the P2 sections' keywords have a digit."""
+    try:
+        meshio.medit.read(path)
+    except meshio.ReadError as error:
+        # Raised on the line after the test (an empty ReadError).
+        frame = traceback.extract_tb(error.__traceback__)[-1]
+        return frame.name == "read_ascii_buffer" and "isalpha" in linecache.getline(frame.filename, frame.lineno - 1)
+    return False
 
 
-def check_medit(checks, folder, name, e, notes, p2_readable):
-    if e.order == 2 and not p2_readable:
-        notes.append(f"{name}.mesh: skipped, meshio {meshio.__version__} cannot read TetrahedraP2 (checked on a "
-                     "one-tet probe); check_gmsh reads it with Gmsh instead")
+def check_medit(checks, folder, name, e, notes):
+    file = f"{name}.mesh"
+    path = os.path.join(folder, file)
+    # The one allowed exception (see the docstring): order 2, meshio stopping at the P2 keyword and nowhere else.
+    if e.order == 2 and medit_keyword_refused(path):
+        notes.append(f"{file}: meshio {meshio.__version__} reads no TrianglesP2/TetrahedraP2 (the allowed exception); "
+                     "check_gmsh reads it")
         return
-    mesh = read(os.path.join(folder, f"{name}.mesh"))
-    checks.equal(f"{name}.mesh points", len(mesh.points), e.points)
-    checks.equal(f"{name}.mesh tets", count_cells(mesh, e.tetra), e.tets)
-    checks.equal(f"{name}.mesh medit:ref per tet", value_counts(mesh, "medit:ref", e.tetra), e.tets_per_label)
+    mesh = read(path)
+    checks.equal(f"{file} points", len(mesh.points), e.points)
+    checks.equal(f"{file} tets", count_cells(mesh, e.tetra), e.tets)
+    checks.equal(f"{file} medit:ref per tet", value_counts(mesh, "medit:ref", e.tetra), e.tets_per_label)
     # Triangle ref = 1-based index of the face's label pair.
-    checks.equal(f"{name}.mesh medit:ref per triangle", value_counts(mesh, "medit:ref", e.triangle),
+    checks.equal(f"{file} medit:ref per triangle", value_counts(mesh, "medit:ref", e.triangle),
                  {i + 1: count for i, (_, count) in enumerate(e.pairs)})
-    check_curved(checks, f"{name}.mesh", mesh, e, name)
+    check_curved(checks, file, mesh, e, name)
 
 
 def check_abaqus(checks, folder, name, e):
@@ -224,12 +247,15 @@ def check_abaqus(checks, folder, name, e):
 
 def check_stl(checks, folder, name, e):
     mesh = read(os.path.join(folder, f"{name}.stl"))
+    # meshio merges the corners of STL's triangles by position: the vertices of the faces come back.
+    checks.equal(f"{name}.stl points", len(mesh.points), e.face_vertices)
     checks.equal(f"{name}.stl triangles", count_cells(mesh, "triangle"), e.faces)
 
 
 def check_ply(checks, folder, name, e):
     file = f"{name}.ply"
     mesh = read(os.path.join(folder, file))
+    checks.equal(f"{file} points (the faces' vertices)", len(mesh.points), e.face_vertices)
     checks.equal(f"{file} triangles", count_cells(mesh, "triangle"), e.faces)
     inside = value_counts(mesh, "inside_label", "triangle")
     outside = value_counts(mesh, "outside_label", "triangle")
@@ -237,6 +263,31 @@ def check_ply(checks, folder, name, e):
         {label: sum(n for pair, n in e.pairs if pair[0] == label) for label in {p[0] for p, _ in e.pairs}})))
     checks.equal(f"{file} outside_label per triangle", outside, dict(collections.Counter(
         {label: sum(n for pair, n in e.pairs if pair[1] == label) for label in {p[1] for p, _ in e.pairs}})))
+
+
+def check_tissue(checks, folder, name, label, tissue, extension):
+    """One tissue's closed surface: its points and triangles, and the PLY's triangles per label across them."""
+    file = f"{name}_tissue_{label}{extension}"
+    mesh = read(os.path.join(folder, file))
+    checks.equal(f"{file} points", len(mesh.points), tissue["points"])
+    checks.equal(f"{file} triangles", count_cells(mesh, "triangle"), tissue["triangles"])
+    checks.equal(f"{file} cell types", sorted({block.type for block in mesh.cells}), ["triangle"])
+    if extension == ".ply":
+        checks.equal(f"{file} neighbour per triangle", value_counts(mesh, "neighbour", "triangle"),
+                     {int(k): v for k, v in tissue["neighbours"].items()})
+
+
+def check_not_read(checks, folder, name):
+    """What meshio 5.0 does not read (the docstring's list), still so."""
+    for extension in (".feb", ".vtp"):
+        checks.true(f"meshio {meshio.__version__} has no {extension} reader (it has one now: check those files too)",
+                    extension not in meshio.extension_to_filetypes)
+    try:
+        read(os.path.join(folder, f"{name}_slicer.vtu"))
+        checks.true(f"{name}_slicer.vtu: meshio {meshio.__version__} reads it now (its string array SPACE): "
+                    "check it too, and say so in the docstring, README.md and mesh_io.hpp", False)
+    except Exception:  # noqa: BLE001 - an AssertionError from the appended-data parser, as meshio 5.0 fails
+        checks.passed += 1
 
 
 def main():
@@ -247,7 +298,6 @@ def main():
         expected = json.load(f)
     checks = Checks()
     notes = []
-    p2_readable = meshio_reads_medit_p2()
     for name in ("box", "ball", "box2", "ball2"):
         e = Expected(expected[name])
         steps = [
@@ -256,11 +306,15 @@ def main():
             (f"{name}.msh", lambda: check_msh(checks, folder, f"{name}.msh", e)),
             (f"{name}_binary.msh", lambda: check_msh(checks, folder, f"{name}_binary.msh", e)),
             (f"{name}_22.msh", lambda: check_msh(checks, folder, f"{name}_22.msh", e)),
-            (f"{name}.mesh", lambda: check_medit(checks, folder, name, e, notes, p2_readable)),
+            (f"{name}.mesh", lambda: check_medit(checks, folder, name, e, notes)),
             (f"{name}.inp", lambda: check_abaqus(checks, folder, name, e)),
             (f"{name}.stl", lambda: check_stl(checks, folder, name, e)),
             (f"{name}.ply", lambda: check_ply(checks, folder, name, e)),
+            (f"{name}_slicer.vtu", lambda: check_not_read(checks, folder, name)),
         ]
+        steps += [(f"{name}_tissue_{label}{extension}",
+                   lambda label=label, tissue=tissue, extension=extension: check_tissue(checks, folder, name, label, tissue, extension))
+                  for label, tissue in e.tissues.items() for extension in (".stl", ".ply", ".obj")]
         for file, step in steps:
             try:
                 step()

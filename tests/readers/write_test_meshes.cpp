@@ -1,5 +1,7 @@
 // Writes the test meshes in every format into a folder, with expected.json saying what a reader must find,
-// for the tests that open them with real readers and solvers (meshio, Gmsh, CalculiX, dolfinx, VTK).
+// for the tests that open them with real readers and solvers (meshio, Gmsh, CalculiX, dolfinx, VTK): each
+// mesh as <name>.vtu (and the vtu-slicer variant <name>_slicer.vtu) .vtk .feb .msh _binary.msh _22.msh .mesh
+// .inp .stl .ply, and each of its tissues' closed surfaces as <name>_tissue_<label>.stl .ply .obj .vtp.
 //   box:  [0, 2] x [0, 1] x [0, 1] mm, label 3 ("bone") for x < 1 and 7 ("brain") beyond
 //   ball: radius 1 mm at the origin, label 1 ("ball"), boundary vertices exactly on the sphere
 //   box2: the box of order 2 (10-node tets), straight-sided: every mid-edge node at its edge's midpoint
@@ -10,11 +12,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 #include <string>
 #include <tuple>
 
 #include "volmesh/mesh/primitives.hpp"
 #include "volmesh/mesh/quadratic.hpp"
+#include "volmesh/mesh/tissue_surface.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 
 int main(int argc, char** argv) {
@@ -62,8 +67,11 @@ int main(int argc, char** argv) {
     write_mesh(*mesh, folder / (std::string(name) + ".ply"), *names);
     std::size_t label_count[256] = {};
     for (const Tet& t : mesh->tets) ++label_count[t.label];
+    std::set<VertexId> face_vertices;  // the points of the .stl and .ply, which hold the faces alone
+    for (const Face& f : mesh->faces) face_vertices.insert(f.v.begin(), f.v.end());
     expected << (first ? "" : ",\n") << "  \"" << name << "\": {\"points\": " << mesh->points.size() << ", \"tets\": " << mesh->tets.size()
-             << ", \"faces\": " << mesh->faces.size() << ", \"order\": " << (mesh->quadratic() ? 2 : 1) << ", \"nodes\": " << mesh->node_count();
+             << ", \"faces\": " << mesh->faces.size() << ", \"face_vertices\": " << face_vertices.size()
+             << ", \"order\": " << (mesh->quadratic() ? 2 : 1) << ", \"nodes\": " << mesh->node_count();
     // The exact volume of the curved elements (volmesh's Bernstein form of J), for the readers to reproduce.
     if (mesh->quadratic()) {
       char volume[32];
@@ -90,6 +98,26 @@ int main(int argc, char** argv) {
       for (const Face& f : mesh->faces) n += f.inside == pair[0] && f.outside == pair[1];
       expected << (first_pair ? "" : ", ") << "\"" << pair[0] << "_" << pair[1] << "\": " << n;
       first_pair = false;
+    }
+    // Each tissue's closed surface: its points, triangles, and triangles per label across them.
+    expected << "}, \"tissues\": {";
+    bool first_tissue = true;
+    for (int l = 0; l < 256; ++l) {
+      if (!label_count[l]) continue;
+      const TissueSurface surface = tissue_surface(*mesh, l);
+      for (const char* extension : {".stl", ".ply", ".obj", ".vtp"})
+        write_tissue_surface(surface, folder / (std::string(name) + "_tissue_" + std::to_string(l) + extension), *names);
+      std::map<MeshLabel, std::size_t> across;
+      for (const MeshLabel n : surface.neighbour) ++across[n];
+      expected << (first_tissue ? "" : ", ") << "\"" << l << "\": {\"points\": " << surface.points.size()
+               << ", \"triangles\": " << surface.triangles.size() << ", \"neighbours\": {";
+      bool first_neighbour = true;
+      for (const auto& [n, count] : across) {
+        expected << (first_neighbour ? "" : ", ") << "\"" << n << "\": " << count;
+        first_neighbour = false;
+      }
+      expected << "}}";
+      first_tissue = false;
     }
     expected << "}}";
     first = false;
