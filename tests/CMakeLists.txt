@@ -15,6 +15,8 @@ foreach(check meshio gmsh dolfinx calculix vtk febio)
   add_test(NAME readers.${check} COMMAND ${VOLMESH_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readers/check_${check}.py ${VOLMESH_READER_MESHES})
   set_tests_properties(readers.${check} PROPERTIES FIXTURES_REQUIRED reader_meshes)
 endforeach()
+# meshio reads every file the command writes from an image (check_meshio_cli.py; its helpers are check_meshio's).
+add_test(NAME cli.meshio COMMAND ${VOLMESH_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/readers/check_meshio_cli.py $<TARGET_FILE:volmesh> ${CMAKE_CURRENT_BINARY_DIR}/cli_meshio)
 # Solvers on meshes the command makes from images: CalculiX against Lame's thick sphere (C3D4, straight
 # and curved C3D10), dolfinx Poisson on a ball (straight and curved quadratic geometry).
 add_test(NAME solvers.lame_sphere COMMAND ${VOLMESH_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/solvers/lame_sphere.py $<TARGET_FILE:volmesh> ${CMAKE_CURRENT_BINARY_DIR}/lame_sphere)
