@@ -95,7 +95,8 @@ class MessageCollector : public vtkCommand {
 // GetCoordinateSystemFromFileHeader ("SPACE=LPS" anywhere in it, line 962). A file with neither gets the
 // storage node's own coordinate system (lines 436-483): LPS for a file loaded on its own or a CLI module's
 // output (the constructor's default, line 104, since Slicer 4.11; Slicer 4.10 and older read no SPACE at
-// all and took every model as RAS), with a warning in the log; RAS for a scene saved by Slicer 4.10 or older.
+// all and took every model as RAS), with a warning in the log; RAS for a model listed in a scene saved by
+// Slicer 4.10 or older (lines 123-128, 470-472), or where a user chose RAS.
 // meshio 5.0 reads no string array: its VTU reader refuses type "String" (meshio/vtu/_vtu.py line 533, and
 // its raw appended-data parser asserts every block is a <DataArray>, line 245), so only the .vtp (which
 // meshio does not read at all) and MeshFormat::VtuSlicer carry this field.
