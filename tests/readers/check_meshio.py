@@ -1,12 +1,33 @@
 #!/usr/bin/env python3
-"""Opens the exported test meshes with meshio and checks that it finds what expected.json says.
+"""Opens every file write_test_meshes writes with meshio (Debian 12's python3-meshio, 5.0) and checks that it
+finds what expected.json says. meshio must read each file unmodified: one it cannot read is a failure.
 
-Usage: python3 check_meshio.py FOLDER   (FOLDER written by write_test_meshes)
+Usage: /usr/bin/python3 check_meshio.py FOLDER   (FOLDER written by write_test_meshes)
 
-For every format meshio reads: the point and tet counts, the tets per label from the format's label data
-("Label" in .vtu, "gmsh:physical" in .msh, "medit:ref" in .mesh, the element sets in .inp), and the
-triangles per label pair where the format keeps them. Where this meshio cannot read a variant at all, the
-script says why; a file meshio should read and does not is a failure.
+For each mesh (box, ball, and box2, ball2 of order 2):
+- .vtu, .faces.vtu, .vtk, .msh (4.1 ASCII, 4.1 binary, 2.2 ASCII), .mesh, .inp: the point and tet counts, the
+  tets per label from the format's label data ("Label" in .vtu and .vtk, "gmsh:physical" in .msh, "medit:ref"
+  in .mesh, the element sets in .inp), and the triangles per label pair where the format keeps them
+  (.faces.vtu LabelPair, .msh physical groups, .mesh triangle refs);
+- .stl and .ply of the boundary and interface triangles: their points and triangles, and the .ply's
+  triangles per inside and per outside label;
+- each tissue's closed surface, <name>_tissue_<label>.stl .ply .obj: its points and triangles, and the .ply's
+  triangles per label across them (neighbour).
+
+What meshio 5.0 does not read, each checked to be so, so that this list stays true (the day meshio reads one,
+the check fails saying so, and the file joins the ones above):
+- FEBio .feb and VTK XML PolyData .vtp (the tissue surfaces' fourth format): meshio has no reader for either
+  (neither extension is in meshio.extension_to_filetypes). check_febio and check_vtk_surfaces read them.
+- The order-2 .mesh (box2, ball2), the one file of a format meshio reads that it cannot: meshio's ASCII Medit
+  reader knows no TrianglesP2 or TetrahedraP2. It refuses every keyword that is not all letters
+  (meshio/medit/_medit.py lines 201-202, `if not items[0].isalpha(): raise ReadError()`, at volmesh's first P2
+  section), and its keyword table (lines 176-185) has no P2 element either. They are standard libMeshb keywords
+  (GmfTrianglesP2 and GmfTetrahedraP2 in meshio's own medit/_medit_internal.py, lines 33 and 39), which Gmsh
+  reads (check_gmsh): meshio lacks them, volmesh writes nothing non-standard.
+- The vtu-slicer variant (<name>_slicer.vtu), written for 3D Slicer alone: its field data SPACE is a string
+  array, the one form Slicer reads from a .vtu, and meshio's VTU reader reads numeric arrays only (meshio issue
+  #1370; vtu/_vtu.py line 245 for appended data, line 533 otherwise). The default .vtu, checked above, is the
+  same file without it.
 
 The order-2 meshes (box2, ball2) must come back as tetra10 and triangle6 cells in meshio's (VTK's) node order:
 from the nodes meshio gives, the curved volume of the tets (tet10.py) must be volmesh's to 1e-9, that of ball2
@@ -17,10 +38,10 @@ import collections
 import contextlib
 import io
 import json
+import linecache
 import os
-import struct
 import sys
-import tempfile
+import traceback
 import warnings
 
 import tet10
@@ -96,6 +117,8 @@ class Expected:
         self.curved_volume = entry.get("curved_volume_mm3")
         self.tets = entry["tets"]
         self.faces = entry["faces"]
+        self.face_vertices = entry["face_vertices"]
+        self.tissues = {int(k): v for k, v in entry["tissues"].items()}
         self.tets_per_label = {int(k): v for k, v in entry["tets_per_label"].items()}
         self.names = {int(k): v for k, v in entry["label_names"].items()}
         # Increasing (inside, outside), the order of face_label_pairs() in volmesh.
@@ -129,42 +152,9 @@ def check_curved(checks, what, mesh, e, name):
         checks.equal(f"{what}: triangle6 mid-edge nodes that are not their edge's node in the tets", wrong, 0)
 
 
-def read_vtu(path, notes):
-    """meshio.read, or, for the one variant this meshio cannot read, a copy it can: VTK writes the "SPACE"
-    field as a String <Array>, which meshio 5 neither finds among the appended blocks (it looks only for
-    <DataArray>) nor has a type for. The copy declares it as a UInt8 <DataArray> over the same bytes, so the
-    rest of the file is read unchanged and SPACE can still be checked."""
-    try:
-        return read(path)
-    except Exception as error:  # meshio raises AssertionError, ReadError, KeyError... for this variant
-        with open(path, "rb") as f:
-            data = f.read()
-        split = data.find(b"<AppendedData")
-        header, rest = (data, b"") if split < 0 else (data[:split], data[split:])
-        if b'<Array type="String"' not in header:
-            raise
-        notes.append(f"{os.path.basename(path)}: meshio {meshio.__version__} cannot read VTK String field data "
-                     f"({type(error).__name__}{': ' if str(error) else ''}{error}); "
-                     "read a copy declaring it as UInt8 bytes")
-        header = header.replace(b'<Array type="String"', b'<DataArray type="UInt8"')
-        header = header.replace(b"</Array>", b"</DataArray>")
-        with tempfile.TemporaryDirectory() as folder:
-            copy = os.path.join(folder, os.path.basename(path))
-            with open(copy, "wb") as f:
-                f.write(header + rest)
-            return read(copy)
-
-
-def field_string(value):
-    array = np.asarray(value).ravel()
-    if array.dtype.kind in "SU":
-        return "".join(str(x) for x in array)
-    return bytes(array.astype(np.uint8).tolist()).rstrip(b"\0").decode()
-
-
-def check_vtu(checks, folder, name, e, notes):
+def check_vtu(checks, folder, name, e):
     path = os.path.join(folder, f"{name}.vtu")
-    mesh = read_vtu(path, notes)
+    mesh = read(path)
     checks.equal(f"{name}.vtu points", len(mesh.points), e.points)
     checks.equal(f"{name}.vtu tets", count_cells(mesh, e.tetra), e.tets)
     checks.equal(f"{name}.vtu Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
@@ -175,10 +165,9 @@ def check_vtu(checks, folder, name, e, notes):
                     len(angles) == e.tets and angles.min() > 0 and angles.max() < 70.6)
     else:
         checks.true(f"{name}.vtu has cell data MinDihedral", False)
-    space = mesh.field_data.get("SPACE")
-    checks.equal(f"{name}.vtu field data SPACE", None if space is None else field_string(space), "LPS")
 
-    faces = read_vtu(os.path.join(folder, f"{name}.faces.vtu"), notes)
+    faces = read(os.path.join(folder, f"{name}.faces.vtu"))
+    checks.equal(f"{name}.faces.vtu points (the mesh's)", len(faces.points), e.points)
     checks.equal(f"{name}.faces.vtu triangles", count_cells(faces, e.triangle), e.faces)
     checks.equal(f"{name}.faces.vtu LabelPair per triangle", value_counts(faces, "LabelPair", e.triangle),
                  dict(e.pairs))
@@ -189,36 +178,11 @@ def check_vtu(checks, folder, name, e, notes):
         checks.equal(f"{name}.faces.vtu: triangle6 mid-edge nodes that are not their edge's node in the tets", wrong, 0)
 
 
-def read_vtk_legacy(path, notes):
-    """meshio.read, or, where this meshio fails on the field data VTK writes, a copy without them (and False for
-    "the cell data were left out"). meshio 5's legacy reader knows no string arrays (KeyError: 'string' on the
-    "SPACE" field) and misreads binary FIELD arrays after CELL_DATA (UnicodeDecodeError; it reads the file once
-    both are cut). The copy keeps points, cells and cell types: the node order and the geometry. check_vtk checks
-    SPACE and the cell data with VTK itself."""
-    try:
-        return read(path), True
-    except Exception as error:
-        with open(path, "rb") as f:
-            data = f.read()
-        start, end = data.find(b"\nFIELD FieldData 1\nSPACE 1 1 string\n"), data.find(b"\nPOINTS ")
-        cell_data = data.find(b"\nCELL_DATA ")
-        if start < 0 or end < start or cell_data < end:
-            raise
-        notes.append(f"{os.path.basename(path)}: meshio {meshio.__version__} cannot read VTK's field data "
-                     f"({type(error).__name__}: {error}); read a copy without the SPACE field and the cell data")
-        with tempfile.TemporaryDirectory() as folder:
-            copy = os.path.join(folder, os.path.basename(path))
-            with open(copy, "wb") as f:
-                f.write(data[:start] + data[end:cell_data + 1])
-            return read(copy), False
-
-
-def check_vtk_legacy(checks, folder, name, e, notes):
-    mesh, with_cell_data = read_vtk_legacy(os.path.join(folder, f"{name}.vtk"), notes)
+def check_vtk_legacy(checks, folder, name, e):
+    mesh = read(os.path.join(folder, f"{name}.vtk"))
     checks.equal(f"{name}.vtk points", len(mesh.points), e.points)
     checks.equal(f"{name}.vtk tets", count_cells(mesh, e.tetra), e.tets)
-    if with_cell_data:
-        checks.equal(f"{name}.vtk Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
+    checks.equal(f"{name}.vtk Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
     check_curved(checks, f"{name}.vtk", mesh, e, name)
 
 
@@ -242,36 +206,34 @@ def check_msh(checks, folder, file, e):
             checks.equal(f"{file} triangles in group {e.pair_name(pair)}", triangles.get(group[0], 0), count)
 
 
-def meshio_reads_medit_p2():
-    """Whether this meshio reads an ASCII Medit file with TetrahedraP2 (meshio 5.0's reader knows no P2 keyword
-    and raises "Unknown keyword"): a one-tet probe."""
-    text = ("MeshVersionFormatted 2\nDimension 3\nVertices\n10\n" +
-            "".join(f"{x} {y} {z} 0\n" for x, y, z in [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1), (.5, 0, 0),
-                                                      (.5, .5, 0), (0, .5, 0), (0, 0, .5), (.5, 0, .5), (0, .5, .5)]) +
-            "TetrahedraP2\n1\n1 2 3 4 5 6 7 8 9 10 1\nEnd\n")
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "probe.mesh")
-        with open(path, "w") as f:
-            f.write(text)
-        try:
-            return count_cells(read(path), "tetra10") == 1
-        except Exception:
-            return False
+def medit_keyword_refused(path):
+    """Whether meshio's Medit reader stops at the all-letters test of a keyword (medit/_medit.py lines 201-202): in
+    a file volmesh writes, only the P2 sections' keywords have a digit."""
+    try:
+        meshio.medit.read(path)
+    except meshio.ReadError as error:
+        # Raised on the line after the test (an empty ReadError).
+        frame = traceback.extract_tb(error.__traceback__)[-1]
+        return frame.name == "read_ascii_buffer" and "isalpha" in linecache.getline(frame.filename, frame.lineno - 1)
+    return False
 
 
-def check_medit(checks, folder, name, e, notes, p2_readable):
-    if e.order == 2 and not p2_readable:
-        notes.append(f"{name}.mesh: skipped, meshio {meshio.__version__} cannot read TetrahedraP2 (checked on a "
-                     "one-tet probe); check_gmsh reads it with Gmsh instead")
+def check_medit(checks, folder, name, e, notes):
+    file = f"{name}.mesh"
+    path = os.path.join(folder, file)
+    # The one allowed exception (see the docstring): order 2, meshio stopping at the P2 keyword and nowhere else.
+    if e.order == 2 and medit_keyword_refused(path):
+        notes.append(f"{file}: meshio {meshio.__version__} reads no TrianglesP2/TetrahedraP2 (the allowed exception); "
+                     "check_gmsh reads it")
         return
-    mesh = read(os.path.join(folder, f"{name}.mesh"))
-    checks.equal(f"{name}.mesh points", len(mesh.points), e.points)
-    checks.equal(f"{name}.mesh tets", count_cells(mesh, e.tetra), e.tets)
-    checks.equal(f"{name}.mesh medit:ref per tet", value_counts(mesh, "medit:ref", e.tetra), e.tets_per_label)
+    mesh = read(path)
+    checks.equal(f"{file} points", len(mesh.points), e.points)
+    checks.equal(f"{file} tets", count_cells(mesh, e.tetra), e.tets)
+    checks.equal(f"{file} medit:ref per tet", value_counts(mesh, "medit:ref", e.tetra), e.tets_per_label)
     # Triangle ref = 1-based index of the face's label pair.
-    checks.equal(f"{name}.mesh medit:ref per triangle", value_counts(mesh, "medit:ref", e.triangle),
+    checks.equal(f"{file} medit:ref per triangle", value_counts(mesh, "medit:ref", e.triangle),
                  {i + 1: count for i, (_, count) in enumerate(e.pairs)})
-    check_curved(checks, f"{name}.mesh", mesh, e, name)
+    check_curved(checks, file, mesh, e, name)
 
 
 def check_abaqus(checks, folder, name, e):
@@ -285,36 +247,15 @@ def check_abaqus(checks, folder, name, e):
 
 def check_stl(checks, folder, name, e):
     mesh = read(os.path.join(folder, f"{name}.stl"))
+    # meshio merges the corners of STL's triangles by position: the vertices of the faces come back.
+    checks.equal(f"{name}.stl points", len(mesh.points), e.face_vertices)
     checks.equal(f"{name}.stl triangles", count_cells(mesh, "triangle"), e.faces)
 
 
-def meshio_reads_ply_face_properties():
-    """Whether this meshio reads a binary PLY whose faces carry properties besides vertex_indices (meshio 5
-    reads an element's properties one after the other for all elements, where PLY stores them per element)."""
-    header = ("ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\n"
-              "property double z\nelement face 2\nproperty list uchar int vertex_indices\nproperty int inside_label\n"
-              "property int outside_label\nend_header\n")
-    body = struct.pack("<9d", 0, 0, 0, 1, 0, 0, 0, 1, 0)
-    body += struct.pack("<B3i2i", 3, 0, 1, 2, 5, 0) + struct.pack("<B3i2i", 3, 0, 2, 1, 5, 9)
-    with tempfile.TemporaryDirectory() as folder:
-        path = os.path.join(folder, "probe.ply")
-        with open(path, "wb") as f:
-            f.write(header.encode() + body)
-        try:
-            mesh = read(path)
-            return (count_cells(mesh, "triangle") == 2 and
-                    np.asarray(mesh.cell_data["outside_label"][0]).tolist() == [0, 9])
-        except Exception:
-            return False
-
-
-def check_ply(checks, folder, name, e, notes, ply_readable):
+def check_ply(checks, folder, name, e):
     file = f"{name}.ply"
-    if not ply_readable:
-        notes.append(f"{file}: skipped, meshio {meshio.__version__} cannot read binary PLY faces with properties "
-                     "besides vertex_indices (checked on a two-triangle probe)")
-        return
     mesh = read(os.path.join(folder, file))
+    checks.equal(f"{file} points (the faces' vertices)", len(mesh.points), e.face_vertices)
     checks.equal(f"{file} triangles", count_cells(mesh, "triangle"), e.faces)
     inside = value_counts(mesh, "inside_label", "triangle")
     outside = value_counts(mesh, "outside_label", "triangle")
@@ -322,6 +263,31 @@ def check_ply(checks, folder, name, e, notes, ply_readable):
         {label: sum(n for pair, n in e.pairs if pair[0] == label) for label in {p[0] for p, _ in e.pairs}})))
     checks.equal(f"{file} outside_label per triangle", outside, dict(collections.Counter(
         {label: sum(n for pair, n in e.pairs if pair[1] == label) for label in {p[1] for p, _ in e.pairs}})))
+
+
+def check_tissue(checks, folder, name, label, tissue, extension):
+    """One tissue's closed surface: its points and triangles, and the PLY's triangles per label across them."""
+    file = f"{name}_tissue_{label}{extension}"
+    mesh = read(os.path.join(folder, file))
+    checks.equal(f"{file} points", len(mesh.points), tissue["points"])
+    checks.equal(f"{file} triangles", count_cells(mesh, "triangle"), tissue["triangles"])
+    checks.equal(f"{file} cell types", sorted({block.type for block in mesh.cells}), ["triangle"])
+    if extension == ".ply":
+        checks.equal(f"{file} neighbour per triangle", value_counts(mesh, "neighbour", "triangle"),
+                     {int(k): v for k, v in tissue["neighbours"].items()})
+
+
+def check_not_read(checks, folder, name):
+    """What meshio 5.0 does not read (the docstring's list), still so."""
+    for extension in (".feb", ".vtp"):
+        checks.true(f"meshio {meshio.__version__} has no {extension} reader (it has one now: check those files too)",
+                    extension not in meshio.extension_to_filetypes)
+    try:
+        read(os.path.join(folder, f"{name}_slicer.vtu"))
+        checks.true(f"{name}_slicer.vtu: meshio {meshio.__version__} reads it now (its string array SPACE): "
+                    "check it too, and say so in the docstring, README.md and mesh_io.hpp", False)
+    except Exception:  # noqa: BLE001 - an AssertionError from the appended-data parser, as meshio 5.0 fails
+        checks.passed += 1
 
 
 def main():
@@ -332,21 +298,23 @@ def main():
         expected = json.load(f)
     checks = Checks()
     notes = []
-    ply_readable = meshio_reads_ply_face_properties()
-    p2_readable = meshio_reads_medit_p2()
     for name in ("box", "ball", "box2", "ball2"):
         e = Expected(expected[name])
         steps = [
-            (f"{name}.vtu", lambda: check_vtu(checks, folder, name, e, notes)),
-            (f"{name}.vtk", lambda: check_vtk_legacy(checks, folder, name, e, notes)),
+            (f"{name}.vtu", lambda: check_vtu(checks, folder, name, e)),
+            (f"{name}.vtk", lambda: check_vtk_legacy(checks, folder, name, e)),
             (f"{name}.msh", lambda: check_msh(checks, folder, f"{name}.msh", e)),
             (f"{name}_binary.msh", lambda: check_msh(checks, folder, f"{name}_binary.msh", e)),
             (f"{name}_22.msh", lambda: check_msh(checks, folder, f"{name}_22.msh", e)),
-            (f"{name}.mesh", lambda: check_medit(checks, folder, name, e, notes, p2_readable)),
+            (f"{name}.mesh", lambda: check_medit(checks, folder, name, e, notes)),
             (f"{name}.inp", lambda: check_abaqus(checks, folder, name, e)),
             (f"{name}.stl", lambda: check_stl(checks, folder, name, e)),
-            (f"{name}.ply", lambda: check_ply(checks, folder, name, e, notes, ply_readable)),
+            (f"{name}.ply", lambda: check_ply(checks, folder, name, e)),
+            (f"{name}_slicer.vtu", lambda: check_not_read(checks, folder, name)),
         ]
+        steps += [(f"{name}_tissue_{label}{extension}",
+                   lambda label=label, tissue=tissue, extension=extension: check_tissue(checks, folder, name, label, tissue, extension))
+                  for label, tissue in e.tissues.items() for extension in (".stl", ".ply", ".obj")]
         for file, step in steps:
             try:
                 step()

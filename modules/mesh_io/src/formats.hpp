@@ -60,13 +60,13 @@ void write_abaqus(const TetMesh& mesh, const std::filesystem::path& file, const 
 // febio.cpp
 void write_febio(const TetMesh& mesh, const std::filesystem::path& file, const MeshWriteOptions& options, const std::string& target);
 
-// surfaces.cpp: STL (binary) and PLY (binary little-endian) of the selected faces
+// surfaces.cpp: STL (binary) and PLY (ASCII) of the selected faces
 void write_stl(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
                const std::string& target);
 void write_ply(const TetMesh& mesh, const std::filesystem::path& file, std::optional<std::array<MeshLabel, 2>> pair,
                const std::string& target);
 
-// surfaces.cpp: one tissue's closed surface as STL (binary), PLY (binary little-endian) and OBJ (ASCII);
+// surfaces.cpp: one tissue's closed surface as STL (binary), PLY (ASCII) and OBJ (ASCII);
 // `name` is the tissue's, written into the file. The surface is checked (check_tissue_surface) first.
 void write_tissue_stl(const TissueSurface& surface, const std::filesystem::path& file, const std::string& name, const std::string& target);
 void write_tissue_ply(const TissueSurface& surface, const std::filesystem::path& file, const std::string& name, const std::string& target);
@@ -78,11 +78,12 @@ void check_tissue_surface(const TissueSurface& surface, const std::string& targe
 // vtu.cpp (VTK): one tissue's closed surface as VTK XML PolyData
 void write_tissue_vtp(const TissueSurface& surface, const std::filesystem::path& file, const std::string& name, const std::string& target);
 
-// vtu.cpp (VTK): `faces_file` receives the triangles ("<stem>.faces.vtu")
-void write_vtu(const TetMesh& mesh, const std::filesystem::path& file, const std::filesystem::path& faces_file,
+// vtu.cpp (VTK): `faces_file` receives the triangles ("<stem>.faces.vtu"); `format` Vtu or VtuSlicer (both files
+// with field data SPACE = "LPS")
+void write_vtu(const TetMesh& mesh, const std::filesystem::path& file, const std::filesystem::path& faces_file, MeshFormat format,
                const std::string& target);
 TetMesh read_vtu(const std::filesystem::path& path);
-// vtu.cpp (VTK): the legacy binary .vtk of the tets (the same cell and field data as the .vtu)
+// vtu.cpp (VTK): the legacy binary .vtk (version 4.2) of the tets, the .vtu's cell data, SPACE=LPS in its header
 void write_vtk_legacy(const TetMesh& mesh, const std::filesystem::path& file, const std::string& target);
 
 }  // namespace volmesh::detail
