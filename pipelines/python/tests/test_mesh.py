@@ -103,7 +103,7 @@ def test_grey_level_above_and_below_the_isovalue():
     assert below.check()["labels"]["1"]["euler_characteristic"] == 4
 
 
-def test_order_two_gives_ten_node_tets_with_nodes_on_the_sphere():
+def test_order_two_gives_ten_node_tets_with_nodes_on_the_sphere(tmp_path, volmesh_command):
     mesh = volmesh.mesh(balls(radii_mm=(5.0, 9.0)) > 0, spacing=(1.0, 1.1, 0.9), smooth=0.6, order=2)
     assert mesh.order == 2 and mesh.tets.shape[1] == 10 and mesh.faces.shape[1] == 6
     assert mesh.report["order2"]["tets_not_valid"] == 0 and mesh.check()["ok"]
@@ -113,6 +113,16 @@ def test_order_two_gives_ten_node_tets_with_nodes_on_the_sphere():
         node = mesh.points[tet[4 + k]]
         middle = (mesh.points[tet[a]] + mesh.points[tet[b]]) / 2
         assert np.linalg.norm(node - middle) <= 0.5 * np.linalg.norm(mesh.points[tet[a]] - mesh.points[tet[b]])
+    # meshio's tetra10 is VTK's node order, the same as Mesh's: written by meshio and read by volmesh's own
+    # reader, the curved tets have the volume volmesh gave them (a node in a wrong slot changes it).
+    meshio = pytest.importorskip("meshio")
+    converted = mesh.to_meshio()
+    assert [block.type for block in converted.cells] == ["tetra10", "triangle6"]
+    meshio.write(tmp_path / "p2.vtu", meshio.Mesh(converted.points, [converted.cells[0]], cell_data={"Label": [mesh.tet_labels]}))
+    stats = json.loads(subprocess.run([volmesh_command, "stats", str(tmp_path / "p2.vtu"), "--json"], check=True, capture_output=True).stdout)
+    assert stats["order"] == 2 and stats["check"]["ok"]
+    curved = mesh.report["order2"]["curved_volume_mm3"]
+    assert abs(stats["check"]["labels"]["1"]["volume_mm3"] - curved) < 1e-9 * curved
 
 
 # Each keyword, a value other than its default, and where the report shows it was used.
