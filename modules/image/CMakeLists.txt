@@ -6,7 +6,7 @@ find_package(GDCM REQUIRED)
 find_package(ZLIB REQUIRED)
 
 volmesh_module(image
-  SOURCES src/volume.cpp src/io.cpp src/inr.cpp src/summary.cpp src/itk_io.cpp src/dicom_file.cpp src/dicom_geometry.cpp src/child_process.cpp src/filters.cpp
+  SOURCES src/volume.cpp src/io.cpp src/inr.cpp src/seg_nrrd.cpp src/summary.cpp src/itk_io.cpp src/dicom_file.cpp src/dicom_geometry.cpp src/child_process.cpp src/filters.cpp
   DEPS volmesh::core
   PRIVATE_DEPS ${ITK_LIBRARIES} gdcmMSFF ZLIB::ZLIB)
 target_include_directories(volmesh_image SYSTEM PRIVATE ${ITK_INCLUDE_DIRS} ${GDCM_INCLUDE_DIRS})
@@ -21,6 +21,6 @@ endif()
 
 if(VOLMESH_TESTS)
   # GDCM directly too: the DICOM tests damage the tags of series they wrote.
-  volmesh_test(image_tests SOURCES tests/image_tests.cpp DEPS volmesh::image gdcmMSFF ZLIB::ZLIB)
+  volmesh_test(image_tests SOURCES tests/image_tests.cpp tests/seg_nrrd_tests.cpp DEPS volmesh::image gdcmMSFF ZLIB::ZLIB)
   target_include_directories(image_tests SYSTEM PRIVATE ${GDCM_INCLUDE_DIRS})
 endif()

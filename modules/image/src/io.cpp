@@ -69,10 +69,17 @@ Volume read_volume(const fs::path& path, const ReadOptions& options, ReadNotes* 
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file or folder");
   check_input_file(path);
-  switch (image_format(path)) {
+  const ImageFormat format = image_format(path);
+  const bool segmentation = format == ImageFormat::Nrrd && detail::is_segmentation(path);
+  if (!options.segments.empty() && !segmentation)
+    throw Error(ErrorCode::InvalidArgument, "segments", "select segments of a 3D Slicer segmentation (.seg.nrrd); " + path.string() + " is not one");
+  if (notes) notes->segments.clear();
+  switch (format) {
     case ImageFormat::Inr: return detail::read_inr(path, options);
     case ImageFormat::DicomSeries: return detail::read_dicom_series(path, options, notes);
     case ImageFormat::Nrrd:
+      if (segmentation) return detail::read_segmentation(path, options, notes);
+      return detail::read_itk(path, options);
     case ImageFormat::Nifti:
     case ImageFormat::MetaImage: return detail::read_itk(path, options);
   }
@@ -90,6 +97,12 @@ void write_volume(const Volume& volume, const fs::path& path) {
   if (image_format(path) == ImageFormat::DicomSeries)
     throw Error(ErrorCode::InvalidArgument, path.string() + ": is a folder; use write_dicom_series");
   detail::write_itk(volume, path);
+}
+
+bool is_segmentation_file(const fs::path& path) { return detail::is_segmentation(path); }
+
+void write_segmentation(const Volume& labels, const std::vector<Segment>& segments, const fs::path& path) {
+  detail::write_segmentation(labels, segments, path);
 }
 
 namespace detail {

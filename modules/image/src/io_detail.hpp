@@ -43,6 +43,11 @@ void write_inr(const Volume& volume, const std::filesystem::path& path, bool gzi
 Volume read_itk(const std::filesystem::path& path, const ReadOptions& options);
 void write_itk(const Volume& volume, const std::filesystem::path& path);
 
+// 3D Slicer segmentations (seg_nrrd.cpp): io.hpp's read_volume, is_segmentation_file and write_segmentation.
+bool is_segmentation(const std::filesystem::path& path);
+Volume read_segmentation(const std::filesystem::path& path, const ReadOptions& options, ReadNotes* notes);
+void write_segmentation(const Volume& labels, const std::vector<Segment>& segments, const std::filesystem::path& path);
+
 Volume read_dicom_series(const std::filesystem::path& folder, const ReadOptions& options, ReadNotes* notes);
 
 }  // namespace volmesh::detail

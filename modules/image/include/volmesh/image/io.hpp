@@ -2,6 +2,7 @@
 //
 // Formats, chosen by extension (case-insensitive):
 //   .nrrd .nhdr            NRRD (through ITK)
+//   .seg.nrrd              a 3D Slicer segmentation (read and written here; see read_volume and write_segmentation)
 //   .nii .nii.gz           NIfTI-1 (through ITK; RAS on disk, LPS in memory)
 //   .mha .mhd              MetaImage (through ITK)
 //   .inr .inr.gz           INRIMAGE-4, CGAL's format (read and written here; ITK has no reader for it)
@@ -15,6 +16,7 @@
 // failed write leaves nothing behind (CannotCreateOutput).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -33,6 +35,11 @@ std::string_view format_name(ImageFormat format) noexcept;
 // Throws Error(BadData) for an extension no reader knows.
 ImageFormat image_format(const std::filesystem::path& path);
 
+// What to do with a voxel that two selected segments of a 3D Slicer segmentation both hold (they overlap,
+// which the file can store only in different layers): refuse the file (Error(BadData) naming both
+// segments), or give the voxel to the segment that comes first or last in the file's segment order.
+enum class OverlapRule { Refuse, First, Last };
+
 struct ReadOptions {
   // DICOM: the SeriesInstanceUID to read from a folder holding several series. Empty: the folder must hold
   // exactly one series (volmesh refuses to guess, and the error lists the series found).
@@ -45,14 +52,62 @@ struct ReadOptions {
   // acquisition-geometry regularisation does. Duplicate positions, changing orientations and damaged tags are
   // refused either way.
   bool dicom_resample = false;
+  // 3D Slicer segmentations: the segments to read, by name (empty: all of them). A name no segment has is
+  // Error(InvalidArgument) about `segments` that lists the file's segment names; a name several segments
+  // share selects them all. Given for an image that is not a segmentation, Error(InvalidArgument).
+  std::vector<std::string> segments;
+  OverlapRule overlap = OverlapRule::Refuse;  // segmentations: a voxel in two selected segments
+};
+
+// One segment of a 3D Slicer segmentation (the SegmentN_ fields of its header).
+struct Segment {
+  std::string id;                    // SegmentN_ID, unique within the file
+  std::string name;                  // SegmentN_Name (the ID when the file has no name)
+  std::int64_t label = 0;            // its voxel value in the label map read_volume returns (writing: in the volume)
+  int layer = 0;                     // SegmentN_Layer: which 3-D volume of a layered file holds it (0 in a 3-D file)
+  std::int64_t file_label = 0;       // SegmentN_LabelValue: its voxel value within that layer, as stored
+  std::array<double, 3> color_rgb{{0.5, 0.5, 0.5}};  // SegmentN_Color, red green blue in 0..1
+  // SegmentN_Extent: the voxel index box i0 i1 j0 j1 k0 k1 (inclusive) of the file that holds the segment;
+  // i0 > i1 (Slicer's "0 -1 0 -1 0 -1") when it is empty. Read as the file states it (Slicer clips each
+  // layer to the union of its segments' extents); written as the box of the segment's voxels.
+  std::array<std::int64_t, 6> extent{{0, -1, 0, -1, 0, -1}};
 };
 
 // What a reader did beyond decoding the file, for the run's report.
 struct ReadNotes {
   std::string resampled;  // DICOM: why the series was resampled onto a regular grid; empty when it was not
+  // 3D Slicer segmentations: the segments read (the selected ones), in the file's order, each with its label
+  // in the returned label map. Empty for other images.
+  std::vector<Segment> segments;
 };
 
+// A 3D Slicer segmentation (.seg.nrrd) is read into one 3-D label map: a NRRD file of integer voxels,
+// 3-D (one layer) or 4-D with a leading list axis of layers (sizes L X Y Z, space directions "none" then
+// three vectors), in the LPS, RAS or LAS space, raw or gzip-encoded, the data in the same file. Each
+// selected segment becomes a label of its own: its LabelValue when the selected segments' label values are
+// distinct, otherwise 1, 2, 3, ... in the file's segment order (both deterministic; ReadNotes::segments
+// says which label each got). A segment holds the voxels of its layer whose value is its LabelValue, within
+// the union of the extents of that layer's segments (as Slicer reads it); values of no segment are
+// background. A voxel held by two selected segments is refused or resolved by ReadOptions::overlap. Missing
+// optional fields take Slicer's defaults (name: the ID; colour 0.5 grey; LabelValue 1; Layer: the segment's
+// number; extent: the whole image). A segmentation without segment fields is read as the label map it
+// stores (3-D only). Refused with Error(BadData) naming the file: a field that does not parse, a layer out
+// of range, two segments of one layer with one label value, a LabelValue the voxel type cannot hold, sizes
+// that disagree with the space directions, data shorter than announced, a damaged gzip stream, and the
+// other encodings, detached data and floating-point voxels (which Slicer does not write).
 Volume read_volume(const std::filesystem::path& path, const ReadOptions& options = {}, ReadNotes* notes = nullptr);
+
+// Whether `path` is a 3D Slicer segmentation: its name ends in .seg.nrrd (any case), or it is a .nrrd whose
+// header has Segment0_ fields. Reads at most the header; false for a file it cannot read.
+bool is_segmentation_file(const std::filesystem::path& path);
+
+// Writes `labels` (integer voxels) as a 3-D 3D Slicer segmentation (gzip-encoded, LPS, the geometry exact),
+// one segment per entry of `segments`: each segment's `label` is its LabelValue in layer 0, its extent the
+// box of its voxels. Voxels of no segment's label are written as background (0). The file is written to a
+// temporary beside `path` and renamed. Throws Error(InvalidArgument) for floating-point voxels, a label
+// below 1 or beyond 2^31 - 1, two segments with one label or one ID, an empty ID, a name or ID holding a
+// control byte, a path not ending in .nrrd; Error(CannotCreateOutput) when the file cannot be written.
+void write_segmentation(const Volume& labels, const std::vector<Segment>& segments, const std::filesystem::path& path);
 
 // Writes `volume` in the format of `path`'s extension (.nrrd, .nii, .nii.gz, .mha, .inr, .inr.gz). The
 // two-file forms .nhdr and .mhd are refused: their header names the data file, which an atomic rename breaks.
