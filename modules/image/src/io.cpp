@@ -72,8 +72,8 @@ Volume read_volume(const fs::path& path, const ReadOptions& options, ReadNotes* 
   const ImageFormat format = image_format(path);
   const bool segmentation = format == ImageFormat::Nrrd && detail::is_segmentation(path);
   if (!options.segments.empty() && !segmentation)
-    throw Error(ErrorCode::InvalidArgument, "segments", "select segments of a 3D Slicer segmentation (.seg.nrrd); " + path.string() + " is not one");
-  if (notes) notes->segments.clear();
+    throw Error(ErrorCode::InvalidArgument, "segments", "applies to 3D Slicer segmentations (.seg.nrrd); " + path.string() + " is not one");
+  if (notes) *notes = ReadNotes();
   switch (format) {
     case ImageFormat::Inr: return detail::read_inr(path, options);
     case ImageFormat::DicomSeries: return detail::read_dicom_series(path, options, notes);

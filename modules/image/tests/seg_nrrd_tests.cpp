@@ -260,7 +260,9 @@ TEST(SegNrrd, OverlapIsRefusedNamingBothSegmentsUnlessFirstOrLastResolvesIt) {
   const fs::path path = write_seg(folder / "case.seg.nrrd", f);
   expect_error([&] { read_volume(path); }, ErrorCode::BadData, path.string(),
                {"\"liver\" and \"tumour\" overlap", std::to_string(kOverlapVoxels) + " voxels", "voxel (5, 4, 3)"});
-  const std::map<std::int64_t, std::int64_t> first = label_voxel_counts(read_volume(path, with_overlap(OverlapRule::First)));
+  ReadNotes notes;
+  const std::map<std::int64_t, std::int64_t> first = label_voxel_counts(read_volume(path, with_overlap(OverlapRule::First), &notes));
+  EXPECT_EQ(notes.overlapping_voxels, kOverlapVoxels);
   const std::map<std::int64_t, std::int64_t> last = label_voxel_counts(read_volume(path, with_overlap(OverlapRule::Last)));
   const std::int64_t liver = 6 * 5 * 4, tumour = 3 * 3 * 3;
   EXPECT_EQ(first.at(1), liver) << "first: the liver (segment 0) keeps the shared voxels";

@@ -79,6 +79,7 @@ struct ReadNotes {
   // 3D Slicer segmentations: the segments read (the selected ones), in the file's order, each with its label
   // in the returned label map. Empty for other images.
   std::vector<Segment> segments;
+  std::int64_t overlapping_voxels = 0;  // segmentations: voxels held by two selected segments or more (resolved by the rule)
 };
 
 // A 3D Slicer segmentation (.seg.nrrd) is read into one 3-D label map: a NRRD file of integer voxels,
