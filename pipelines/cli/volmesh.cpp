@@ -47,6 +47,9 @@ std::string flag_of(const std::string& parameter) {
       {"min_component_voxels", "--min-component-voxels"},
       {"jobs", "--jobs"},
       {"timeout_s", "--timeout"},
+      {"tissues", "--tissues"},
+      {"segments", "--segments"},
+      {"overlap", "--overlap"},
   };
   const auto it = kFlags.find(parameter);
   return it != kFlags.end() ? it->second : parameter;
@@ -62,8 +65,10 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  volmesh mesh testdata/skull_2.9.inr --iso 2.9 -o skull.vtu -o skull.msh --report skull.json\n"
       "  volmesh mesh testdata/liver.inr.gz --facet-size 2 --facet-distance 1 --cell-size 3 --radius-edge 3 -o liver.vtu\n"
-      "  volmesh mesh seg.nrrd --tissues tissues.txt --preset fine -o seg.msh --format msh22 -o seg.inp --quiet\n"
-      "  volmesh mesh seg.nrrd --tissues tissues.txt -o seg.vtu -o 'models/{name}.vtp'   # plus one closed model per tissue\n"
+      "  volmesh mesh labels.nrrd --tissues tissues.txt --preset fine -o seg.msh --format msh22 -o seg.inp --quiet\n"
+      "  volmesh mesh labels.nrrd --tissues tissues.txt -o seg.vtu -o 'models/{name}.vtp'   # plus one closed model per tissue\n"
+      "  volmesh mesh case.seg.nrrd --segments liver,tumour --overlap last -o case.inp   # a 3D Slicer segmentation, named by its segments\n"
+      "  volmesh convert labels.nrrd labels.seg.nrrd --tissues colours.ctbl   # for 3D Slicer, with names and colours\n"
       "  volmesh mesh testdata/liver.inr.gz --order 2 -o liver.inp -o liver.feb   # curved 10-node tets for CalculiX and FEBio\n"
       "  volmesh info testdata/skull_2.9.inr --iso 2.9\n"
       "  volmesh info testdata/liver.inr.gz\n"
@@ -81,7 +86,7 @@ int main(int argc, char** argv) {
   std::optional<double> iso;
   bool json = false;
   CLI::App* info = app.add_subcommand("info", "Print an image's geometry, value range and labels");
-  info->add_option("IMAGE", image, "Image file (.nrrd .nhdr .nii .nii.gz .mha .mhd .inr .inr.gz) or DICOM folder")->required();
+  info->add_option("IMAGE", image, "Image file (.nrrd .nhdr .seg.nrrd .nii .nii.gz .mha .mhd .inr .inr.gz) or DICOM folder")->required();
   info->add_option("--series", inspect.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
   info->add_flag("--dicom-resample", inspect.dicom_resample, "DICOM: resample a series whose slices are not a regular grid (gantry tilt, uneven or missing slices) instead of refusing it");
   info->add_option("--as", meaning, "Read values as grey levels or labels (default: auto)")
@@ -93,7 +98,10 @@ int main(int argc, char** argv) {
   volmesh::ConvertOptions convert_options;
   CLI::App* convert = app.add_subcommand("convert", "Write an image in another format, e.g. a huge label map as an OpenVDB sparse grid (.vdb)");
   convert->add_option("INPUT", convert_input, "Image file or DICOM folder")->required();
-  convert->add_option("OUTPUT", convert_output, "Output image: .vdb .nrrd .nii .nii.gz .mha .inr .inr.gz")->required();
+  convert->add_option("OUTPUT", convert_output, "Output image: .vdb .seg.nrrd (a 3D Slicer segmentation of a label map) .nrrd .nii .nii.gz .mha .inr .inr.gz")->required();
+  convert->add_option("--tissues", convert_options.tissues,
+                      ".seg.nrrd: a table of LABEL NAME lines (or a Slicer colour table, whose R G B colour the segments): one segment per label listed "
+                      "that is in the image (default: one per label, label_<value>)");
   convert->add_option("--series", convert_options.dicom_series_uid, "DICOM SeriesInstanceUID when the folder holds several");
   convert->add_flag("--dicom-resample", convert_options.dicom_resample, "DICOM: resample a series whose slices are not a regular grid (gantry tilt, uneven or missing slices) instead of refusing it");
 
@@ -103,7 +111,7 @@ int main(int argc, char** argv) {
   std::vector<int> label_list;
   bool mesh_json = false;
   CLI::App* mesh = app.add_subcommand("mesh", "Mesh an image: a grey-level scan at --iso, or a label map (one tissue per label)");
-  mesh->add_option("INPUT", mesh_input, "Image file (.nrrd .nii .mha .inr .vdb ...) or DICOM folder")->required();
+  mesh->add_option("INPUT", mesh_input, "Image file (.nrrd .seg.nrrd .nii .mha .inr .vdb ...) or DICOM folder")->required();
   mesh->add_option("-o,--output", outputs,
                    "Output mesh(es): .vtu .vtk .msh .mesh .inp .feb .stl .ply; or a pattern with {label} or {name} in its file name and "
                    ".stl .ply .obj .vtp after them (e.g. 'surf/{name}.vtp'): one closed surface per tissue label, {name} from --tissues "
@@ -111,7 +119,14 @@ int main(int argc, char** argv) {
       ->required();
   mesh->add_option("--format", mesh_options.formats,
                    "Force the format of the outputs with its extension: msh22, msh41, msh41-binary, vtu-slicer (also vtu mesh inp feb stl ply)");
-  mesh->add_option("--tissues", mesh_options.tissues, "Label maps: a table of LABEL NAME lines (or a Slicer colour table): mesh and name those labels");
+  mesh->add_option("--tissues", mesh_options.tissues,
+                   "Label maps: a table of LABEL NAME lines (or a Slicer colour table): mesh and name those labels (a .seg.nrrd: only rename them)");
+  mesh->add_option("--segments", mesh_options.segments,
+                   "3D Slicer segmentation (.seg.nrrd): the segments to mesh, by name (default: all); each becomes a tissue named after it")
+      ->delimiter(',');
+  mesh->add_option("--overlap", mesh_options.overlap,
+                   "3D Slicer segmentation: a voxel in two segments is refused (default), or goes to the first or last of them in the file")
+      ->check(CLI::IsMember({"refuse", "first", "last"}));
   mesh->add_option("--preset", mesh_options.preset, "Default sizes from the voxel spacing: coarse, default or fine")
       ->check(CLI::IsMember({"coarse", "default", "fine"}));
   mesh->add_option("--sparse", mesh_options.sparse, "Oracle storage: on (OpenVDB sparse grid), off (dense), auto (sparse for large, mostly empty images)")

@@ -4,11 +4,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -444,9 +446,16 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
   ReadOptions read;
   read.dicom_series_uid = options.dicom_series_uid;
   read.dicom_resample = options.dicom_resample;
+  read.segments = options.segments;
+  read.overlap = overlap_rule(options.overlap);
   ReadNotes notes;
   Volume volume = read_volume(input, read, &notes);
   report.input_resampled = notes.resampled;
+  report.segments = notes.segments;
+  report.overlapping_voxels = notes.overlapping_voxels;
+  if (notes.overlapping_voxels > 0)
+    reporter.log(LogLevel::Info, report.input + ": " + std::to_string(notes.overlapping_voxels) + " voxels lie in two segments or more: each went to the " +
+                                     options.overlap + " of them in the file's order");
   if (!notes.resampled.empty()) reporter.log(LogLevel::Info, report.input + ": resampled onto a regular grid: " + notes.resampled);
   report.input_sha256 = sha256_of_path(input);
   // Moved in: the image is dropped once the oracle holds what it needs (on a large scan it is as big as
@@ -593,11 +602,11 @@ TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const Pu
 
 }  // namespace
 
-std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
+std::map<Label, Tissue> read_tissue_table(const std::filesystem::path& path) {
   check_input_file(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorCode::NoInput, path.string() + ": cannot read the tissues file");
-  std::map<Label, std::string> names;
+  std::map<Label, Tissue> table;
   std::string line;
   for (int number = 1; std::getline(in, line); ++number) {
     const std::string where = path.string() + ":" + std::to_string(number) + ": ";
@@ -621,13 +630,39 @@ std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
       if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
       throw Error(ErrorCode::BadData, where + "expected LABEL NAME, got \"" + printable_excerpt(line, 60) + "\"");
     }
-    if (!(fields >> name) || label <= 0 || label > 65535)
+    if (!(fields >> name) || label < 0 || label > 65535)
       throw Error(ErrorCode::BadData, where + "expected a label in 1..65535 and a name");
-    if (!names.emplace(static_cast<Label>(label), name).second)
+    if (label == 0) continue;  // a Slicer colour table's background, which is no tissue
+    Tissue tissue{name, std::nullopt};
+    // A Slicer colour table's R G B (then A) columns: three numbers 0..255 when the first is there.
+    std::string red;
+    if (fields >> red && std::isdigit(static_cast<unsigned char>(red[0]))) {
+      std::array<double, 3> rgb{};
+      std::istringstream numbers(red + " " + std::string(std::istreambuf_iterator<char>(fields), {}));
+      numbers.imbue(std::locale::classic());
+      for (double& c : rgb)
+        if (!(numbers >> c) || !(c >= 0 && c <= 255)) throw Error(ErrorCode::BadData, where + "expected a colour of three numbers 0..255 (R G B) after the name");
+      for (double& c : rgb) c /= 255;
+      tissue.color_rgb = rgb;
+    }
+    if (!table.emplace(static_cast<Label>(label), tissue).second)
       throw Error(ErrorCode::BadData, where + "label " + std::to_string(label) + " listed twice");
   }
-  if (names.empty()) throw Error(ErrorCode::BadData, path.string() + ": no tissue listed");
+  if (table.empty()) throw Error(ErrorCode::BadData, path.string() + ": no tissue listed");
+  return table;
+}
+
+std::map<Label, std::string> read_tissues(const std::filesystem::path& path) {
+  std::map<Label, std::string> names;
+  for (const auto& [label, tissue] : read_tissue_table(path)) names.emplace(label, tissue.name);
   return names;
+}
+
+OverlapRule overlap_rule(const std::string& name) {
+  if (name == "refuse") return OverlapRule::Refuse;
+  if (name == "first") return OverlapRule::First;
+  if (name == "last") return OverlapRule::Last;
+  throw Error(ErrorCode::InvalidArgument, "overlap", name + ": expected refuse, first or last");
 }
 
 std::string_view volmesh_version() noexcept { return VOLMESH_VERSION; }
@@ -643,7 +678,8 @@ std::filesystem::path default_report_path(const MeshOptions& options) {
 namespace {
 
 // What a run settles before reading the image: the options checked, the tissue names, the labels to mesh,
-// the size fields read.
+// the size fields read. `segmentation_input`: the image is a 3D Slicer segmentation, whose segments are
+// the labels to mesh (a tissues table then selects none).
 struct RunSetup {
   PresetFactors preset;
   MeshWriteOptions write_options;
@@ -651,7 +687,7 @@ struct RunSetup {
   SizeFields size_fields;
 };
 
-RunSetup run_setup(const MeshOptions& options) {
+RunSetup run_setup(const MeshOptions& options, bool segmentation_input) {
   RunSetup setup{preset_factors(options.preset), {}, options.labels, {}};
   if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
     throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");
@@ -669,6 +705,7 @@ RunSetup run_setup(const MeshOptions& options) {
     throw Error(ErrorCode::InvalidArgument, "min_component_voxels", std::to_string(options.min_component_voxels) + " must be >= 0");
   if (options.min_component_voxels > 0 && options.iso)
     throw Error(ErrorCode::InvalidArgument, "min_component_voxels", "applies to label maps, not with an isovalue");
+  overlap_rule(options.overlap);
   if (!options.tissues.empty() && !options.tissue_names.empty())
     throw Error(ErrorCode::InvalidArgument, "tissue_names", "and a tissues file are both given: give one of them");
   const std::map<Label, std::string> tissues = options.tissues.empty() ? options.tissue_names : read_tissues(options.tissues);
@@ -677,7 +714,8 @@ RunSetup run_setup(const MeshOptions& options) {
     if (name.empty() || name.find_first_of(" \t\r\n") != std::string::npos)
       throw Error(ErrorCode::InvalidArgument, "tissue_names", "label " + std::to_string(label) + ": \"" + printable_excerpt(name, 60) + "\" is not a name (one word, not empty)");
     setup.write_options.label_names[label] = name;
-    if (options.labels.empty()) setup.labels.push_back(label);
+    // A segmentation's segments are its tissues: a tissues table only renames them.
+    if (options.labels.empty() && !segmentation_input) setup.labels.push_back(label);
   }
   setup.size_fields = read_size_fields(options);
   return setup;
@@ -688,7 +726,7 @@ RunSetup run_setup(const MeshOptions& options) {
 // against its labels there, so that a clash costs no meshing).
 MeshResult mesh_oracle(const std::string& source, const MeshOptions& options, const RunSetup& setup, Reporter& reporter,
                        const std::function<std::unique_ptr<Oracle>(const OracleChoice&, MeshRunReport&)>& read,
-                       const std::function<void(const Oracle&)>& before_meshing) {
+                       const std::function<void(const Oracle&, const MeshRunReport&)>& before_meshing) {
   MeshResult result;
   MeshRunReport& report = result.report;
   report.input = source;
@@ -702,7 +740,9 @@ MeshResult mesh_oracle(const std::string& source, const MeshOptions& options, co
   // A label map meshed to a volume tolerance gets an oracle whose labels have their voxels' volumes.
   const OracleChoice choice{setup.labels, !options.iso && options.volume_tolerance.value_or(setup.preset.volume_tolerance) > 0};
   const std::unique_ptr<Oracle> oracle = read(choice, report);
-  if (before_meshing) before_meshing(*oracle);
+  // A segmentation's segments name its labels; the tissues' names, where given, override them.
+  for (const Segment& segment : report.segments) report.tissue_names.emplace(static_cast<Label>(segment.label), segment.name);
+  if (before_meshing) before_meshing(*oracle, report);
   check_anisotropy(report.geometry.spacing_mm, report.input);
   const SizeFields& size_fields = setup.size_fields;
   if (size_fields.cells_and_facets) check_size_field_covers(*size_fields.cells_and_facets, options.size_field, "size_field", report.geometry, report.input, warn);
@@ -807,7 +847,9 @@ void check_no_outputs(const MeshOptions& options) {
 
 MeshResult mesh_image(Volume volume, const std::string& source, const MeshOptions& options, Reporter& reporter) {
   check_no_outputs(options);
-  const RunSetup setup = run_setup(options);
+  if (!options.segments.empty())
+    throw Error(ErrorCode::InvalidArgument, "segments", "applies to 3D Slicer segmentation files (.seg.nrrd); the image in memory " + source + " is not one");
+  const RunSetup setup = run_setup(options, false);
   return mesh_oracle(source, options, setup, reporter, [&](const OracleChoice& choice, MeshRunReport& report) {
     const auto t = std::chrono::steady_clock::now();
     reporter.progress("read", 0);
@@ -818,7 +860,7 @@ MeshResult mesh_image(Volume volume, const std::string& source, const MeshOption
 
 MeshResult mesh_image(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
   check_no_outputs(options);
-  const RunSetup setup = run_setup(options);
+  const RunSetup setup = run_setup(options, is_segmentation_file(input));
   return mesh_oracle(input.string(), options, setup, reporter,
                      [&](const OracleChoice& choice, MeshRunReport& report) { return read_oracle(input, options, choice, report, reporter); }, {});
 }
@@ -836,12 +878,17 @@ void write_mesh_outputs(const MeshResult& result, const std::vector<std::filesys
 
 MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& options, Reporter& reporter) {
   const std::vector<MeshOutput> meshes = check_outputs(input, options);
-  const RunSetup setup = run_setup(options);
+  const RunSetup setup = run_setup(options, is_segmentation_file(input));
+  // The outputs name the labels as the report does: a segmentation's names are known once it is read.
+  MeshWriteOptions write_options;
   MeshResult result = mesh_oracle(
       input.string(), options, setup, reporter,
       [&](const OracleChoice& choice, MeshRunReport& report) { return read_oracle(input, options, choice, report, reporter); },
-      [&](const Oracle& oracle) { surface_outputs(input, options, meshes, oracle.labels(), setup.write_options); });
-  write_outputs(input, result.mesh, options, meshes, setup.write_options, &result.report, reporter);
+      [&](const Oracle& oracle, const MeshRunReport& report) {
+        write_options.label_names = report.tissue_names;
+        surface_outputs(input, options, meshes, oracle.labels(), write_options);
+      });
+  write_outputs(input, result.mesh, options, meshes, write_options, &result.report, reporter);
   return std::move(result.report);
 }
 

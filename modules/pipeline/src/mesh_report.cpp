@@ -44,6 +44,12 @@ std::string to_text(const MeshRunReport& r) {
                 static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.perturb_s, r.order2_s, r.write_s);
   std::string text = line;
   if (!r.input_resampled.empty()) text += "input resampled onto a regular grid: " + r.input_resampled + "\n";
+  if (!r.segments.empty()) {
+    text += "segments:";
+    for (std::size_t n = 0; n < r.segments.size(); ++n)
+      text += (n ? ", " : " ") + r.segments[n].name + " (label " + std::to_string(r.segments[n].label) + ", layer " + std::to_string(r.segments[n].layer) + ")";
+    text += "\n";
+  }
   if (r.manifold_fix && r.manifold_fix->tets_relabelled > 0) {
     std::snprintf(line, sizeof line, "manifold fix: %lld tets relabelled at %lld edges and %lld vertices in %d rounds; %lld non-manifold edges and %lld pinched vertices left\n",
                   static_cast<long long>(r.manifold_fix->tets_relabelled), static_cast<long long>(r.manifold_fix->edges_fixed),
@@ -145,6 +151,13 @@ std::string to_json(const MeshRunReport& r) {
   j["input"] = r.input;
   j["input_sha256"] = r.input_sha256;
   j["input_resampled"] = r.input_resampled.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r.input_resampled);
+  // A segmentation's segments as meshed: which label each became, from which layer and label value.
+  nlohmann::ordered_json segments = nlohmann::ordered_json::array();
+  for (const Segment& s : r.segments)
+    segments.push_back({{"name", s.name}, {"id", s.id}, {"label", s.label}, {"layer", s.layer}, {"label_value", s.file_label},
+                        {"color_rgb", s.color_rgb}, {"extent", s.extent}});
+  j["segments"] = segments;
+  j["overlapping_voxels"] = r.overlapping_voxels;
   const ImageGeometry& g = r.geometry;
   nlohmann::ordered_json direction = nlohmann::ordered_json::array();
   for (const auto& row : g.direction.m) direction.push_back({row[0], row[1], row[2]});
@@ -167,6 +180,8 @@ std::string to_json(const MeshRunReport& r) {
                      {"labels", o.labels},
                      {"tissues", path_or_null(o.tissues)},
                      {"tissue_names", given_names},
+                     {"segments", o.segments},
+                     {"overlap", o.overlap},
                      {"series", o.dicom_series_uid},
                      {"dicom_resample", o.dicom_resample},
                      {"smooth_sigma_mm", o.smooth_sigma_mm},

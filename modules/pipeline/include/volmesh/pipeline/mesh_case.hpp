@@ -1,6 +1,7 @@
 // `volmesh mesh`: one image in, tetrahedral meshes and a report out. Read, build the oracle, refine, write.
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <map>
 #include <optional>
@@ -14,6 +15,7 @@
 #include "volmesh/image/filters.hpp"
 #include "volmesh/image/volume.hpp"
 #include "volmesh/mesh/tet_mesh.hpp"
+#include "volmesh/image/io.hpp"
 #include "volmesh/mesh/check.hpp"
 #include "volmesh/mesh/quality.hpp"
 #include "volmesh/mesher/manifold.hpp"
@@ -35,11 +37,19 @@ struct MeshOptions {
   bool inside_above = true;
   std::vector<Label> labels;          // label maps: which labels (empty: all non-zero, or the tissues file's)
   // A label -> tissue table: lines "LABEL NAME" or "LABEL,NAME" (a 3D Slicer colour table's "LABEL NAME R G
-  // B A" too; '#' starts a comment). Selects those labels unless `labels` is given, and names them in the
-  // outputs (physical groups, element sets, surfaces). A file with control bytes (a binary file) is refused.
+  // B A" too, its label 0, the background, skipped; '#' starts a comment). Selects those labels unless
+  // `labels` is given, and names them in the outputs (physical groups, element sets, surfaces). A file with
+  // control bytes (a binary file) is refused. With a 3D Slicer segmentation it only renames the labels it
+  // lists: the segments are the tissues.
   std::filesystem::path tissues;
   // The same table in memory (library and Python callers); giving both is refused. Names are one word.
   std::map<Label, std::string> tissue_names;
+  // 3D Slicer segmentations (.seg.nrrd): the segments to mesh, by name (empty: all); their names name the
+  // labels in the outputs. ReadOptions::segments.
+  std::vector<std::string> segments;
+  // Segmentations: a voxel in two selected segments is "refuse"d (the default: the run stops naming both),
+  // or goes to the segment "first" or "last" in the file's order (ReadOptions::overlap).
+  std::string overlap = "refuse";
   double smooth_sigma_mm = 0;         // label maps: Gaussian smoothing of the indicators (0: none)
   // Label maps: fragments (face-connected components) of fewer voxels than this take their neighbours'
   // label before meshing, as noisy automatic segmentations need (0: keep every component).
@@ -110,9 +120,22 @@ struct MeshOptions {
   std::vector<std::string> formats;
 };
 
-// The label -> tissue name table of a tissues file (the format of MeshOptions::tissues). Throws NoInput
-// for a missing or unreadable file, BadData naming the file and line for a malformed one.
+// One line of a tissues file: its name, and its colour when the line has a Slicer colour table's R G B
+// columns (0..255, given here in 0..1).
+struct Tissue {
+  std::string name;
+  std::optional<std::array<double, 3>> color_rgb;
+};
+
+// The label -> tissue table of a tissues file (the format of MeshOptions::tissues). Throws NoInput for a
+// missing or unreadable file, BadData naming the file and line for a malformed one (a colour column that is
+// not three numbers 0..255 included).
+std::map<Label, Tissue> read_tissue_table(const std::filesystem::path& path);
+// The same table's names only.
 std::map<Label, std::string> read_tissues(const std::filesystem::path& path);
+
+// MeshOptions::overlap as the readers take it; Error(InvalidArgument) about `overlap` for another word.
+OverlapRule overlap_rule(const std::string& name);
 
 // Where the report goes when no --report is given: beside the first output that is not a surface pattern,
 // "<stem>.report.json"; with only patterns, "report.json" in the first one's folder.
@@ -122,10 +145,12 @@ struct MeshRunReport {
   std::string input;
   std::string input_sha256;  // of the file, or of every file of a DICOM folder (sha256_of_path)
   std::string input_resampled;  // DICOM with dicom_resample: why the series was resampled (empty: read as stored)
+  std::vector<Segment> segments;  // a 3D Slicer segmentation's segments meshed, with their labels (ReadNotes)
+  std::int64_t overlapping_voxels = 0;  // of those segments, resolved by MeshOptions::overlap
   ImageGeometry geometry;
   bool sparse_oracle = false;  // which oracle --sparse chose
   MeshOptions options;       // as given (the criteria below are as used)
-  std::map<Label, std::string> tissue_names;  // the tissues' names as used (from tissues or tissue_names)
+  std::map<Label, std::string> tissue_names;  // the tissues' names as used (a segmentation's segments', then tissues or tissue_names over them)
   // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
   // left unrefined.
   double facet_angle_deg = 0, facet_size_mm = 0, facet_distance_mm = 0, cell_size_mm = 0, radius_edge = 0, min_size_mm = 0;
