@@ -24,6 +24,8 @@ add_test(NAME solvers.poisson_ball COMMAND ${VOLMESH_DEBIAN_PYTHON} ${CMAKE_CURR
 add_test(NAME cli.stats COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_stats.sh $<TARGET_FILE:volmesh> ${VOLMESH_READER_MESHES})
 set_tests_properties(cli.stats PROPERTIES FIXTURES_REQUIRED reader_meshes)
 add_test(NAME cli.mesh COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_mesh.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
+# 3D Slicer segmentations (.seg.nrrd): layered files meshed with their segments' names, convert round trip.
+add_test(NAME cli.segmentation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_segmentation.sh $<TARGET_FILE:volmesh>)
 add_test(NAME cli.outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_outputs.sh $<TARGET_FILE:volmesh>)
 # One closed surface per tissue (-o 'DIR/{label}.stl'), opened with VTK's readers as 3D Slicer does.
 add_test(NAME cli.surfaces COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_surfaces.sh $<TARGET_FILE:volmesh> ${VOLMESH_DEBIAN_PYTHON})
