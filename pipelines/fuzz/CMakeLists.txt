@@ -5,7 +5,7 @@
 add_library(volmesh_fuzz_support STATIC support.cpp)
 target_link_libraries(volmesh_fuzz_support PUBLIC volmesh::image volmesh::oracle_vdb volmesh::mesh_io volmesh::pipeline)
 target_compile_options(volmesh_fuzz_support PRIVATE -Wall -Wextra)
-set(VOLMESH_FUZZ_TARGETS nrrd nifti metaimage inr dicom vdb msh vtu medit manifest tissues)
+set(VOLMESH_FUZZ_TARGETS nrrd seg nifti metaimage inr dicom vdb msh vtu medit manifest tissues)
 if(VOLMESH_FUZZ)
   foreach(t ${VOLMESH_FUZZ_TARGETS})
     add_executable(fuzz_${t} libfuzzer_main.cpp)

@@ -8,7 +8,7 @@ write_dicom=$2
 out=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$out"/{nrrd,nifti,metaimage,inr,dicom,vdb,msh,vtu,medit,manifest,tissues}
+mkdir -p "$out"/{nrrd,seg,nifti,metaimage,inr,dicom,vdb,msh,vtu,medit,manifest,tissues}
 
 # An 8^3 label map (two nested balls, rotated frame) and the same as a grey level.
 python3 - "$work" <<'PY'
@@ -33,6 +33,28 @@ for kind in labels grey; do
   "$volmesh" convert "$work/$kind.nrrd" "$out/inr/seed-$kind.inr"
   "$volmesh" convert "$work/$kind.nrrd" "$out/vdb/seed-$kind.vdb"
 done
+# 3D Slicer segmentations: the label map as volmesh writes one (3-D, gzip), and a layered raw one whose two
+# segments overlap, with the fields Slicer writes.
+"$volmesh" convert "$work/labels.nrrd" "$out/seg/seed-3d.seg.nrrd"
+python3 - "$out/seg/seed-layers.seg.nrrd" <<'PY'
+import sys
+n, layers = 6, 2
+data = bytearray(layers * n ** 3)
+for k in range(n):
+    for j in range(n):
+        for i in range(n):
+            at = layers * (i + n * (j + n * k))
+            data[at] = 1 if i < 4 else 2
+            data[at + 1] = 1 if 2 <= i and j < 3 else 0
+head = ["NRRD0004", "type: unsigned char", "dimension: 4", "space: left-posterior-superior", "sizes: 2 6 6 6",
+        "space directions: none (0.8,0.6,0) (-0.6,0.8,0) (0,0,1.5)", "kinds: list domain domain domain", "encoding: raw",
+        "space origin: (10,-20,30)"]
+for number, (name, layer, value, extent) in enumerate([("bone", 0, 1, "0 3 0 5 0 5"), ("fat", 0, 2, "4 5 0 5 0 5"), ("tumour", 1, 1, "2 5 0 2 0 5")]):
+    head += ["Segment%d_%s:=%s" % (number, key, v) for key, v in
+             [("Color", "0.5 0.6 0.7"), ("Extent", extent), ("ID", "Segment_%d" % number), ("LabelValue", value), ("Layer", layer), ("Name", name)]]
+head += ["Segmentation_MasterRepresentation:=Binary labelmap", "Segmentation_ReferenceImageExtentOffset:=0 0 0"]
+open(sys.argv[1], "wb").write(("\n".join(head) + "\n\n").encode() + bytes(data))
+PY
 "$write_dicom" "$work/dicom" regular
 cp "$work/dicom/slice00007.dcm" "$out/dicom/seed-ct.dcm"
 

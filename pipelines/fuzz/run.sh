@@ -15,7 +15,7 @@ if ! [[ "$seconds" =~ ^[0-9]+$ ]] || [ "$seconds" -lt 1 ]; then
 fi
 shift
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(nrrd nifti metaimage inr dicom vdb msh vtu medit manifest tissues)
+[ ${#targets[@]} -gt 0 ] || targets=(nrrd seg nifti metaimage inr dicom vdb msh vtu medit manifest tissues)
 
 build=$root/build-fuzz
 export CCACHE_BASEDIR=$root

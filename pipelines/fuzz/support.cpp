@@ -62,6 +62,14 @@ void image(const std::uint8_t* data, std::size_t size, const char* name) {
 }
 
 void nrrd(const std::uint8_t* d, std::size_t n) { image(d, n, "input.nrrd"); }
+// A 3D Slicer segmentation: volmesh's own NRRD reader (seg_nrrd.cpp), layers and segment fields, read with
+// an overlap rule so that the decoding runs to the end rather than stopping at the first shared voxel.
+void seg(const std::uint8_t* d, std::size_t n) {
+  const fs::path path = scratch(d, n, "input.seg.nrrd");
+  ReadOptions options = read_options();
+  options.overlap = OverlapRule::Last;
+  refusing([&] { read_volume(path, options); });
+}
 void nifti(const std::uint8_t* d, std::size_t n) { image(d, n, "input.nii"); }
 void metaimage(const std::uint8_t* d, std::size_t n) { image(d, n, "input.mha"); }
 void inr(const std::uint8_t* d, std::size_t n) { image(d, n, "input.inr"); }
@@ -113,7 +121,7 @@ struct Named {
   std::string_view name;
   Target run;
 };
-constexpr Named kTargets[] = {{"nrrd", nrrd}, {"nifti", nifti}, {"metaimage", metaimage}, {"inr", inr}, {"dicom", dicom},
+constexpr Named kTargets[] = {{"nrrd", nrrd}, {"seg", seg}, {"nifti", nifti}, {"metaimage", metaimage}, {"inr", inr}, {"dicom", dicom},
                               {"vdb", vdb},   {"msh", msh},     {"vtu", vtu},             {"medit", medit}, {"manifest", manifest},
                               {"tissues", tissues}};
 
@@ -125,6 +133,6 @@ Target target(std::string_view name) {
   return nullptr;
 }
 
-const char* target_names() { return "nrrd nifti metaimage inr dicom vdb msh vtu medit manifest tissues"; }
+const char* target_names() { return "nrrd seg nifti metaimage inr dicom vdb msh vtu medit manifest tissues"; }
 
 }  // namespace volmesh::fuzz
