@@ -139,8 +139,8 @@ bool parse_vector(const std::string& word, Vec3& v) {
   return n == 3;
 }
 
-// The header as read: the fields (names lower-cased, teem's alternative spellings made one), the key/value
-// pairs (unescaped), and where the attached data starts.
+// The header as read: the fields (names lower-cased, teem's one-word spellings of the skips and the data
+// file made its usual ones), the key/value pairs (unescaped), and where the attached data starts.
 struct Header {
   std::map<std::string, std::string> fields;
   std::map<std::string, std::string> values;
@@ -152,9 +152,6 @@ std::string field_name(const std::string& name) {
   if (n == "datafile") return "data file";
   if (n == "lineskip") return "line skip";
   if (n == "byteskip") return "byte skip";
-  if (n == "spacedirections") return "space directions";
-  if (n == "spaceorigin") return "space origin";
-  if (n == "spacedimension") return "space dimension";
   return n;
 }
 
