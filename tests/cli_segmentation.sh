@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # 3D Slicer segmentations (.seg.nrrd) end to end: a layered file of three named segments (two in layer 0,
 # one overlapping them in layer 1, as Slicer saves overlapping segments) shown by info, meshed with its
-# segments' names in the .msh, .inp, per-tissue surfaces and the report; segment selection and the overlap
-# rule; every refusal in one line with its exit status; a label map converted to .seg.nrrd with a Slicer
-# colour table's names and colours, and read back the same.
+# segments' names in the .msh, .inp, .feb, per-tissue surfaces and the report (a .vtu carries no names);
+# segment selection and the overlap rule; every refusal in one line with its exit status; a label map
+# converted to .seg.nrrd with a Slicer colour table's names and colours, and read back the same.
 set -u
 volmesh=$1
 work=$(mktemp -d)
@@ -67,11 +67,12 @@ expect_refused overlap 65 "case.seg.nrrd: segments \"liver\" and \"tumour\" over
   mesh "$work/case.seg.nrrd" --preset coarse -o "$work/refused/m.msh"
 
 # --overlap last: the tumour takes the shared voxels; every output names the segments.
-"$volmesh" mesh "$work/case.seg.nrrd" --preset coarse --overlap last --quiet -o "$work/m.msh" -o "$work/m.inp" -o "$work/m.vtu" \
+"$volmesh" mesh "$work/case.seg.nrrd" --preset coarse --overlap last --quiet -o "$work/m.msh" -o "$work/m.inp" -o "$work/m.feb" -o "$work/m.vtu" \
   -o "$work/surf/{name}.vtp" --report "$work/m.json" || fail "mesh --overlap last: exit $?"
 for name in liver kidney tumour; do
   grep -Eq "^3 [0-9]+ \"$name\"" "$work/m.msh" || fail "m.msh: no volume physical name $name"
   grep -q "ELSET=$name\$" "$work/m.inp" || fail "m.inp: no element set $name"
+  grep -q "<Elements type=\"tet4\" name=\"$name\">" "$work/m.feb" || fail "m.feb: no part $name"
   [ -s "$work/surf/$name.vtp" ] || fail "no surface file surf/$name.vtp"
 done
 grep -q '"liver_tumour"' "$work/m.msh" || fail "m.msh: no interface named liver_tumour"
