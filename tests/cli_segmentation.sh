@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # 3D Slicer segmentations (.seg.nrrd) end to end: a layered file of three named segments (two in layer 0,
 # one overlapping them in layer 1, as Slicer saves overlapping segments) shown by info, meshed with its
-# segments' names in the .msh, .inp, .feb, per-tissue surfaces and the report (a .vtu carries no names);
+# segments' names in the .msh, .inp, .feb, .vtu field data, per-tissue surfaces and the report;
 # segment selection and the overlap rule; every refusal in one line with its exit status; a label map
 # converted to .seg.nrrd with a Slicer colour table's names and colours, and read back the same.
 set -u
@@ -86,6 +86,9 @@ assert r["overlapping_voxels"] > 0 and r["parameters"]["overlap"] == "last", r["
 assert sorted(r["check"]["labels"]) == ["1", "2", "3"] and r["check"]["ok"], r["check"]
 PY
 [ -s "$work/m.vtu" ] && [ -s "$work/m.faces.vtu" ] || fail "no .vtu written"
+for name in liver kidney tumour; do
+  grep -aq "<DataArray type=\"Int32\" Name=\"$name\" NumberOfTuples=\"2\"" "$work/m.vtu" || fail "m.vtu: no field data array named $name"
+done
 
 # --segments: only those, their names; liver and kidney do not overlap, so no rule is needed. A tissues
 # file renames the labels it lists and selects nothing.

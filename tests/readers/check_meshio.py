@@ -158,6 +158,10 @@ def check_vtu(checks, folder, name, e):
     checks.equal(f"{name}.vtu points", len(mesh.points), e.points)
     checks.equal(f"{name}.vtu tets", count_cells(mesh, e.tetra), e.tets)
     checks.equal(f"{name}.vtu Label per tet", value_counts(mesh, "Label", e.tetra), e.tets_per_label)
+    # Tissue names as field data in meshio's physical-name form, the same as the .msh gives.
+    names = {key: [int(x) for x in value] for key, value in mesh.field_data.items()}
+    for label in e.tets_per_label:
+        checks.equal(f"{name}.vtu field data of label {label}", names.get(e.label_name(label)), [label, 3])
     check_curved(checks, f"{name}.vtu", mesh, e, name)
     if "MinDihedral" in mesh.cell_data:
         angles = np.concatenate([np.asarray(mesh.cell_data["MinDihedral"][i]) for i, _ in cells_of(mesh, e.tetra)])

@@ -4,8 +4,8 @@
 face, positive tets and outward boundary normals.
 
 LPS, read where and as 3D Slicer reads it (vtkMRMLModelStorageNode; mesh_io's vtu.cpp cites the lines): the
-default .vtu and .faces.vtu carry no field data (meshio 5.0 reads no string array; Slicer then takes them as
-LPS, its default), the vtu-slicer variant (<name>_slicer.vtu and its .faces.vtu) a string array SPACE = "LPS",
+default .vtu and .faces.vtu carry no SPACE (meshio 5.0 reads no string array; Slicer then takes them as
+LPS, its default; the .vtu's field data are int arrays naming the tissues), the vtu-slicer variant (<name>_slicer.vtu and its .faces.vtu) a string array SPACE = "LPS",
 the legacy .vtk "SPACE=LPS" in its header line, as a vtkPolyDataReader asked IsFilePolyData reports it.
 
 The legacy .vtk files get the same checks of the tets (they hold no faces). The order-2 meshes (box2, ball2)
@@ -78,8 +78,21 @@ def check_space(grid, path):
         space = fields.GetAbstractArray("SPACE")
         check(space is not None and space.IsA("vtkStringArray"), f"{path}: field data SPACE is a string array")
         check(space.GetNumberOfValues() == 1 and space.GetValue(0) == "LPS", f"{path}: SPACE is \"LPS\"")
+        check_tissue_names(fields, path)
     else:
-        check(fields.GetNumberOfArrays() == 0, f"{path}: no field data (meshio 5.0 cannot read the string SPACE)")
+        check(fields.GetAbstractArray("SPACE") is None, f"{path}: no field data SPACE (meshio 5.0 cannot read the string)")
+        check_tissue_names(fields, path)
+
+
+def check_tissue_names(fields, path):
+    """The tets' file names each tissue with an int field array (label, 3); the faces file has no field data."""
+    arrays = [fields.GetAbstractArray(k) for k in range(fields.GetNumberOfArrays())]
+    names = [a for a in arrays if a.GetName() != "SPACE"]
+    if path.endswith(".faces.vtu"):
+        check(not names, f"{path}: no field data but SPACE")
+        return
+    check(names and all(a.IsA("vtkIntArray") and a.GetNumberOfValues() == 2 and a.GetValue(1) == 3 for a in names),
+          f"{path}: each tissue named by an int field array (label, 3)")
 
 
 def cell_points(grid, c):

@@ -79,9 +79,9 @@ void check_tissue_surface(const TissueSurface& surface, const std::string& targe
 void write_tissue_vtp(const TissueSurface& surface, const std::filesystem::path& file, const std::string& name, const std::string& target);
 
 // vtu.cpp (VTK): `faces_file` receives the triangles ("<stem>.faces.vtu"); `format` Vtu or VtuSlicer (both files
-// with field data SPACE = "LPS")
+// with field data SPACE = "LPS"); the tets' file names each tissue (add_tissue_names)
 void write_vtu(const TetMesh& mesh, const std::filesystem::path& file, const std::filesystem::path& faces_file, MeshFormat format,
-               const std::string& target);
+               const MeshWriteOptions& options, const std::string& target);
 TetMesh read_vtu(const std::filesystem::path& path);
 // vtu.cpp (VTK): the legacy binary .vtk (version 4.2) of the tets, the .vtu's cell data, SPACE=LPS in its header
 void write_vtk_legacy(const TetMesh& mesh, const std::filesystem::path& file, const std::string& target);

@@ -120,7 +120,7 @@ void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, co
       fs::path faces_path = path;
       faces_path.replace_extension(".faces.vtu");
       const fs::path& faces = outputs.add(faces_path);
-      detail::write_vtu(mesh, outputs.add(path), faces, format, target);
+      detail::write_vtu(mesh, outputs.add(path), faces, format, options, target);
       break;
     }
     case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, outputs.add(path), target); break;

@@ -238,10 +238,28 @@ void write_vtk_legacy(const TetMesh& mesh, const fs::path& file, const std::stri
   write_legacy_grid(tet_grid(mesh, points), file, target);
 }
 
-void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_file, MeshFormat format, const std::string& target) {
+// Each tissue's name as field data: an int array named after it holding (label, 3), the form meshio gives
+// (and its Gmsh writer takes) for a .msh's physical names, dimension 3 for a volume. So
+// meshio.read(".vtu").field_data names the labels as meshio.read(".msh") does, and a meshio conversion to
+// .msh keeps them; Slicer reads only SPACE among the field arrays, and meshio 5.0 reads int arrays (not
+// strings, see add_space_lps).
+void add_tissue_names(vtkUnstructuredGrid* grid, const TetMesh& mesh, const MeshWriteOptions& options) {
+  for (const MeshLabel label : tet_labels(mesh)) {
+    vtkNew<vtkIntArray> name;
+    name->SetName(label_name(options, label).c_str());
+    name->SetNumberOfValues(2);
+    name->SetValue(0, label);
+    name->SetValue(1, 3);
+    grid->GetFieldData()->AddArray(name);
+  }
+}
+
+void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_file, MeshFormat format, const MeshWriteOptions& options,
+               const std::string& target) {
   check_edge_nodes(mesh, target);
   const vtkSmartPointer<vtkPoints> points = make_points(mesh);
   const vtkSmartPointer<vtkUnstructuredGrid> grid = tet_grid(mesh, points);
+  add_tissue_names(grid, mesh, options);
 
   // The faces share the mesh's point list, so vertex ids mean the same in both files.
   vtkNew<vtkUnstructuredGrid> faces;

@@ -82,10 +82,13 @@ TEST(Vtu, BallRoundTripsExactly) {
 }
 
 // meshio 5.0 could read no .vtu volmesh wrote: it refuses VTK's String arrays (meshio issue #1370), which the
-// field data SPACE = "LPS" was. The default files hold none; 3D Slicer takes them as LPS by default.
+// field data SPACE = "LPS" was. The default files hold none (3D Slicer takes them as LPS by default); the tets'
+// file names its tissues with int field arrays (label, 3), meshio's form of Gmsh's physical names.
 TEST(Vtu, FilesNameTheirArraysAndHoldNoStringArray) {
   TempFolder folder;
-  write_mesh(two_label_box(), folder.path() / "box.vtu");
+  MeshWriteOptions names;
+  names.label_names[3] = "cortex";  // label 7 unnamed
+  write_mesh(two_label_box(), folder.path() / "box.vtu", names);
   // The XML header is text before the appended binary block, so the array names can be read directly.
   const std::string mesh = read_bytes(folder.path() / "box.vtu");
   EXPECT_NE(mesh.find("Name=\"Label\""), std::string::npos);
@@ -96,8 +99,18 @@ TEST(Vtu, FilesNameTheirArraysAndHoldNoStringArray) {
   for (const std::string* file : {&mesh, &faces}) {
     const std::string head = file->substr(0, file->find("<AppendedData"));
     EXPECT_EQ(head.find("type=\"String\""), std::string::npos) << head;
-    EXPECT_EQ(head.find("<FieldData"), std::string::npos) << head;
+    EXPECT_EQ(head.find("SPACE"), std::string::npos) << head;
   }
+  EXPECT_EQ(faces.find("<FieldData"), std::string::npos);
+  EXPECT_NE(mesh.find("<DataArray type=\"Int32\" Name=\"cortex\" NumberOfTuples=\"2\""), std::string::npos);
+  EXPECT_NE(mesh.find("<DataArray type=\"Int32\" Name=\"label_7\" NumberOfTuples=\"2\""), std::string::npos);
+  vtkNew<vtkXMLUnstructuredGridReader> reader;
+  reader->SetFileName((folder.path() / "box.vtu").c_str());
+  reader->Update();
+  auto* cortex = vtkIntArray::SafeDownCast(reader->GetOutput()->GetFieldData()->GetArray("cortex"));
+  ASSERT_NE(cortex, nullptr);
+  EXPECT_EQ(cortex->GetValue(0), 3);
+  EXPECT_EQ(cortex->GetValue(1), 3);
 }
 
 // The SPACE field as 3D Slicer reads it from a .vtu (vtkMRMLModelStorageNode::GetCoordinateSystemFromFieldData:
