@@ -27,7 +27,7 @@ install(FILES volmesh/__init__.py DESTINATION ${VOLMESH_PYTHON_INSTALL_DIR})
 if(VOLMESH_TESTS)
   # pytest from Debian (python3-pytest), one ctest test per file (they run side by side), with the built
   # package first on the path; -p no:cacheprovider: no .pytest_cache in the source tree.
-  foreach(suite mesh front)
+  foreach(suite mesh front segmentation)
     add_test(NAME python.${suite}
              COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${suite}.py
                      --volmesh=$<TARGET_FILE:volmesh> --testdata=${VOLMESH_TESTDATA_DIR} --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest_${suite})
@@ -35,5 +35,5 @@ if(VOLMESH_TESTS)
   add_test(NAME python.examples
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/run_examples.sh $<TARGET_FILE:volmesh> ${Python_EXECUTABLE} ${VOLMESH_TESTDATA_DIR}
                    ${CMAKE_CURRENT_SOURCE_DIR}/examples)
-  set_tests_properties(python.mesh python.front python.examples PROPERTIES ENVIRONMENT "PYTHONPATH=${VOLMESH_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
+  set_tests_properties(python.mesh python.front python.segmentation python.examples PROPERTIES ENVIRONMENT "PYTHONPATH=${VOLMESH_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;MPLBACKEND=Agg")
 endif()

@@ -213,6 +213,8 @@ MeshOptions mesh_options(const py::dict& o) {
   options.threads = get(o, "threads", options.threads);
   options.dicom_series_uid = get(o, "dicom_series_uid", options.dicom_series_uid);
   options.dicom_resample = get(o, "dicom_resample", options.dicom_resample);
+  options.segments = get(o, "segments", options.segments);
+  options.overlap = get(o, "overlap", options.overlap);
   return options;
 }
 
@@ -387,13 +389,32 @@ PYBIND11_MODULE(_volmesh, m) {
     return PyMesh{std::make_shared<const MeshResult>(run_released(reporter, [&] { return mesh_image(path, o, reporter); }))};
   });
 
-  m.def("_read_image", [](const std::filesystem::path& path, std::string series, bool dicom_resample) {
+  // (array, geometry, segments): segments is a list of dicts for a 3D Slicer segmentation, else empty.
+  m.def("_read_image", [](const std::filesystem::path& path, std::string series, bool dicom_resample, std::vector<std::string> segments,
+                          std::string overlap) {
     ReadOptions read;
     read.dicom_series_uid = std::move(series);
     read.dicom_resample = dicom_resample;
+    read.segments = std::move(segments);
     PythonReporter reporter{py::none()};
-    Volume volume = run_released(reporter, [&] { return read_volume(path, read); });
+    ReadNotes notes;
+    Volume volume = run_released(reporter, [&] {
+      read.overlap = overlap_rule(overlap);
+      return read_volume(path, read, &notes);
+    });
     const py::dict geometry = geometry_dict(volume.geometry());
-    return py::make_tuple(array_of(std::move(volume)), geometry);
+    py::list table;
+    for (const Segment& s : notes.segments) {
+      py::dict d;
+      d["name"] = s.name;
+      d["id"] = s.id;
+      d["label"] = s.label;
+      d["layer"] = s.layer;
+      d["file_label"] = s.file_label;
+      d["color"] = py::make_tuple(s.color_rgb[0], s.color_rgb[1], s.color_rgb[2]);
+      d["extent"] = py::make_tuple(s.extent[0], s.extent[1], s.extent[2], s.extent[3], s.extent[4], s.extent[5]);
+      table.append(d);
+    }
+    return py::make_tuple(array_of(std::move(volume)), geometry, table);
   });
 }

@@ -711,8 +711,10 @@ RunSetup run_setup(const MeshOptions& options, bool segmentation_input) {
   const std::map<Label, std::string> tissues = options.tissues.empty() ? options.tissue_names : read_tissues(options.tissues);
   for (const auto& [label, name] : tissues) {
     if (label <= 0 || label > 65535) throw Error(ErrorCode::InvalidArgument, "tissue_names", std::to_string(label) + ": expected a label in 1..65535");
-    if (name.empty() || name.find_first_of(" \t\r\n") != std::string::npos)
-      throw Error(ErrorCode::InvalidArgument, "tissue_names", "label " + std::to_string(label) + ": \"" + printable_excerpt(name, 60) + "\" is not a name (one word, not empty)");
+    // Names reach file names (surface patterns) and quoted fields: no control bytes, as read_tissues
+    // refuses them in a file (a segmentation's names may have spaces, and so may these).
+    if (name.empty() || std::any_of(name.begin(), name.end(), [](unsigned char c) { return c < 0x20 || c == 0x7f; }))
+      throw Error(ErrorCode::InvalidArgument, "tissue_names", "label " + std::to_string(label) + ": \"" + printable_excerpt(name, 60) + "\" is not a name (empty, or a control character)");
     setup.write_options.label_names[label] = name;
     // A segmentation's segments are its tissues: a tissues table only renames them.
     if (options.labels.empty() && !segmentation_input) setup.labels.push_back(label);

@@ -40,7 +40,7 @@ from . import _volmesh
 __version__ = _volmesh.__version__
 
 __all__ = [
-    "mesh", "mesh_file", "read_image", "from_nibabel", "from_sitk", "Mesh",
+    "mesh", "mesh_file", "read_image", "read_segmentation", "from_nibabel", "from_sitk", "Mesh",
     "Error", "InvalidArgumentError", "BadDataError", "NoInputError", "InternalError", "CannotCreateOutputError",
     "TemporaryError", "CancelledError",
 ]
@@ -333,6 +333,10 @@ def _options(kw):
             options["dicom_series_uid"] = str(value)
         elif name == "dicom_resample":
             options["dicom_resample"] = bool(value)
+        elif name == "segments":
+            options["segments"] = [value] if isinstance(value, str) else [str(x) for x in value]
+        elif name == "overlap":
+            options["overlap"] = str(value)
         else:
             raise TypeError(f"volmesh: unknown keyword {name!r}")
     return options
@@ -378,10 +382,12 @@ def mesh(array, spacing=(1.0, 1.0, 1.0), origin=(0.0, 0.0, 0.0), direction=None,
     return Mesh(_volmesh._mesh_array(volume, spacing, origin, direction, options, progress, str(name)))
 
 
-def mesh_file(path, *, series=None, dicom_resample=None, progress=None, **options):
+def mesh_file(path, *, series=None, dicom_resample=None, segments=None, overlap=None, progress=None, **options):
     """Meshes an image file or DICOM folder as ``volmesh mesh PATH`` does (NRRD, NIfTI, MetaImage, INR, DICOM,
-    OpenVDB): the same keywords as ``mesh`` (not the geometry: the file's), plus ``series`` (a DICOM
-    SeriesInstanceUID) and ``dicom_resample``. Returns a ``Mesh``."""
+    OpenVDB, 3D Slicer .seg.nrrd): the same keywords as ``mesh`` (not the geometry: the file's), plus ``series``
+    (a DICOM SeriesInstanceUID), ``dicom_resample``, and for a segmentation ``segments`` (names to mesh; all by
+    default) and ``overlap`` ("refuse", the default, "first" or "last": which segment a voxel in two takes).
+    A segmentation's segment names name the tissues. Returns a ``Mesh``."""
     unknown = set(options) - _MESH_KEYWORDS
     if unknown:
         raise TypeError(f"volmesh.mesh_file: unknown keyword {sorted(unknown)[0]!r}")
@@ -389,7 +395,8 @@ def mesh_file(path, *, series=None, dicom_resample=None, progress=None, **option
     options.setdefault("pump", True)
     options.setdefault("order", 1)
     _check_progress(progress)
-    return Mesh(_volmesh._mesh_file(os.fspath(path), _options(dict(options, series=series, dicom_resample=dicom_resample)), progress))
+    keywords = dict(options, series=series, dicom_resample=dicom_resample, segments=segments, overlap=overlap)
+    return Mesh(_volmesh._mesh_file(os.fspath(path), _options(keywords), progress))
 
 
 _MESH_KEYWORDS = set(inspect.signature(mesh).parameters) - {"array", "spacing", "origin", "direction", "progress", "name"}
@@ -403,8 +410,21 @@ def _check_progress(progress):
 def read_image(path, *, series=None, dicom_resample=False):
     """Reads an image file or DICOM folder with volmesh's readers: ``(array, geometry)``, the array indexed
     ``[i, j, k]`` in the file's voxel type (no copy of the decoded voxels), ``geometry`` a dict of ``spacing``,
-    ``origin`` and ``direction`` (LPS, mm) that ``mesh(array, **geometry)`` takes."""
-    return _volmesh._read_image(os.fspath(path), series or "", bool(dicom_resample))
+    ``origin`` and ``direction`` (LPS, mm) that ``mesh(array, **geometry)`` takes. A 3D Slicer segmentation
+    comes as its label map (see ``read_segmentation`` for its segments)."""
+    array, geometry, _ = _volmesh._read_image(os.fspath(path), series or "", bool(dicom_resample), [], "refuse")
+    return array, geometry
+
+
+def read_segmentation(path, *, segments=None, overlap="refuse"):
+    """Reads a 3D Slicer segmentation (.seg.nrrd, 3-D or layered 4-D) into one label map: ``(array, geometry,
+    segments)``, ``segments`` a list of dicts (``name``, ``id``, ``label`` in the array, ``layer``,
+    ``file_label``, ``color`` rgb 0..1, ``extent``) in the file's order. ``segments=`` selects by name;
+    ``overlap`` says which segment a voxel in two selected ones takes ("first", "last"; "refuse" raises
+    ``BadDataError`` naming both). ``mesh(array, **geometry, tissues={s["label"]: s["name"] for s in
+    segments})`` meshes it with the names."""
+    selected = _options({"segments": segments}).get("segments", [])
+    return _volmesh._read_image(os.fspath(path), "", False, selected, str(overlap))
 
 
 _RAS_TO_LPS = np.diag([-1.0, -1.0, 1.0])

@@ -42,7 +42,8 @@ struct MeshOptions {
   // control bytes (a binary file) is refused. With a 3D Slicer segmentation it only renames the labels it
   // lists: the segments are the tissues.
   std::filesystem::path tissues;
-  // The same table in memory (library and Python callers); giving both is refused. Names are one word.
+  // The same table in memory (library and Python callers); giving both is refused. Names are not empty
+  // and hold no control character.
   std::map<Label, std::string> tissue_names;
   // 3D Slicer segmentations (.seg.nrrd): the segments to mesh, by name (empty: all); their names name the
   // labels in the outputs. ReadOptions::segments.
