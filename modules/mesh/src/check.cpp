@@ -123,7 +123,7 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter) {
   for (auto& [label, set] : roots) r.labels[label].components = static_cast<int>(set.size());
 
   step(kDerive);
-  const std::vector<Face> expected = derive_faces(mesh);
+  const std::vector<Face> expected = detail::derive_faces(mesh, all);
   step(kIndex);
   using Key = std::tuple<std::array<VertexId, 3>, MeshLabel, MeshLabel>;
   const auto key_of = [](const Face& f) {

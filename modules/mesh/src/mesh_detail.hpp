@@ -25,4 +25,7 @@ std::vector<TetFace> tet_faces(const TetMesh& mesh);
 // The tet's face `f`, oriented out of the tet, inside = the tet's label.
 Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside);
 
+// derive_faces from the tets' faces already listed (tet_faces(mesh)).
+std::vector<Face> derive_faces(const TetMesh& mesh, const std::vector<TetFace>& all);
+
 }  // namespace volmesh::detail
