@@ -360,7 +360,7 @@ PYBIND11_MODULE(_volmesh, m) {
              std::string json;
              {
                py::gil_scoped_release release;
-               json = quality_json(quality_report(self.result->mesh), check_mesh(self.result->mesh));
+               json = quality_json(quality_report(self.result->mesh, 0), check_mesh(self.result->mesh, null_reporter(), 0));  // every core: same figures
              }
              return json;
            })

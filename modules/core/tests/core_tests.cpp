@@ -6,6 +6,9 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <numeric>
+#include <stdexcept>
+#include <vector>
 #include <string>
 
 #include <sys/socket.h>
@@ -17,6 +20,7 @@
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/geometry.hpp"
 #include "volmesh/core/input_file.hpp"
+#include "volmesh/core/parallel.hpp"
 #include "volmesh/core/reporter.hpp"
 #include "volmesh/core/sha256.hpp"
 
@@ -402,6 +406,39 @@ TEST(InputFile, FolderHoldingAFifoIsRefusedNamingIt) {
   EXPECT_NO_THROW(check_input_file(folder));
   ASSERT_EQ(mkfifo((folder / "0003.dcm").c_str(), 0600), 0);
   expect_refused(folder, folder / "0003.dcm", "a named pipe (FIFO) in the folder " + folder.string());
+}
+
+// Every index once, in chunks that are the same for any thread count, so per-chunk sums combined in order
+// give the same bits.
+TEST(Parallel, ChunksCoverTheRangeOnceAndSumsDoNotDependOnTheThreadCount) {
+  const std::size_t count = 100'003, grain = 1000;
+  std::vector<double> reference;
+  for (const int threads : {1, 2, 3, 8}) {
+    std::vector<int> seen(count, 0);
+    std::vector<double> sums(chunk_count(count, grain), 0);
+    parallel_chunks(count, grain, threads, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+      EXPECT_EQ(begin, chunk * grain);
+      for (std::size_t i = begin; i < end; ++i) {
+        ++seen[i];
+        sums[chunk] += 1.0 / static_cast<double>(i + 1);
+      }
+    });
+    EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<std::ptrdiff_t>(count)) << threads << " threads";
+    if (reference.empty()) reference = sums;
+    EXPECT_EQ(sums, reference) << threads << " threads";
+  }
+  EXPECT_EQ(chunk_count(0, grain), 0u);
+  EXPECT_GE(resolve_threads(0), 1);
+  EXPECT_EQ(resolve_threads(3), 3);
+}
+
+TEST(Parallel, AChunksExceptionIsRethrownOnTheCallersThread) {
+  for (const int threads : {1, 4})
+    EXPECT_THROW(parallel_chunks(64, 1, threads,
+                                 [](std::size_t chunk, std::size_t, std::size_t) {
+                                   if (chunk == 17) throw std::runtime_error("chunk 17");
+                                 }),
+                 std::runtime_error);
 }
 
 }  // namespace

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
 #include <set>
 #include <tuple>
 
 #include "mesh_detail.hpp"
+#include "volmesh/core/parallel.hpp"
 #include "volmesh/mesh/quadratic.hpp"
 #include "volmesh/mesh/surface_topology.hpp"
 
@@ -42,7 +44,7 @@ void note(std::vector<std::string>& findings, std::int64_t count, const std::str
 
 }  // namespace
 
-MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter) {
+MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
   // Where the passes start, as fractions of the time (a 290,000-tet mesh of 50 labels took 3.5 s): tets and
   // faces, conformity, deriving the faces, indexing and matching the listed ones, the labels' surfaces.
   constexpr double kConformity = 0.01, kDerive = 0.2, kIndex = 0.4, kMatch = 0.5, kSurfaces = 0.6;
@@ -53,9 +55,7 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter) {
   step(0);
   MeshCheck r;
   const std::size_t n_points = mesh.points.size();
-  std::int64_t first_inverted = -1, first_bad = -1;
   std::vector<bool> used(n_points, false);
-  std::vector<bool> tet_ok(mesh.tets.size(), true);
   const bool quadratic = mesh.quadratic();
   const std::size_t n_edge_nodes = mesh.edge_nodes.points.size();
   const auto bad_edge_nodes = [&](const auto& nodes) { return std::any_of(nodes.begin(), nodes.end(), [&](std::uint32_t e) { return e >= n_edge_nodes; }); };
@@ -64,37 +64,68 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter) {
     r.findings.push_back("the mid-edge nodes are not listed for every tet and face");
     return r;
   }
-  std::int64_t first_curved_not_valid = -1;
+  // Per tet: ids, orientation, a curved tet's Bernstein bound, the labels' volumes; by chunks on the
+  // threads, merged in chunk order (the same sums for any thread count, parallel.hpp).
+  struct Part {
+    std::int64_t bad = 0, inverted = 0, curved_not_valid = 0;
+    std::int64_t first_bad = -1, first_inverted = -1, first_curved_not_valid = -1;
+    std::map<MeshLabel, LabelTopology> labels;
+  };
+  constexpr std::size_t kGrain = 8192;
+  std::vector<Part> parts(chunk_count(mesh.tets.size(), kGrain));
+  parallel_chunks(mesh.tets.size(), kGrain, resolve_threads(threads), [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+    Part& p = parts[chunk];
+    const auto first = [](std::int64_t& at, std::size_t t) {
+      if (at < 0) at = static_cast<std::int64_t>(t);
+    };
+    for (std::size_t t = begin; t < end; ++t) {
+      const Tet& tet = mesh.tets[t];
+      if (std::any_of(tet.v.begin(), tet.v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.tet_edges[t]))) {
+        first(p.first_bad, t);
+        ++p.bad;
+        continue;
+      }
+      double volume = signed_volume(mesh, tet);
+      if (!(volume > 0)) {
+        first(p.first_inverted, t);
+        ++p.inverted;
+      }
+      if (quadratic) {
+        // A curved tet is valid where its Jacobian is positive, which its Bernstein bound proves (quadratic.hpp);
+        // its volume is the curved one.
+        const TetNodes nodes = tet_node_points(mesh, t);
+        if (!is_straight(nodes)) {
+          const std::array<double, 20> c = jacobian_bernstein(nodes);
+          if (!(jacobian_bounds(c).min > 0)) {
+            first(p.first_curved_not_valid, t);
+            ++p.curved_not_valid;
+          }
+          volume = bernstein_volume(c);
+        }
+      }
+      LabelTopology& l = p.labels[tet.label];
+      ++l.tets;
+      l.volume_mm3 += volume;
+    }
+  });
+  std::int64_t first_inverted = -1, first_bad = -1, first_curved_not_valid = -1;
+  for (const Part& p : parts) {
+    r.bad_vertex_ids += p.bad;
+    r.inverted_tets += p.inverted;
+    r.curved_not_valid += p.curved_not_valid;
+    if (first_bad < 0) first_bad = p.first_bad;
+    if (first_inverted < 0) first_inverted = p.first_inverted;
+    if (first_curved_not_valid < 0) first_curved_not_valid = p.first_curved_not_valid;
+    for (const auto& [label, part] : p.labels) {
+      LabelTopology& l = r.labels[label];
+      l.tets += part.tets;
+      l.volume_mm3 += part.volume_mm3;
+    }
+  }
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
     const Tet& tet = mesh.tets[t];
-    if (std::any_of(tet.v.begin(), tet.v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.tet_edges[t]))) {
-      if (first_bad < 0) first_bad = static_cast<std::int64_t>(t);
-      ++r.bad_vertex_ids;
-      tet_ok[t] = false;
-      continue;
-    }
+    if (std::any_of(tet.v.begin(), tet.v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.tet_edges[t]))) continue;
     for (VertexId v : tet.v) used[v] = true;
-    double volume = signed_volume(mesh, tet);
-    if (!(volume > 0)) {
-      if (first_inverted < 0) first_inverted = static_cast<std::int64_t>(t);
-      ++r.inverted_tets;
-    }
-    if (quadratic) {
-      // A curved tet is valid where its Jacobian is positive, which its Bernstein bound proves (quadratic.hpp);
-      // its volume is the curved one.
-      const TetNodes nodes = tet_node_points(mesh, t);
-      if (!is_straight(nodes)) {
-        const std::array<double, 20> c = jacobian_bernstein(nodes);
-        if (!(jacobian_bounds(c).min > 0)) {
-          if (first_curved_not_valid < 0) first_curved_not_valid = static_cast<std::int64_t>(t);
-          ++r.curved_not_valid;
-        }
-        volume = bernstein_volume(c);
-      }
-    }
-    LabelTopology& l = r.labels[tet.label];
-    ++l.tets;
-    l.volume_mm3 += volume;
   }
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)
     if (std::any_of(mesh.faces[f].v.begin(), mesh.faces[f].v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.face_edges[f])))
@@ -108,22 +139,20 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter) {
 
   // Conformity and the faces the labels imply.
   step(kConformity);
-  const std::vector<detail::TetFace> all = detail::tet_faces(mesh);
   UnionFind tets(mesh.tets.size());
-  for (std::size_t i = 0; i < all.size();) {
-    std::size_t j = i + 1;
-    while (j < all.size() && all[j].key == all[i].key) ++j;
-    if (j - i > 2) ++r.overshared_faces;
-    if (j - i == 2 && mesh.tets[all[i].tet].label == mesh.tets[all[i + 1].tet].label) tets.unite(all[i].tet, all[i + 1].tet);
-    i = j;
-  }
+  std::vector<Face> expected;  // derive_faces(mesh), from the same pass
+  detail::for_each_face_group(mesh, [&](const detail::TetFace* begin, const detail::TetFace* end) {
+    if (end - begin > 2) ++r.overshared_faces;
+    if (end - begin == 2 && mesh.tets[begin[0].tet].label == mesh.tets[begin[1].tet].label) tets.unite(begin[0].tet, begin[1].tet);
+    detail::derive_face(mesh, begin, end, expected);
+  });
   note(r.findings, r.overshared_faces, "triangles shared by more than two tets (non-conforming)");
   std::map<MeshLabel, std::set<std::uint32_t>> roots;
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) roots[mesh.tets[t].label].insert(tets.find(static_cast<std::uint32_t>(t)));
   for (auto& [label, set] : roots) r.labels[label].components = static_cast<int>(set.size());
 
   step(kDerive);
-  const std::vector<Face> expected = detail::derive_faces(mesh, all);
+  sort_faces(expected);
   step(kIndex);
   using Key = std::tuple<std::array<VertexId, 3>, MeshLabel, MeshLabel>;
   const auto key_of = [](const Face& f) {

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "volmesh/mesh/tet_mesh.hpp"
@@ -19,13 +20,14 @@ struct TetFace {
   std::uint8_t local = 0;  // opposite local vertex
 };
 
-// All 4 faces of every tet, sorted by key: faces shared by two tets are adjacent.
-std::vector<TetFace> tet_faces(const TetMesh& mesh);
+// All 4 faces of every tet, in groups of one key (the faces shared by tets: 1 on the boundary of the mesh, 2
+// inside, more if it is not conforming), the groups in key order and each by (tet, local).
+void for_each_face_group(const TetMesh& mesh, const std::function<void(const TetFace* begin, const TetFace* end)>& group);
 
 // The tet's face `f`, oriented out of the tet, inside = the tet's label.
 Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside);
 
-// derive_faces from the tets' faces already listed (tet_faces(mesh)).
-std::vector<Face> derive_faces(const TetMesh& mesh, const std::vector<TetFace>& all);
+// The face derive_faces lists for one group of for_each_face_group (none inside a label), appended to `faces`.
+void derive_face(const TetMesh& mesh, const TetFace* begin, const TetFace* end, std::vector<Face>& faces);
 
 }  // namespace volmesh::detail

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "mesh_detail.hpp"
+#include "volmesh/core/parallel.hpp"
 
 namespace volmesh {
 
@@ -59,25 +60,58 @@ void Histogram::add(double value) {
   ++counts[static_cast<std::size_t>(std::clamp<std::int64_t>(bin, 0, static_cast<std::int64_t>(counts.size()) - 1))];
 }
 
-QualityReport quality_report(const TetMesh& mesh) {
+namespace {
+
+// One chunk's figures; merged in chunk order (parallel.hpp), so the sum of ratios is the same for any
+// thread count.
+struct QualityPart {
+  QualityReport figures;
+  double ratio_sum = 0;
+};
+
+void merge(QualityReport& r, const QualityReport& p) {
+  r.min_dihedral_deg = std::min(r.min_dihedral_deg, p.min_dihedral_deg);
+  r.max_dihedral_deg = std::max(r.max_dihedral_deg, p.max_dihedral_deg);
+  r.min_radius_ratio = std::min(r.min_radius_ratio, p.min_radius_ratio);
+  r.max_radius_edge = std::max(r.max_radius_edge, p.max_radius_edge);
+  r.tets_below_10_deg += p.tets_below_10_deg;
+  r.tets_above_170_deg += p.tets_above_170_deg;
+  for (auto [into, from] : {std::pair{&r.min_dihedral, &p.min_dihedral}, std::pair{&r.max_dihedral, &p.max_dihedral}, std::pair{&r.radius_ratio, &p.radius_ratio}})
+    for (std::size_t b = 0; b < into->counts.size(); ++b) into->counts[b] += from->counts[b];
+}
+
+}  // namespace
+
+QualityReport quality_report(const TetMesh& mesh, int threads) {
   QualityReport r;
   r.tets = static_cast<std::int64_t>(mesh.tets.size());
   if (mesh.tets.empty()) return r;
   r.min_dihedral_deg = 180;
   r.min_radius_ratio = 1;
+  constexpr std::size_t kGrain = 16384;
+  std::vector<QualityPart> parts(chunk_count(mesh.tets.size(), kGrain), QualityPart{r, 0});
+  parallel_chunks(mesh.tets.size(), kGrain, resolve_threads(threads), [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+    QualityPart& part = parts[chunk];
+    QualityReport& p = part.figures;
+    for (std::size_t k = begin; k < end; ++k) {
+      const Tet& t = mesh.tets[k];
+      const TetQuality q = tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]);
+      p.min_dihedral_deg = std::min(p.min_dihedral_deg, q.min_dihedral_deg);
+      p.max_dihedral_deg = std::max(p.max_dihedral_deg, q.max_dihedral_deg);
+      p.min_radius_ratio = std::min(p.min_radius_ratio, q.radius_ratio);
+      p.max_radius_edge = std::max(p.max_radius_edge, q.radius_edge);
+      part.ratio_sum += q.radius_ratio;
+      p.tets_below_10_deg += q.min_dihedral_deg < 10;
+      p.tets_above_170_deg += q.max_dihedral_deg > 170;
+      p.min_dihedral.add(q.min_dihedral_deg);
+      p.max_dihedral.add(q.max_dihedral_deg);
+      p.radius_ratio.add(q.radius_ratio);
+    }
+  });
   double ratio_sum = 0;
-  for (const Tet& t : mesh.tets) {
-    const TetQuality q = tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]);
-    r.min_dihedral_deg = std::min(r.min_dihedral_deg, q.min_dihedral_deg);
-    r.max_dihedral_deg = std::max(r.max_dihedral_deg, q.max_dihedral_deg);
-    r.min_radius_ratio = std::min(r.min_radius_ratio, q.radius_ratio);
-    r.max_radius_edge = std::max(r.max_radius_edge, q.radius_edge);
-    ratio_sum += q.radius_ratio;
-    r.tets_below_10_deg += q.min_dihedral_deg < 10;
-    r.tets_above_170_deg += q.max_dihedral_deg > 170;
-    r.min_dihedral.add(q.min_dihedral_deg);
-    r.max_dihedral.add(q.max_dihedral_deg);
-    r.radius_ratio.add(q.radius_ratio);
+  for (const QualityPart& part : parts) {
+    merge(r, part.figures);
+    ratio_sum += part.ratio_sum;
   }
   r.mean_radius_ratio = ratio_sum / static_cast<double>(mesh.tets.size());
   return r;

@@ -1,6 +1,7 @@
 #include "volmesh/mesh/tet_mesh.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <limits>
 #include <tuple>
 
@@ -33,58 +34,62 @@ double signed_volume(const TetMesh& mesh, const Tet& t) {
 
 namespace detail {
 
-std::vector<TetFace> tet_faces(const TetMesh& mesh) {
-  // The order of one sort of all faces by (key, tet, local), made by a counting sort on the key's smallest
-  // vertex, then a sort of each vertex's few faces by the rest: linear but for those small sorts (a vertex is
-  // the smallest of about a dozen faces' keys). The one sort of 4 faces per tet was half of check_mesh's
-  // time on 687k tets (measured with perf).
-  const auto key_of = [&](std::size_t t, int f) {
-    std::array<VertexId, 3> key;
-    for (int k = 0; k < 3; ++k) key[k] = mesh.tets[t].v[kOutwardFace[f][k]];
-    std::sort(key.begin(), key.end());
-    return key;
+void for_each_face_group(const TetMesh& mesh, const std::function<void(const TetFace* begin, const TetFace* end)>& group) {
+  // The faces listed by the smallest vertex of their key (a counting sort into a vertex -> faces table of 4
+  // bytes a face), then each vertex's few faces sorted by the rest of the key: the order of one sort of all
+  // faces by (key, tet, local), without holding that list. The one sort was half of check_mesh's time on
+  // 687k tets, and its list of 20-byte entries its largest allocation (measured with perf).
+  const auto smallest = [&](std::size_t t, int f) {
+    const auto& v = mesh.tets[t].v;
+    const auto& k = kOutwardFace[f];
+    return std::min({v[k[0]], v[k[1]], v[k[2]]});
   };
   VertexId largest = 0;
   for (const Tet& t : mesh.tets)
     for (const VertexId v : t.v) largest = std::max(largest, v);
-  std::vector<std::size_t> start(mesh.tets.empty() ? 1 : static_cast<std::size_t>(largest) + 2, 0);
+  const std::size_t vertices = mesh.tets.empty() ? 0 : static_cast<std::size_t>(largest) + 1;
+  std::vector<std::size_t> start(vertices + 1, 0);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    for (int f = 0; f < 4; ++f) ++start[key_of(t, f)[0] + 1];
+    for (int f = 0; f < 4; ++f) ++start[smallest(t, f) + 1];
   for (std::size_t v = 1; v < start.size(); ++v) start[v] += start[v - 1];
-  std::vector<TetFace> faces(mesh.tets.size() * 4);
-  std::vector<std::size_t> next(start.begin(), start.end() - 1);
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    for (int f = 0; f < 4; ++f) {
-      const std::array<VertexId, 3> key = key_of(t, f);
-      TetFace& face = faces[next[key[0]]++];
-      face.key = key;
-      face.tet = static_cast<std::uint32_t>(t);
-      face.local = static_cast<std::uint8_t>(f);
+  std::vector<std::uint32_t> faces(mesh.tets.size() * 4);  // tet * 4 + local
+  {
+    std::vector<std::size_t> next(start.begin(), start.end() - 1);
+    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+      for (int f = 0; f < 4; ++f) faces[next[smallest(t, f)]++] = static_cast<std::uint32_t>(t * 4 + static_cast<std::size_t>(f));
+  }
+  std::vector<TetFace> bucket;
+  for (std::size_t v = 0; v < vertices; ++v) {
+    bucket.clear();
+    for (std::size_t k = start[v]; k < start[v + 1]; ++k) {
+      TetFace face;
+      face.tet = faces[k] / 4;
+      face.local = static_cast<std::uint8_t>(faces[k] % 4);
+      for (int c = 0; c < 3; ++c) face.key[c] = mesh.tets[face.tet].v[kOutwardFace[face.local][c]];
+      std::sort(face.key.begin(), face.key.end());
+      bucket.push_back(face);
     }
-  for (std::size_t v = 0; v + 1 < start.size(); ++v)
-    std::sort(faces.begin() + static_cast<std::ptrdiff_t>(start[v]), faces.begin() + static_cast<std::ptrdiff_t>(start[v + 1]),
+    std::sort(bucket.begin(), bucket.end(),
               [](const TetFace& a, const TetFace& b) { return std::tie(a.key[1], a.key[2], a.tet, a.local) < std::tie(b.key[1], b.key[2], b.tet, b.local); });
-  return faces;
+    for (std::size_t i = 0; i < bucket.size();) {
+      std::size_t j = i + 1;
+      while (j < bucket.size() && bucket[j].key == bucket[i].key) ++j;
+      group(bucket.data() + i, bucket.data() + j);
+      i = j;
+    }
+  }
 }
 
 Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside) { return volmesh::outward_face(mesh.tets[f.tet], f.local, outside); }
 
-std::vector<Face> derive_faces(const TetMesh& mesh, const std::vector<TetFace>& all) {
-  std::vector<Face> faces;
-  for (std::size_t i = 0; i < all.size();) {
-    std::size_t j = i + 1;
-    while (j < all.size() && all[j].key == all[i].key) ++j;
-    if (j - i == 1) {
-      faces.push_back(outward_face(mesh, all[i], 0));
-    } else if (j - i == 2) {
-      const MeshLabel a = mesh.tets[all[i].tet].label, b = mesh.tets[all[i + 1].tet].label;
-      // An interface is written from the side of the smaller label.
-      if (a != b) faces.push_back(outward_face(mesh, a < b ? all[i] : all[i + 1], std::max(a, b)));
-    }
-    i = j;
+void derive_face(const TetMesh& mesh, const TetFace* begin, const TetFace* end, std::vector<Face>& faces) {
+  if (end - begin == 1) {
+    faces.push_back(outward_face(mesh, *begin, 0));
+  } else if (end - begin == 2) {
+    const MeshLabel a = mesh.tets[begin[0].tet].label, b = mesh.tets[begin[1].tet].label;
+    // An interface is written from the side of the smaller label.
+    if (a != b) faces.push_back(outward_face(mesh, a < b ? begin[0] : begin[1], std::max(a, b)));
   }
-  sort_faces(faces);
-  return faces;
 }
 
 }  // namespace detail
@@ -101,7 +106,12 @@ void sort_faces(std::vector<Face>& faces) {
   std::sort(faces.begin(), faces.end(), [](const Face& a, const Face& b) { return std::tie(a.inside, a.outside, a.v) < std::tie(b.inside, b.outside, b.v); });
 }
 
-std::vector<Face> derive_faces(const TetMesh& mesh) { return detail::derive_faces(mesh, detail::tet_faces(mesh)); }
+std::vector<Face> derive_faces(const TetMesh& mesh) {
+  std::vector<Face> faces;
+  detail::for_each_face_group(mesh, [&](const detail::TetFace* begin, const detail::TetFace* end) { detail::derive_face(mesh, begin, end, faces); });
+  sort_faces(faces);
+  return faces;
+}
 
 std::size_t fix_orientation(TetMesh& mesh) {
   std::size_t flipped = 0;

@@ -413,5 +413,44 @@ TEST(Histogram, ClampsAndCounts) {
   EXPECT_EQ(h.counts, (std::vector<std::int64_t>{3, 1, 0, 0, 3}));
 }
 
+// The per-tet passes run on threads in fixed chunks: the check and the quality figures, floating-point sums
+// included, are the same bits for any thread count.
+TEST(CheckMesh, FiguresAreTheSameForAnyThreadCount) {
+  // 30 x 20 x 20 boxes of 6 tets: 72,000 tets, several chunks; two labels, one with a jagged boundary.
+  const TetMesh mesh = make_box_mesh({0, 0, 0}, {3, 2, 2}, {30, 20, 20}, [](Vec3 c) { return c.x + 0.3 * std::sin(5 * c.y) < 1.4 ? 3 : 7; });
+  const MeshCheck one = check_mesh(mesh, null_reporter(), 1);
+  const QualityReport q1 = quality_report(mesh, 1);
+  ASSERT_EQ(one.labels.size(), 2u);
+  for (const int threads : {2, 4, 0}) {
+    const MeshCheck other = check_mesh(mesh, null_reporter(), threads);
+    ASSERT_EQ(other.labels.size(), one.labels.size());
+    for (const auto& [label, l] : one.labels) {
+      EXPECT_EQ(other.labels.at(label).tets, l.tets);
+      EXPECT_EQ(other.labels.at(label).volume_mm3, l.volume_mm3) << threads << " threads";
+      EXPECT_EQ(other.labels.at(label).euler_characteristic, l.euler_characteristic);
+    }
+    EXPECT_EQ(other.findings, one.findings);
+    const QualityReport q = quality_report(mesh, threads);
+    EXPECT_EQ(q.mean_radius_ratio, q1.mean_radius_ratio) << threads << " threads";
+    EXPECT_EQ(q.min_dihedral_deg, q1.min_dihedral_deg);
+    EXPECT_EQ(q.min_dihedral.counts, q1.min_dihedral.counts);
+    EXPECT_EQ(q.radius_ratio.counts, q1.radius_ratio.counts);
+  }
+  double volume = 0;
+  for (const auto& [label, l] : one.labels) volume += l.volume_mm3;
+  EXPECT_NEAR(volume, 12.0, 1e-9);
+}
+
+TEST(CheckMesh, InvertedTetsAreFoundInAnyChunkWithTheFirstNamed) {
+  TetMesh mesh = make_box_mesh({0, 0, 0}, {3, 2, 2}, {30, 20, 20}, [](Vec3) { return 1; });
+  for (const std::size_t t : {70000u, 9000u}) std::swap(mesh.tets[t].v[2], mesh.tets[t].v[3]);
+  for (const int threads : {1, 2}) {
+    const MeshCheck r = check_mesh(mesh, null_reporter(), threads);
+    EXPECT_EQ(r.inverted_tets, 2);
+    ASSERT_FALSE(r.findings.empty());
+    EXPECT_NE(r.findings.front().find("9000"), std::string::npos) << r.findings.front();
+  }
+}
+
 }  // namespace
 }  // namespace volmesh

@@ -773,8 +773,10 @@ MeshResult mesh_oracle(const std::string& source, const MeshOptions& options, co
   if (report.manifold_fix && report.manifold_fix->hit_round_limit)
     warn("the manifold fix stopped after " + std::to_string(report.manifold_fix->rounds) + " rounds with defects left");
   if (report.pump && report.pump->stopped_by == PumpStop::TimeLimit) warn("pumping stopped at its time limit; slivers may remain");
-  report.check = check_mesh(mesh, reporter);
-  report.quality = quality_report(mesh);
+  const auto check_start = std::chrono::steady_clock::now();
+  report.check = check_mesh(mesh, reporter, options.threads);
+  report.quality = quality_report(mesh, options.threads);
+  report.check_s = seconds_since(check_start);
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
   // Every label meshed (the selected ones, or all of the image's) must be in the mesh.
   const std::vector<Label> meshed = oracle->labels();

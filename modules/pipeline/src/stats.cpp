@@ -22,8 +22,8 @@ MeshStats mesh_stats(const std::filesystem::path& path, const std::optional<Surf
   s.faces = static_cast<std::int64_t>(mesh.faces.size());
   s.order = mesh.quadratic() ? 2 : 1;
   s.edge_nodes = static_cast<std::int64_t>(mesh.edge_nodes.points.size());
-  s.check = check_mesh(mesh);
-  s.quality = quality_report(mesh);
+  s.check = check_mesh(mesh, null_reporter(), 0);  // every core: the same result for any count
+  s.quality = quality_report(mesh, 0);
   if (reference) {
     const Volume image = read_volume(reference->image);
     detail::ImageOracleOptions options;

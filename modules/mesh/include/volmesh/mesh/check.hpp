@@ -43,6 +43,7 @@ struct MeshCheck {
 
 // Reports progress as stage "check" and polls `reporter` between its passes and labels (seconds on a
 // mesh of a million tets: a cancel waited for all of it); throws Error(Cancelled) if asked to stop.
-MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter = null_reporter());
+// `threads`: for the per-tet pass (0: every core); the result is the same for any count.
+MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter = null_reporter(), int threads = 1);
 
 }  // namespace volmesh

@@ -39,7 +39,8 @@ struct QualityReport {
   Histogram radius_ratio{0, 1.0 / 3.0, std::vector<std::int64_t>(50)};  // the paper's histogram range
 };
 
-QualityReport quality_report(const TetMesh& mesh);
+// `threads`: 0 for every core; the figures are the same for any count (parallel.hpp).
+QualityReport quality_report(const TetMesh& mesh, int threads = 1);
 
 // Per-tet minimum dihedral angle, for writers that store it as cell data.
 std::vector<double> min_dihedral_per_tet(const TetMesh& mesh);

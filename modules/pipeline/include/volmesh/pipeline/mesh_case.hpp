@@ -105,7 +105,9 @@ struct MeshOptions {
   // Element order: 1, linear tets (the default); 2, 10-node tets with the nodes of boundary and interface
   // edges on the true surface (order2.hpp), written with each format's quadratic element.
   int order = 1;
-  int threads = 0;  // 0: all cores. Recorded in the report; refinement and pumping are sequential today.
+  // 0: all cores. The check and the quality figures use them, the same figures for any count (parallel.hpp);
+  // refinement and pumping are sequential today.
+  int threads = 0;
   // Format from each extension. A path with a brace is a surface pattern (mesh_io.hpp: {label}, {name}
   // in the file name, then .stl .ply .obj or .vtp): one closed surface per tissue label of the mesh, named
   // as label_name() names it (the tissues file's names). The pattern is checked before any work, its files
@@ -192,8 +194,9 @@ struct MeshRunReport {
   int manifold_rounds = 0;
   bool hit_manifold_round_limit = false, hit_max_vertices = false;
   // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping,
-  // perturb_s: perturbation, order2_s: the quadratic nodes (0 without).
-  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, perturb_s = 0, order2_s = 0, write_s = 0;
+  // perturb_s: perturbation, order2_s: the quadratic nodes (0 without), check_s: check_mesh and the quality
+  // figures.
+  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, perturb_s = 0, order2_s = 0, check_s = 0, write_s = 0;
   double pump_target_angle_deg = 0;
   std::optional<ManifoldFixResult> manifold_fix;  // none: not asked for
   std::optional<PumpResult> pump;  // none: not pumped
