@@ -29,6 +29,8 @@ add_test(NAME cli.segmentation COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_segm
 add_test(NAME cli.outputs COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_outputs.sh $<TARGET_FILE:volmesh>)
 # One closed surface per tissue (-o 'DIR/{label}.stl'), opened with VTK's readers as 3D Slicer does.
 add_test(NAME cli.surfaces COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_surfaces.sh $<TARGET_FILE:volmesh> ${VOLMESH_DEBIAN_PYTHON})
+# --threads: byte-identical files and the same report for 1, 2 and 4 threads.
+add_test(NAME cli.threads COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_threads.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR} ${VOLMESH_DEBIAN_PYTHON})
 add_test(NAME cli.signals COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_signals.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME cli.front COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_front.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 # DICOM series of a ball phantom, regular, tilted or with a slice missing (written by the test itself).
