@@ -190,9 +190,18 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
     surfaces[f.inside].push_back(&f);
     if (f.outside != 0) surfaces[f.outside].push_back(&f);
   }
-  std::size_t done = 0;
-  for (auto& [label, faces] : surfaces) {
-    step(kSurfaces + (1 - kSurfaces) * static_cast<double>(done++) / static_cast<double>(surfaces.size()));
+  // One label per chunk, on the threads (a label's figures depend on its faces alone), added up in label
+  // order.
+  struct SurfaceFigures {
+    std::int64_t nonmanifold_edges = 0, pinched_vertices = 0;
+    LabelTopology topology;
+  };
+  step(kSurfaces);
+  const std::vector<std::pair<MeshLabel, std::vector<const Face*>>> by_label(surfaces.begin(), surfaces.end());
+  std::vector<SurfaceFigures> figures(by_label.size());
+  parallel_chunks(by_label.size(), 1, resolve_threads(threads), [&](std::size_t k, std::size_t, std::size_t) {
+    reporter.throw_if_cancelled("check");
+    const std::vector<const Face*>& faces = by_label[k].second;
     std::map<std::pair<VertexId, VertexId>, std::vector<std::uint32_t>> edges;
     std::set<VertexId> vertices;
     for (std::uint32_t i = 0; i < faces.size(); ++i)
@@ -206,18 +215,26 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
       for (std::size_t u = 1; u < users.size(); ++u) parts.unite(users[0], users[u]);
     std::vector<SurfaceTriangle> triangles;
     for (const Face* f : faces) triangles.push_back({f->v[0], f->v[1], f->v[2]});
-    r.nonmanifold_edges += static_cast<std::int64_t>(nonmanifold_edges(triangles).size());
-    r.pinched_vertices += static_cast<std::int64_t>(pinched_vertices(triangles).size());
+    SurfaceFigures& out = figures[k];
+    out.nonmanifold_edges = static_cast<std::int64_t>(nonmanifold_edges(triangles).size());
+    out.pinched_vertices = static_cast<std::int64_t>(pinched_vertices(triangles).size());
     std::set<std::uint32_t> components;
     double area = 0;
     for (std::uint32_t i = 0; i < faces.size(); ++i) {
       components.insert(parts.find(i));
       area += triangle_area(mesh, *faces[i]);
     }
-    LabelTopology& l = r.labels[label];
-    l.surface_components = static_cast<int>(components.size());
-    l.euler_characteristic = static_cast<std::int64_t>(vertices.size()) - static_cast<std::int64_t>(edges.size()) + static_cast<std::int64_t>(faces.size());
-    l.boundary_area_mm2 = area;
+    out.topology.surface_components = static_cast<int>(components.size());
+    out.topology.euler_characteristic = static_cast<std::int64_t>(vertices.size()) - static_cast<std::int64_t>(edges.size()) + static_cast<std::int64_t>(faces.size());
+    out.topology.boundary_area_mm2 = area;
+  });
+  for (std::size_t k = 0; k < by_label.size(); ++k) {
+    r.nonmanifold_edges += figures[k].nonmanifold_edges;
+    r.pinched_vertices += figures[k].pinched_vertices;
+    LabelTopology& l = r.labels[by_label[k].first];
+    l.surface_components = figures[k].topology.surface_components;
+    l.euler_characteristic = figures[k].topology.euler_characteristic;
+    l.boundary_area_mm2 = figures[k].topology.boundary_area_mm2;
   }
   note(r.findings, r.nonmanifold_edges, "boundary edges not shared by exactly two triangles of a label's surface");
   note(r.findings, r.pinched_vertices, "boundary vertices where a label's surface is pinched (two sheets touch)");
