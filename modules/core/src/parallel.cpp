@@ -1,5 +1,7 @@
 #include "volmesh/core/parallel.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -11,6 +13,11 @@ namespace volmesh {
 
 int resolve_threads(int requested) noexcept {
   if (requested > 0) return requested;
+  // The cores this process may run on: a SLURM task, taskset or a container's cpuset gets its share, where
+  // hardware_concurrency() counts every core of the machine and would oversubscribe a shared node.
+  cpu_set_t allowed;
+  CPU_ZERO(&allowed);
+  if (sched_getaffinity(0, sizeof allowed, &allowed) == 0 && CPU_COUNT(&allowed) > 0) return CPU_COUNT(&allowed);
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 

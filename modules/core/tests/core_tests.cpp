@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <sched.h>
 
 #include <cmath>
 #include <cstdio>
@@ -430,6 +431,24 @@ TEST(Parallel, ChunksCoverTheRangeOnceAndSumsDoNotDependOnTheThreadCount) {
   EXPECT_EQ(chunk_count(0, grain), 0u);
   EXPECT_GE(resolve_threads(0), 1);
   EXPECT_EQ(resolve_threads(3), 3);
+}
+
+// "All cores" is the cores this process may use: under taskset (or a SLURM task's binding) one core is one
+// thread, not the machine's count.
+TEST(Parallel, AllCoresMeansTheCoresThisProcessMayUse) {
+  cpu_set_t saved;
+  ASSERT_EQ(sched_getaffinity(0, sizeof saved, &saved), 0);
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu)
+    if (CPU_ISSET(cpu, &saved)) {
+      CPU_SET(cpu, &one);
+      break;
+    }
+  ASSERT_EQ(sched_setaffinity(0, sizeof one, &one), 0);
+  const int threads = resolve_threads(0);
+  sched_setaffinity(0, sizeof saved, &saved);
+  EXPECT_EQ(threads, 1);
 }
 
 TEST(Parallel, AChunksExceptionIsRethrownOnTheCallersThread) {

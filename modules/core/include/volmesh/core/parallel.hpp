@@ -11,7 +11,8 @@
 
 namespace volmesh {
 
-// The threads a run uses: `requested`, or every core when it is 0 (at least 1).
+// The threads a run uses: `requested`, or when it is 0 every core this process may run on (its CPU affinity:
+// a SLURM task's or taskset's cores, not the whole machine's), at least 1.
 int resolve_threads(int requested) noexcept;
 
 // Calls body(chunk, begin, end) for chunk = 0 .. chunk_count(count, grain) - 1, covering [0, count) in order,
