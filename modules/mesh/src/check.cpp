@@ -59,6 +59,11 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
   const bool quadratic = mesh.quadratic();
   const std::size_t n_edge_nodes = mesh.edge_nodes.points.size();
   const auto bad_edge_nodes = [&](const auto& nodes) { return std::any_of(nodes.begin(), nodes.end(), [&](std::uint32_t e) { return e >= n_edge_nodes; }); };
+  // A tet naming a vertex or mid-edge node beyond the lists.
+  const auto bad_tet = [&](std::size_t t) {
+    const auto& v = mesh.tets[t].v;
+    return std::any_of(v.begin(), v.end(), [&](VertexId id) { return id >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.tet_edges[t]));
+  };
   if (quadratic && (mesh.edge_nodes.tet_edges.size() != mesh.tets.size() || mesh.edge_nodes.face_edges.size() != mesh.faces.size())) {
     r.bad_vertex_ids = 1;
     r.findings.push_back("the mid-edge nodes are not listed for every tet and face");
@@ -80,7 +85,7 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
     };
     for (std::size_t t = begin; t < end; ++t) {
       const Tet& tet = mesh.tets[t];
-      if (std::any_of(tet.v.begin(), tet.v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.tet_edges[t]))) {
+      if (bad_tet(t)) {
         first(p.first_bad, t);
         ++p.bad;
         continue;
@@ -122,11 +127,9 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
       l.volume_mm3 += part.volume_mm3;
     }
   }
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) {
-    const Tet& tet = mesh.tets[t];
-    if (std::any_of(tet.v.begin(), tet.v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.tet_edges[t]))) continue;
-    for (VertexId v : tet.v) used[v] = true;
-  }
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (!bad_tet(t))
+      for (VertexId v : mesh.tets[t].v) used[v] = true;
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)
     if (std::any_of(mesh.faces[f].v.begin(), mesh.faces[f].v.end(), [&](VertexId v) { return v >= n_points; }) || (quadratic && bad_edge_nodes(mesh.edge_nodes.face_edges[f])))
       ++r.bad_vertex_ids;
