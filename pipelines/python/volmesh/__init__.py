@@ -158,15 +158,20 @@ class Mesh:
         """The tissues' names by label (from ``tissues``), as the outputs name them."""
         return {int(label): name for label, name in self.report["tissues"].items()}
 
+    def _figures(self):
+        """check_mesh's and quality_report's figures, computed once: the mesh does not change."""
+        if "figures" not in self._cache:
+            self._cache["figures"] = json.loads(self._native.check_json())
+        return self._cache["figures"]
+
     def check(self):
-        """Validates the mesh again: ``{"valid": bool, "findings": [...], "labels": {label: topology, volume}}``."""
-        figures = json.loads(self._native.check_json())
-        return figures["check"]
+        """The mesh validated by check_mesh (once: the mesh does not change): ``{"ok": bool, "findings": [...],
+        "labels": {label: topology, volume}}``."""
+        return self._figures()["check"]
 
     def quality(self):
         """Dihedral angles, radius ratios and their histograms, as the report's ``quality``."""
-        figures = json.loads(self._native.check_json())
-        return figures["quality"]
+        return self._figures()["quality"]
 
     def write(self, path, format=None, progress=None):
         """Writes the mesh to ``path`` in the format of its extension (.vtu .vtk .msh .mesh .inp .feb .stl .ply),
@@ -391,9 +396,6 @@ def mesh_file(path, *, series=None, dicom_resample=None, segments=None, overlap=
     unknown = set(options) - _MESH_KEYWORDS
     if unknown:
         raise TypeError(f"volmesh.mesh_file: unknown keyword {sorted(unknown)[0]!r}")
-    options.setdefault("inside", "above")
-    options.setdefault("pump", True)
-    options.setdefault("order", 1)
     _check_progress(progress)
     keywords = dict(options, series=series, dicom_resample=dicom_resample, segments=segments, overlap=overlap)
     return Mesh(_volmesh._mesh_file(os.fspath(path), _options(keywords), progress))
