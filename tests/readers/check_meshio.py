@@ -88,6 +88,16 @@ class Checks:
         else:
             self.failed.append(what)
 
+    def summary(self, name):
+        """Prints every failure and the counts; the exit status: 1 if a check failed."""
+        for failure in self.failed:
+            print(f"{name}: FAILED: {failure}")
+        if self.failed:
+            print(f"{name}: {self.passed} checks passed, {len(self.failed)} failed")
+            return 1
+        print(f"{name}: {self.passed} checks passed")
+        return 0
+
 
 def cells_of(mesh, cell_type):
     """The connectivity blocks of one cell type, with their index among mesh.cells."""
@@ -326,13 +336,7 @@ def main():
                 checks.failed.append(f"{file}: meshio could not read it: {type(error).__name__}: {error}")
     for note in notes:
         print(f"{NAME}: note: {note}")
-    for failure in checks.failed:
-        print(f"{NAME}: FAILED: {failure}")
-    if checks.failed:
-        print(f"{NAME}: {checks.passed} checks passed, {len(checks.failed)} failed")
-        return 1
-    print(f"{NAME}: {checks.passed} checks passed")
-    return 0
+    return checks.summary(NAME)
 
 
 if __name__ == "__main__":

@@ -163,13 +163,7 @@ def main():
             step(checks, folder, Run(out(report)))
         except Exception as error:  # a reader failing on a file is a finding, reported with the others
             checks.failed.append(f"{step.__name__}: meshio could not read {error}")
-    for failure in checks.failed:
-        print(f"{NAME}: FAILED: {failure}")
-    if checks.failed:
-        print(f"{NAME}: {checks.passed} checks passed, {len(checks.failed)} failed")
-        return 1
-    print(f"{NAME}: {checks.passed} checks passed")
-    return 0
+    return checks.summary(NAME)
 
 
 if __name__ == "__main__":
