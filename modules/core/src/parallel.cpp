@@ -4,10 +4,17 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <exception>
+#include <map>
+#include <memory>
 #include <mutex>
 #include <thread>
-#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 namespace volmesh {
 
@@ -21,6 +28,21 @@ int resolve_threads(int requested) noexcept {
   return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+namespace {
+
+// One arena per thread count, made on first use and kept: TBB's workers stay alive between calls, so a
+// loop of a few microseconds' work per chunk (a refinement batch) does not pay for starting threads.
+tbb::task_arena& arena(int threads) {
+  static std::mutex mutex;
+  static std::map<int, std::unique_ptr<tbb::task_arena>> arenas;
+  std::lock_guard<std::mutex> lock(mutex);
+  std::unique_ptr<tbb::task_arena>& a = arenas[threads];
+  if (!a) a = std::make_unique<tbb::task_arena>(threads);
+  return *a;
+}
+
+}  // namespace
+
 void parallel_chunks(std::size_t count, std::size_t grain, int threads, const std::function<void(std::size_t, std::size_t, std::size_t)>& body) {
   const std::size_t chunks = chunk_count(count, grain);
   const auto run = [&](std::size_t c) { body(c, c * grain, std::min(count, (c + 1) * grain)); };
@@ -29,27 +51,120 @@ void parallel_chunks(std::size_t count, std::size_t grain, int threads, const st
     for (std::size_t c = 0; c < chunks; ++c) run(c);
     return;
   }
+  // TBB cancels the chunks not yet started when one throws, and rethrows that exception here.
+  arena(static_cast<int>(workers)).execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, chunks, 1),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+          for (std::size_t c = r.begin(); c != r.end(); ++c) run(c);
+        },
+        tbb::simple_partitioner());
+  });
+}
+
+struct ThreadTeam::State {
+  std::mutex mutex;
+  std::condition_variable wake;
+  std::atomic<std::uint64_t> generation{0};  // one more for each loop, and for the stop
+  bool stop = false;                         // under mutex (read after generation changes)
+  // The current loop.
+  const std::function<void(std::size_t, std::size_t, std::size_t)>* body = nullptr;
+  std::size_t count = 0, grain = 1, chunks = 0;
   std::atomic<std::size_t> next{0};
+  std::atomic<int> finished{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
   std::mutex error_mutex;
-  const auto work = [&] {
+
+  void run_chunks() {
     for (std::size_t c; !failed.load(std::memory_order_relaxed) && (c = next.fetch_add(1)) < chunks;) {
       try {
-        run(c);
+        (*body)(c, c * grain, std::min(count, (c + 1) * grain));
       } catch (...) {
         std::lock_guard<std::mutex> lock(error_mutex);
         if (!error) error = std::current_exception();
         failed = true;
       }
     }
-  };
-  std::vector<std::thread> pool;
-  pool.reserve(workers - 1);
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
+  }
+};
+
+namespace {
+
+constexpr auto kSpin = std::chrono::milliseconds(2);
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#else
+  std::this_thread::yield();
+#endif
+}
+
+}  // namespace
+
+ThreadTeam::ThreadTeam(int threads) : state_(std::make_unique<State>()) {
+  for (int t = 1; t < threads; ++t) workers_.emplace_back([this] { work(0); });
+}
+
+ThreadTeam::~ThreadTeam() {
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    state_->stop = true;
+    ++state_->generation;
+  }
+  state_->wake.notify_all();
+  for (std::thread& t : workers_) t.join();
+}
+
+void ThreadTeam::work(std::uint64_t seen) {
+  State& s = *state_;
+  while (true) {
+    // Spin for a while, then sleep until the next loop.
+    const auto until = std::chrono::steady_clock::now() + kSpin;
+    for (unsigned spins = 1; s.generation.load(std::memory_order_acquire) == seen; ++spins) {
+      if (spins % 1024 == 0 && std::chrono::steady_clock::now() > until) {
+        std::unique_lock<std::mutex> lock(s.mutex);
+        s.wake.wait(lock, [&] { return s.generation.load() != seen; });
+        break;
+      }
+      cpu_relax();
+    }
+    seen = s.generation.load(std::memory_order_acquire);
+    {
+      std::lock_guard<std::mutex> lock(s.mutex);
+      if (s.stop) return;
+    }
+    s.run_chunks();
+    s.finished.fetch_add(1, std::memory_order_acq_rel);
+  }
+}
+
+void ThreadTeam::chunks(std::size_t count, std::size_t grain, const std::function<void(std::size_t, std::size_t, std::size_t)>& body) {
+  State& s = *state_;
+  const std::size_t chunks = chunk_count(count, grain);
+  if (workers_.empty() || chunks <= 1) {
+    for (std::size_t c = 0; c < chunks; ++c) body(c, c * grain, std::min(count, (c + 1) * grain));
+    return;
+  }
+  s.body = &body;
+  s.count = count;
+  s.grain = grain;
+  s.chunks = chunks;
+  s.next = 0;
+  s.finished = 0;
+  s.failed = false;
+  s.error = nullptr;
+  {
+    std::lock_guard<std::mutex> lock(s.mutex);
+    ++s.generation;
+  }
+  s.wake.notify_all();
+  s.run_chunks();
+  // Every worker joins each loop (it may find no chunk left), so the next loop cannot start while one is
+  // still in this one.
+  while (s.finished.load(std::memory_order_acquire) < static_cast<int>(workers_.size())) cpu_relax();
+  if (s.error) std::rethrow_exception(s.error);
 }
 
 }  // namespace volmesh

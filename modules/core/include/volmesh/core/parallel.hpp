@@ -7,7 +7,11 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
+#include <memory>
+#include <thread>
+#include <vector>
 
 namespace volmesh {
 
@@ -20,6 +24,27 @@ int resolve_threads(int requested) noexcept;
 // first exception a chunk throws is rethrown here once every thread has stopped; chunks not yet started are
 // skipped then.
 void parallel_chunks(std::size_t count, std::size_t grain, int threads, const std::function<void(std::size_t chunk, std::size_t begin, std::size_t end)>& body);
+
+// A team of threads for many short parallel loops in a row (a refinement batch's loops take a fraction of a
+// millisecond): between loops its threads spin for up to kSpin before they sleep, where a pool's sleeping
+// workers took ~0.15 ms to wake on these virtual machines, as long as the loop itself. Chunks are handed
+// out as by parallel_chunks, with the same guarantees. One caller at a time; the caller runs chunks too.
+class ThreadTeam {
+ public:
+  explicit ThreadTeam(int threads);
+  ~ThreadTeam();
+  ThreadTeam(const ThreadTeam&) = delete;
+  ThreadTeam& operator=(const ThreadTeam&) = delete;
+
+  int size() const { return static_cast<int>(workers_.size()) + 1; }
+  void chunks(std::size_t count, std::size_t grain, const std::function<void(std::size_t chunk, std::size_t begin, std::size_t end)>& body);
+
+ private:
+  struct State;
+  void work(std::uint64_t seen);
+  std::unique_ptr<State> state_;
+  std::vector<std::thread> workers_;
+};
 
 inline std::size_t chunk_count(std::size_t count, std::size_t grain) { return grain == 0 ? 0 : (count + grain - 1) / grain; }
 
