@@ -11,33 +11,61 @@ CellVerdict CellLevel::judge(Cell c, MinSize min_size) const {
 void CellLevel::enqueue(Cell c) {
   if (complex_.is_infinite(c)) return;
   const CellVerdict verdict = judge(c, MinSize::Respect);
-  if (verdict.rule != CellRule::None) queue_.push({0, verdict.excess, c->info().id, c, -1});
+  push(c, verdict);
 }
 
-bool CellLevel::refine_one(Inserter& inserter, Scratch& scratch, RefineStats& stats) {
-  while (!queue_.empty()) {
-    const QueueEntry e = queue_.top();
-    queue_.pop();
+std::size_t CellLevel::take(std::size_t n, std::vector<Candidate>& batch) {
+  std::size_t taken = 0;
+  while (taken < n && !queue_.empty()) {
+    const QueueEntry e = queue_.pop();
     ++popped_;
-    if (!complex_.alive(e.cell, e.id)) continue;
+    if (!complex_.current(e.id)) continue;
     const CellVerdict verdict = judge(e.cell, MinSize::Respect);
     if (verdict.rule == CellRule::None) continue;
-    const bool sliver = verdict.rule == CellRule::BoundarySliver;
-    const Vec3 c = e.cell->info().circumcenter;
-    // Rule R3.2: if the circumcentre lies in a surface Delaunay ball, refine that facet instead.
-    const std::optional<FacetBall> encroached = facets_.encroached_ball(c, e.cell, scratch);
-    if (encroached && inserter.insert(encroached->center, true, e.cell)) {
-      ++(sliver ? stats.insertions_boundary_sliver : stats.insertions_r32);
-      // The ball's centre need not conflict with this cell; if the cell survived, it is still to refine.
-      if (complex_.alive(e.cell, e.id)) queue_.push(e);
-      return true;
-    }
-    // Rule R3.1: the circumcentre, a point inside the domain.
-    if (!inserter.insert(c, false, e.cell)) continue;
-    ++(sliver ? stats.insertions_boundary_sliver : stats.insertions_r31);
-    return true;
+    bool duplicate = false;
+    for (std::size_t k = 0; k < taken && !duplicate; ++k) duplicate = batch[k].entry.id == e.id;
+    if (duplicate) continue;
+    Candidate& c = batch[taken++];
+    c.entry = e;
+    c.sliver = verdict.rule == CellRule::BoundarySliver;
+    c.requeue = false;
   }
-  return false;
+  return taken;
+}
+
+void CellLevel::plan(Candidate& c) const {
+  const Cell cell = c.entry.cell;
+  const Vec3 center = cell->info().circumcenter;
+  c.insertion = Insertion::None;
+  // The circumcentre's zone (the cell is in it: its power sphere holds its centre).
+  if (!complex_.find_zone(center, cell, -1, c.spare)) return;
+  // Rule R3.2: if the circumcentre lies in a surface Delaunay ball, refine that facet instead: the largest
+  // such ball among the zone's facets (a ball holding the point lies in its facet's Delaunay balls, so its
+  // facet is one of the zone's). Its centre is on the facet's dual edge: in conflict with one of its cells.
+  const FacetBall* encroached = nullptr;
+  Cell owner;
+  int facet = -1;
+  for (const Cell& k : c.spare.cells)
+    for (int i = 0; i < 4; ++i) {
+      const FacetBall* ball = k->info().facets.get(i);
+      if (ball && norm(center - ball->center) < ball->radius && (!encroached || ball->radius > encroached->radius)) {
+        encroached = ball;
+        owner = k;
+        facet = i;
+      }
+    }
+  if (encroached && complex_.find_zone(encroached->center, owner, facet, c.zone) && !c.zone.coincident) {
+    c.insertion = c.sliver ? Insertion::BoundarySliver32 : Insertion::R32;
+    c.on_surface = true;
+    // The ball's centre need not conflict with this cell; if the cell survives, it is still to refine.
+    c.requeue = true;
+    return;
+  }
+  // Rule R3.1: the circumcentre, a point inside the domain.
+  if (c.spare.coincident) return;
+  std::swap(c.zone, c.spare);
+  c.insertion = c.sliver ? Insertion::BoundarySliver31 : Insertion::R31;
+  c.on_surface = false;
 }
 
 }  // namespace volmesh::mesher

@@ -33,21 +33,13 @@ void Complex::insert_sample(Vec3 p, bool on_surface, Scratch& scratch) {
 bool Complex::insert(Vec3 p, bool on_surface, Cell hint, Scratch& scratch) {
   Rt::Locate_type type;
   int li, lj;
-  const WeightedPoint wp(point(p), 0);
-  const Cell located = rt_.locate(wp, type, li, lj, hint);
-  if (type == Rt::VERTEX) return false;
-  if (!rt_.is_infinite(located))
-    for (int k = 0; k < 4; ++k)
-      if (norm(position(located->vertex(k)) - p) < coincidence_mm_) return false;
-  const Vertex v = rt_.insert(wp, type, located, li, lj);
-  if (v == Vertex()) return false;
-  v->info().on_surface = on_surface;
-  v->info().index = next_vertex_index_++;
-  scratch.hint = v->cell();
+  const Cell located = rt_.locate(WeightedPoint(point(p), 0), type, li, lj, hint);
+  if (type == Rt::VERTEX || !find_zone(p, located, -1, scratch.zone) || scratch.zone.coincident) return false;
   scratch.new_cells.clear();
-  rt_.incident_cells(v, std::back_inserter(scratch.new_cells));
   scratch.first_new_id = next_id_;
-  for (const Cell& c : scratch.new_cells) born(c);
+  const Vertex v = insert_in_zone(scratch.zone, on_surface, scratch.new_cells);
+  scratch.hint = v->cell();
+  for (const Cell& c : scratch.new_cells) born_geometry(c);
   return true;
 }
 
@@ -72,6 +64,87 @@ Vec3 cell_center(const Complex& complex, Cell c) {
 
 }  // namespace
 
+void incident_cells(Vertex v, CellTable& seen, std::vector<Cell>& out) {
+  seen.clear();
+  out.clear();
+  out.push_back(v->cell());
+  seen.insert(v->cell());
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const Cell c = out[k];
+    for (int i = 0; i < 4; ++i)
+      if (c->vertex(i) != v && seen.insert(c->neighbor(i))) out.push_back(c->neighbor(i));
+  }
+}
+
+bool Complex::find_zone(Vec3 p, Cell start, int i, ConflictZone& zone) const {
+  zone.point = p;
+  zone.coincident = false;
+  zone.cells.clear();
+  zone.boundary.clear();
+  thread_local CellTable visited;
+  visited.clear();
+  const WeightedPoint wp(point(p), 0);
+  // The same test as CGAL's insertion (Regular_triangulation_3::in_conflict_3, symbolic perturbation on),
+  // so the zone is the one it would find; an infinite cell is never in conflict with a point inside the
+  // far box.
+  const auto test = [&](Cell c) {
+    return visited.get(c, [&] { return !rt_.is_infinite(c) && rt_.side_of_power_sphere(c, wp, true) == CGAL::ON_BOUNDED_SIDE; });
+  };
+  if (!test(start).first) {
+    if (i < 0) return false;
+    start = start->neighbor(i);
+    if (!test(start).first) return false;
+  }
+  zone.cells.push_back(start);
+  for (std::size_t k = 0; k < zone.cells.size(); ++k) {
+    const Cell c = zone.cells[k];
+    for (int j = 0; j < 4; ++j) {
+      const Cell n = c->neighbor(j);
+      const auto [conflict, first] = test(n);
+      if (!conflict) zone.boundary.emplace_back(c, j);
+      else if (first) zone.cells.push_back(n);
+    }
+  }
+  // p's nearest vertex is joined to it once inserted, so it is a vertex of the zone's boundary.
+  for (const auto& [c, j] : zone.boundary)
+    for (int k = 1; k < 4; ++k)
+      if (norm(position(c->vertex((j + k) & 3)) - p) < coincidence_mm_) zone.coincident = true;
+  return true;
+}
+
+Vertex Complex::insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
+  // The cells outside the zone across its boundary facets: once the zone is replaced, each boundary facet's
+  // new cell is found across it from them, in the zone's order.
+  std::vector<std::pair<Cell, int>>& outside = outside_;
+  outside.clear();
+  for (const auto& [c, j] : zone.boundary) {
+    const Cell o = c->neighbor(j);
+    outside.emplace_back(o, o->index(c));
+  }
+  for (const Cell& c : zone.cells) retire(c->info().id);
+  const WeightedPoint wp(point(zone.point), 0);
+  Tds& tds = rt_.tds();
+  const Vertex v = tds.is_small_hole(zone.boundary.size())
+                       ? tds._insert_in_small_hole(zone.cells, zone.boundary)
+                       : rt_.insert_in_hole(wp, zone.cells.begin(), zone.cells.end(), zone.boundary.front().first, zone.boundary.front().second);
+  v->set_point(wp);
+  v->info().on_surface = on_surface;
+  v->info().index = next_vertex_index_++;
+  for (const auto& [o, j] : outside) {
+    new_cells.push_back(o->neighbor(j));
+    born_id(new_cells.back());
+  }
+  return v;
+}
+
+void Complex::born_geometry(Cell c) {
+  CellInfo& info = c->info();
+  info.label = 0;
+  if (rt_.is_infinite(c)) return;
+  info.circumcenter = cell_center(*this, c);
+  info.label = oracle_.subdomain_at(info.circumcenter);
+}
+
 void Complex::born(Cell c, std::optional<Label> inherited) {
   CellInfo& info = c->info();
   info.id = next_id_++;
@@ -81,26 +154,28 @@ void Complex::born(Cell c, std::optional<Label> inherited) {
   info.label = inherited ? *inherited : oracle_.subdomain_at(info.circumcenter);
 }
 
+bool Complex::facet_ball(Cell c, int i, std::vector<Crossing>& crossings, FacetBall& ball) const {
+  const Cell n = c->neighbor(i);
+  if (rt_.is_infinite(c) || rt_.is_infinite(n)) return false;
+  // The dual edge in a fixed direction (lexicographic order of its ends), so that the oracle's answer,
+  // exact only up to rounding, does not depend on which of the two cells asks.
+  Vec3 from = c->info().circumcenter, to = n->info().circumcenter;
+  if (std::tie(to.x, to.y, to.z) < std::tie(from.x, from.y, from.z)) std::swap(from, to);
+  crossings.clear();
+  oracle_.crossings(from, to, crossings);
+  const Vec3 v0 = position(c->vertex((i + 1) & 3));
+  bool restricted = false;
+  for (const Crossing& x : crossings) {
+    const double r = norm(x.point - v0);
+    if (!restricted || r > ball.radius) ball = {x.point, r, std::min(x.before, x.after), std::max(x.before, x.after)};
+    restricted = true;
+  }
+  return restricted;
+}
+
 void Complex::compute_facet_ball(Cell c, int i, Scratch& scratch) {
   FacetBall ball;
-  bool restricted = false;
-  const Cell n = c->neighbor(i);
-  if (!rt_.is_infinite(c) && !rt_.is_infinite(n)) {
-    // The dual edge in a fixed direction (lexicographic order of its ends), so that the oracle's answer,
-    // exact only up to rounding, does not depend on which of the two cells asks.
-    Vec3 from = c->info().circumcenter, to = n->info().circumcenter;
-    if (std::tie(to.x, to.y, to.z) < std::tie(from.x, from.y, from.z)) std::swap(from, to);
-    scratch.crossings.clear();
-    oracle_.crossings(from, to, scratch.crossings);
-    const Vec3 v0 = position(c->vertex((i + 1) & 3));
-    for (const Crossing& x : scratch.crossings) {
-      const double r = norm(x.point - v0);
-      if (!restricted || r > ball.radius) ball = {x.point, r, std::min(x.before, x.after), std::max(x.before, x.after)};
-      restricted = true;
-    }
-  }
-  c->info().facets.set(i, restricted ? &ball : nullptr);
-  if (!rt_.is_infinite(n)) n->info().facets.set(n->index(c), restricted ? &ball : nullptr);
+  set_facet_ball(c, i, facet_ball(c, i, scratch.crossings, ball) ? &ball : nullptr);
 }
 
 bool Complex::all_on_surface(Cell c) {

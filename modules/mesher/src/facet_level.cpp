@@ -34,35 +34,63 @@ void FacetLevel::requeue(const std::set<Label>& labels) {
     }
 }
 
-bool FacetLevel::refine_one(Inserter& inserter, RefineStats& stats) {
-  while (!queue_.empty()) {
-    const QueueEntry e = queue_.top();
-    queue_.pop();
+std::size_t FacetLevel::take(std::size_t n, std::vector<Candidate>& batch) {
+  std::size_t taken = 0;
+  while (taken < n && !queue_.empty()) {
+    const QueueEntry e = queue_.pop();
     ++popped_;
-    if (!complex_.alive(e.cell, e.id)) continue;
+    if (!complex_.current(e.id)) continue;
     const FacetVerdict verdict = judge(e.cell, e.facet, MinSize::Respect);
     if (verdict.rule == FacetRule::None) continue;
-    // Rules R1 and R2 both insert the centre of the facet's surface Delaunay ball, a surface point.
-    const FacetBall ball = *e.cell->info().facets.get(e.facet);
-    if (!inserter.insert(ball.center, true, e.cell)) continue;
-    ++(verdict.rule == FacetRule::R1 ? stats.insertions_r1 : stats.insertions_r2);
-    return true;
+    bool duplicate = false;
+    for (std::size_t k = 0; k < taken && !duplicate; ++k) duplicate = batch[k].entry.id == e.id && batch[k].entry.facet == e.facet;
+    if (duplicate) continue;
+    Candidate& c = batch[taken++];
+    c.entry = e;
+    c.insertion = verdict.rule == FacetRule::R1 ? Insertion::R1 : Insertion::R2;
+    c.requeue = false;
   }
-  return false;
+  return taken;
 }
 
-std::optional<FacetBall> FacetLevel::encroached_ball(Vec3 p, Cell start, Scratch& scratch) const {
-  scratch.conflicts.clear();
-  complex_.triangulation().find_conflicts(WeightedPoint(point(p), 0), start, CGAL::Emptyset_iterator(), std::back_inserter(scratch.conflicts),
-                                          CGAL::Emptyset_iterator());
-  const FacetBall* encroached = nullptr;
-  for (const Cell& k : scratch.conflicts)
-    for (int i = 0; i < 4; ++i) {
-      const FacetBall* ball = k->info().facets.get(i);
-      if (ball && norm(p - ball->center) < ball->radius && (!encroached || ball->radius > encroached->radius)) encroached = ball;
+void FacetLevel::plan(Candidate& c) const {
+  // Rules R1 and R2 both insert the centre of the facet's surface Delaunay ball, a surface point. It lies
+  // on the facet's dual edge, so it is in conflict with one of the facet's two cells.
+  const FacetBall& ball = *c.entry.cell->info().facets.get(c.entry.facet);
+  c.on_surface = true;
+  if (!complex_.find_zone(ball.center, c.entry.cell, c.entry.facet, c.zone) || c.zone.coincident) c.insertion = Insertion::None;
+}
+
+void FacetLevel::compute(Cell c, std::uint64_t first_new_id, std::vector<Crossing>& crossings, NewCellWork& work) const {
+  work.computed = work.restricted = work.outside = 0;
+  if (complex_.is_infinite(c)) return;
+  for (int i = 0; i < 4; ++i) {
+    const Cell n = c->neighbor(i);
+    const bool fresh = !complex_.is_infinite(n) && n->info().id >= first_new_id;
+    if (fresh && n->info().id < c->info().id) continue;
+    work.computed |= 1 << i;
+    const bool restricted = complex_.facet_ball(c, i, crossings, work.ball[i]);
+    // This cell's side, and a new neighbour's (the same insertion's: no other is next to it), now; an
+    // older neighbour's in apply(), in order, as another insertion's cells may be next to it too.
+    c->info().facets.set(i, restricted ? &work.ball[i] : nullptr);
+    if (fresh) n->info().facets.set(n->index(c), restricted ? &work.ball[i] : nullptr);
+    else work.outside |= 1 << i;
+    if (!restricted) continue;
+    work.restricted |= 1 << i;
+    work.verdict[i] = judge_facet(criteria_, work.ball[i], facet_corners(c, i), Complex::all_on_surface(c, i), MinSize::Respect);
+  }
+}
+
+void FacetLevel::apply(Cell c, const NewCellWork& work) {
+  for (int i = 0; i < 4; ++i) {
+    if (!(work.computed >> i & 1)) continue;
+    const bool restricted = work.restricted >> i & 1;
+    if (work.outside >> i & 1) {
+      const Cell n = c->neighbor(i);
+      if (!complex_.is_infinite(n)) n->info().facets.set(n->index(c), restricted ? &work.ball[i] : nullptr);
     }
-  if (!encroached) return std::nullopt;
-  return *encroached;
+    if (restricted && work.verdict[i].rule != FacetRule::None) push(c, i, work.verdict[i]);
+  }
 }
 
 }  // namespace volmesh::mesher

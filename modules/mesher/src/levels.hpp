@@ -1,14 +1,17 @@
 // The refinement levels, stacked as in the paper's rule order (and CGAL Mesh_3's mesher levels): the
 // facet level (rules R1, R2) goes first, the cell level (R3) only when the facet level has nothing to do,
-// and R3.2 asks the facet level whether a cell's refinement point would encroach on a surface ball.
-// Each level keeps a queue of its bad elements; the refiner (refiner.cpp) drives them.
+// and R3.2 looks up the surface balls of the facets around a cell's refinement point. Each level keeps a
+// queue of its bad elements; the refiner (refiner.cpp) takes them in batches and drives the insertions.
 #pragma once
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <map>
 #include <optional>
-#include <queue>
 #include <set>
 #include <unordered_map>
 #include <vector>
@@ -20,28 +23,81 @@
 namespace volmesh::mesher {
 
 // A queued bad element: a facet (cell, facet index) or a cell (facet -1), with the id its cell had when
-// queued. Larger rank first, then larger priority; ties go to the older cell.
+// queued.
 struct QueueEntry {
   int rank;  // facets: 2 for R1, 1 for R2 (every R1 facet before any R2 one); cells: 0
   double priority;
   std::uint64_t id;
   Cell cell;
   int facet;
-  bool operator<(const QueueEntry& o) const {
-    if (rank != o.rank) return rank < o.rank;
-    return priority != o.priority ? priority < o.priority : id > o.id;
-  }
 };
-using BadQueue = std::priority_queue<QueueEntry>;
 
-// The one way a level adds a point: the refiner's insert, which queues what the new cells break at every
-// level. False if nothing was inserted (the point coincides with a vertex).
-class Inserter {
+// The bad elements, larger rank first, then larger priority in classes of 1/16 of a doubling of 1 +
+// priority; within a class, in an order that looks random but is fixed (a hash of the pop count picks the
+// entry). A heap kept the exact order, but 9 in 10 of the entries popped are of cells gone since (on
+// skull-S, 1.7 million of 1.9 million), and each pop of a heap of a million entries cost a dozen cache
+// misses; here a pop or a push costs one. Not first-in first-out within a class: consecutive entries are
+// neighbours (one insertion's new cells), whose zones overlap, and a batch of them had half its elements
+// deferred, against a fifth with the heap's order.
+// The bad elements, larger rank first, then larger priority; ties go to the older cell. A heap, purged of
+// the entries of cells gone since whenever it has doubled since the last purge: 9 in 10 of the entries
+// queued on skull-S were of cells removed before their turn (1.7 million of 1.9 million), and popping them
+// one by one from a heap of a million entries cost a dozen cache misses each. (A queue by classes of
+// priority, in a fixed shuffled order within a class, was cheaper still but unstable: on the liver without
+// a minimum size the manifold repair then never converged, where the exact order takes 4 rounds.)
+class BadQueue {
  public:
-  virtual bool insert(Vec3 p, bool on_surface, Cell hint) = 0;
+  // `current(id)`: the cell with this id is still in the triangulation.
+  template <typename Current>
+  void push(const QueueEntry& e, const Current& current) {
+    heap_.push_back(e);
+    std::push_heap(heap_.begin(), heap_.end(), later);
+    if (heap_.size() <= 2 * purged_size_ + 4096) return;
+    heap_.erase(std::remove_if(heap_.begin(), heap_.end(), [&](const QueueEntry& q) { return !current(q.id); }), heap_.end());
+    std::make_heap(heap_.begin(), heap_.end(), later);
+    purged_size_ = heap_.size();
+  }
+  bool empty() const { return heap_.empty(); }
+  std::size_t size() const { return heap_.size(); }
+  // The first element; the queue must not be empty.
+  QueueEntry pop() {
+    std::pop_heap(heap_.begin(), heap_.end(), later);
+    const QueueEntry e = heap_.back();
+    heap_.pop_back();
+    return e;
+  }
 
- protected:
-  ~Inserter() = default;
+ private:
+  static bool later(const QueueEntry& a, const QueueEntry& b) {
+    if (a.rank != b.rank) return a.rank < b.rank;
+    return a.priority != b.priority ? a.priority < b.priority : a.id > b.id;
+  }
+  std::vector<QueueEntry> heap_;
+  std::size_t purged_size_ = 0;
+};
+
+// Deferred: its zone touched an earlier insertion's in the batch; it goes back to its queue.
+enum class Insertion { None, Deferred, R1, R2, R31, R32, BoundarySliver31, BoundarySliver32 };
+
+// An element of a refinement batch (refiner.cpp): taken from a level's queue, then planned by the level
+// (its refinement point and that point's conflict zone, found on the triangulation as the batch began).
+struct Candidate {
+  QueueEntry entry;
+  bool sliver = false;  // a cell judged a boundary sliver when taken
+  Insertion insertion = Insertion::None;  // None: nothing to insert (the point is a vertex already)
+  bool on_surface = false;
+  bool requeue = false;  // Rule R3.2: the cell is still to refine if the insertion leaves it alive
+  ConflictZone zone;     // of the point to insert
+  ConflictZone spare;    // R3: the circumcentre's zone, while a surface ball's centre is tried
+};
+
+// The balls and verdicts of a new cell's facets (those it is the one to compute, FacetLevel::compute) and
+// the cell's own verdict, found in parallel and applied in a fixed order.
+struct NewCellWork {
+  std::array<FacetBall, 4> ball;
+  std::array<FacetVerdict, 4> verdict;
+  std::uint8_t computed = 0, restricted = 0, outside = 0;  // bit i: facet i (outside: shared with an older cell)
+  CellVerdict cell;
 };
 
 // Rules R1 and R2 on the restricted facets D|dO(P), and the surface balls R3.2 looks up.
@@ -52,23 +108,31 @@ class FacetLevel {
   // Computes the balls of c's facets, except those shared with a cell born in the same insertion before c
   // (id in [first_new_id, c's id): already computed from that side), and queues those breaking R1 or R2.
   void enqueue(Cell c, std::uint64_t first_new_id, Scratch& scratch);
-  // Pops until a live bad facet's ball centre is inserted (true) or the queue is empty (false).
-  bool refine_one(Inserter& inserter, RefineStats& stats);
   FacetVerdict judge(Cell c, int i, MinSize min_size) const;
 
-  // Rule R3.2: the largest surface ball containing p among the facets of the cells in conflict with p
-  // (a ball that contains p lies in its facet's Delaunay balls, so its facet belongs to the conflict zone).
-  std::optional<FacetBall> encroached_ball(Vec3 p, Cell start, Scratch& scratch) const;
 
   // Queues every restricted facet of these labels that breaks a criterion (after the criteria changed).
   void requeue(const std::set<Label>& labels);
+
+  // Batches (refiner.cpp). take(): pops up to n live bad facets into batch[0..), returns how many (each
+  // facet once). plan(): its ball centre and that point's zone (read-only; parallel). compute(): the balls
+  // and verdicts of a new cell's facets but those shared with a new cell of a smaller id >= first_new_id
+  // (parallel: it stores them on the sides that are this insertion's cells); apply() stores them on the
+  // older cells' sides and queues the bad ones (in id order).
+  std::size_t take(std::size_t n, std::vector<Candidate>& batch);
+  void plan(Candidate& c) const;
+  void compute(Cell c, std::uint64_t first_new_id, std::vector<Crossing>& crossings, NewCellWork& work) const;
+  void apply(Cell c, const NewCellWork& work);
+  void push(const QueueEntry& e) {
+    queue_.push(e, [this](std::uint64_t id) { return complex_.current(id); });
+  }
 
   std::size_t queued() const { return queue_.size(); }
   std::uint64_t popped() const { return popped_; }
   void clear() { queue_ = {}; }
 
  private:
-  void push(Cell c, int i, const FacetVerdict& verdict) { queue_.push({verdict.rule == FacetRule::R1 ? 2 : 1, verdict.excess, c->info().id, c, i}); }
+  void push(Cell c, int i, const FacetVerdict& verdict) { push({verdict.rule == FacetRule::R1 ? 2 : 1, verdict.excess, c->info().id, c, i}); }
 
   Complex& complex_;
   const RefineCriteria& criteria_;
@@ -79,11 +143,19 @@ class FacetLevel {
 // Rule R3 on the cells of D|O(P) (R3.2 through the facet level), and the boundary slivers.
 class CellLevel {
  public:
-  CellLevel(Complex& complex, const RefineCriteria& criteria, const FacetLevel& facets) : complex_(complex), criteria_(criteria), facets_(facets) {}
+  CellLevel(Complex& complex, const RefineCriteria& criteria) : complex_(complex), criteria_(criteria) {}
 
   void enqueue(Cell c);
-  // Pops until a live bad cell is refined (true) or the queue is empty (false).
-  bool refine_one(Inserter& inserter, Scratch& scratch, RefineStats& stats);
+  // Batches, as FacetLevel's: plan() applies Rule R3.2 (a surface ball holding the circumcentre gives its
+  // centre instead) then R3.1 (the circumcentre).
+  std::size_t take(std::size_t n, std::vector<Candidate>& batch);
+  void plan(Candidate& c) const;
+  void push(const QueueEntry& e) {
+    queue_.push(e, [this](std::uint64_t id) { return complex_.current(id); });
+  }
+  void push(Cell c, const CellVerdict& verdict) {
+    if (verdict.rule != CellRule::None) push({0, verdict.excess, c->info().id, c, -1});
+  }
   CellVerdict judge(Cell c, MinSize min_size) const;
 
   std::size_t queued() const { return queue_.size(); }
@@ -93,7 +165,6 @@ class CellLevel {
  private:
   Complex& complex_;
   const RefineCriteria& criteria_;
-  const FacetLevel& facets_;
   BadQueue queue_;
   std::uint64_t popped_ = 0;
 };

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "pump_star.hpp"
+#include "volmesh/core/parallel.hpp"
 
 namespace volmesh {
 
@@ -45,12 +46,12 @@ std::string_view to_string(PumpStop stop) {
   return "target";
 }
 
-PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& reporter, const PumpObserver& after_each_move) {
+PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& reporter, const PumpObserver& after_each_move, int threads) {
   pc.validate();
   const auto start = std::chrono::steady_clock::now();
   mesher::Complex& complex = complex_handle.impl();
   const mesher::Rt& rt = complex.triangulation();
-  mesher::StarPumper pumper(complex, pc);
+  const mesher::StarPumper pumper(complex, pc);
   PumpResult r;
   std::priority_queue<Sliver> slivers;
   r.min_quality_before = std::numeric_limits<double>::infinity();
@@ -63,11 +64,24 @@ PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& r
       slivers.push({pc.target - q, c->info().id, c});
     }
   }
-  std::int64_t step = 0;
+  // In batches, as the refinement (refiner.cpp): the worst kBatch slivers, the best move of each found in
+  // parallel on the complex as the batch began, then the moves made in that order, each whose region and
+  // the cells next to it touch no earlier move's (the others wait for the next batch). A move's evaluation
+  // reads only its region and the cells next to it, so it is still exact when its turn comes, and the
+  // result does not depend on the thread count.
+  constexpr std::size_t kBatch = 32;
+  struct Planned {
+    Sliver sliver;
+    mesher::PumpMove best;
+  };
+  std::vector<Planned> batch;
+  ThreadTeam team(resolve_threads(threads));
+  std::int64_t round = 0;
   bool unimproved = false;
   std::vector<mesher::Cell> star;
+  mesher::CellTable seen;
   while (!slivers.empty()) {
-    if (step++ % 256 == 0) {  // from the first step: a cancel request is honoured at once
+    if (round++ % 8 == 0) {  // from the first round: a cancel request is honoured at once
       reporter.throw_if_cancelled("pump");
       reporter.progress("pump", 1 - static_cast<double>(slivers.size()) / static_cast<double>(std::max<std::int64_t>(1, r.slivers_before)),
                         std::to_string(r.pumped) + " weights changed, " + std::to_string(slivers.size()) + " slivers queued");
@@ -76,27 +90,55 @@ PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& r
       r.stopped_by = PumpStop::TimeLimit;
       break;
     }
-    const Sliver e = slivers.top();
-    slivers.pop();
-    if (!complex.alive(e.cell, e.id) || pumper.quality(e.cell) >= pc.target) continue;
-    mesher::PumpMove best;
-    for (int k = 0; k < 4; ++k) {
-      const mesher::Vertex v = e.cell->vertex(k);
-      if (!v->info().far) pumper.best_move_for(v, best);
+    batch.clear();
+    while (batch.size() < kBatch && !slivers.empty()) {
+      const Sliver e = slivers.top();
+      slivers.pop();
+      if (!complex.alive(e.cell, e.id) || pumper.quality(e.cell) >= pc.target) continue;
+      if (std::any_of(batch.begin(), batch.end(), [&](const Planned& p) { return p.sliver.id == e.id; })) continue;
+      batch.push_back({e, {}});
     }
-    if (best.v == mesher::Vertex()) {
-      unimproved = true;
-      continue;
-    }
-    mesher::apply_move(complex, best);
-    ++r.pumped;
-    if (after_each_move) after_each_move(complex_handle);
-    star.clear();
-    rt.incident_cells(best.v, std::back_inserter(star));
-    for (const mesher::Cell& c : star) {
-      if (rt.is_infinite(c) || c->info().label == 0) continue;
-      const double q = pumper.quality(c);
-      if (q < pc.target) slivers.push({pc.target - q, c->info().id, c});
+    team.chunks(batch.size(), 1, [&](std::size_t, std::size_t begin, std::size_t end) {
+      thread_local mesher::PumpScratch scratch;
+      for (std::size_t k = begin; k < end; ++k) {
+        const mesher::Cell c = batch[k].sliver.cell;
+        for (int v = 0; v < 4; ++v)
+          if (!c->vertex(v)->info().far) pumper.best_move_for(c->vertex(v), batch[k].best, scratch);
+      }
+    });
+    const std::uint32_t epoch = complex.next_epoch();
+    const std::uint64_t first_new_id = complex.next_id();
+    for (Planned& p : batch) {
+      const mesher::PumpMove& best = p.best;
+      if (best.v == mesher::Vertex()) {
+        unimproved = true;
+        continue;
+      }
+      // Free: the region and the cells next to it are cells of the batch's start (a slot an earlier move
+      // emptied may hold one of its new cells) that no earlier move touched.
+      bool free = true;
+      for (const mesher::Cell& c : best.region)
+        for (int i = -1; i < 4 && free; ++i) {
+          const mesher::Cell n = i < 0 ? c : c->neighbor(i);
+          free = complex.alive_before(n, first_new_id) && n->info().mark != epoch;
+        }
+      if (!free) {
+        slivers.push(p.sliver);
+        continue;
+      }
+      for (const mesher::Cell& c : best.region) {
+        c->info().mark = epoch;
+        for (int i = 0; i < 4; ++i) c->neighbor(i)->info().mark = epoch;
+      }
+      mesher::apply_move(complex, best);
+      ++r.pumped;
+      if (after_each_move) after_each_move(complex_handle);
+      mesher::incident_cells(best.v, seen, star);
+      for (const mesher::Cell& c : star) {
+        if (rt.is_infinite(c) || c->info().label == 0) continue;
+        const double q = pumper.quality(c);
+        if (q < pc.target) slivers.push({pc.target - q, c->info().id, c});
+      }
     }
   }
   measure_after(complex, pumper, pc.target, r);

@@ -17,33 +17,39 @@ struct PumpMove {
   std::vector<Cell> region;
 };
 
+// The buffers of one vertex's evaluation (StarPumper::best_move_for): one per thread.
+struct PumpScratch {
+  CellTable seen, in_region;
+  std::vector<Cell> star, region;
+  std::vector<std::pair<double, Cell>> frontier;  // a heap, smallest critical weight first
+  BoundaryGuard guard;
+};
+
 class StarPumper {
  public:
-  StarPumper(Complex& complex, const PumpCriteria& criteria) : complex_(complex), criteria_(criteria) {}
+  StarPumper(const Complex& complex, const PumpCriteria& criteria) : complex_(complex), criteria_(criteria) {}
 
   // The quality pumping raises (PumpCriteria::quality).
   double quality(Cell c) const;
   // Raising v's weight from its current value grows its star: a cell outside joins when the weight passes
   // its critical weight and it touches the star. Between two such events the star is fixed, so each
   // interval is tried once (at its middle), up to the bound (weight_bound * N(v))^2 and at most
-  // max_events times. `best` becomes the move that improves v's star the most, if it beats `best`.
-  void best_move_for(Vertex v, PumpMove& best);
+  // max_events times. `best` becomes the move that improves v's star the most, if it beats `best`. Reads
+  // the triangulation only: safe from several threads at once, each with its own scratch.
+  void best_move_for(Vertex v, PumpMove& best, PumpScratch& scratch) const;
 
  private:
   double quality(const Point& a, const Point& b, const Point& c, const Point& d) const;
-  // The worst quality of the new labelled cells if `region` (its cells marked with the current epoch)
-  // became v's star, each new cell taking the label of the region cell it is built on; `old_min` gets the
-  // region's worst. -1 if the move is not allowed: a new cell not positively oriented, the region reaching
-  // an infinite cell, or the boundary/interface triangles not exactly the same as before.
-  double evaluate_star(Vertex v, const std::vector<Cell>& region, double& old_min);
+  // The worst quality of the new labelled cells if `region` (the cells of scratch.in_region) became v's
+  // star, each new cell taking the label of the region cell it is built on; `old_min` gets the region's
+  // worst. -1 if the move is not allowed: a new cell not positively oriented, the region reaching an
+  // infinite cell, or the boundary/interface triangles not exactly the same as before.
+  double evaluate_star(Vertex v, PumpScratch& scratch, double& old_min) const;
   // The power of point p against cell c's orthosphere: p (with weight w) conflicts with c when w exceeds it.
   double critical_weight(const Point& p, Cell c) const;
 
-  Complex& complex_;
+  const Complex& complex_;
   const PumpCriteria& criteria_;
-  BoundaryGuard guard_;
-  std::vector<Cell> region_;
-  std::vector<Vertex> adjacent_;
 };
 
 // Makes the move: replaces the region by the cones from v over its boundary and gives v its new weight;

@@ -14,6 +14,7 @@
 
 #include "initial_sample.hpp"
 #include "levels.hpp"
+#include "volmesh/core/parallel.hpp"
 #include "volmesh/mesher/refine.hpp"
 
 namespace volmesh {
@@ -21,11 +22,11 @@ namespace volmesh {
 namespace mesher {
 namespace {
 
-class Refiner final : public Inserter {
+class Refiner {
  public:
   // The criteria are copied: the volume guard tightens per-label facet distances as it goes.
-  Refiner(Complex& complex, const RefineCriteria& criteria, Reporter& reporter)
-      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria_), cells_(complex, criteria_, facets_) {}
+  Refiner(Complex& complex, const RefineCriteria& criteria, Reporter& reporter, int threads)
+      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria_), cells_(complex, criteria_), team_(threads) {}
 
   RefineStats run() {
     const auto start = std::chrono::steady_clock::now();
@@ -60,7 +61,8 @@ class Refiner final : public Inserter {
     return stats;
   }
 
-  bool insert(Vec3 p, bool on_surface, Cell hint) override {
+  // One point, outside the batches (the guards): its new cells are judged at once.
+  bool insert(Vec3 p, bool on_surface, Cell hint) {
     if (!complex_.insert(p, on_surface, hint, scratch_)) return false;
     for (const Cell& c : scratch_.new_cells) enqueue(c, scratch_.first_new_id);
     return true;
@@ -101,21 +103,100 @@ class Refiner final : public Inserter {
     cells_.enqueue(c);
   }
 
-  // Refines until no queued element breaks a criterion, or the vertex limit.
+  // Refines until no queued element breaks a criterion, or the vertex limit. In batches, so that the
+  // work around each insertion runs on several threads and the mesh is the same for any thread count:
+  //  1. take up to kBatch bad elements from the first non-empty queue, in the rules' order (facets, R1 and
+  //     R2, before cells, R3), the worst first (BadQueue);
+  //  2. plan each (in parallel): its refinement point and that point's conflict zone, on the triangulation
+  //     as the batch began;
+  //  3. insert them in priority order, each whose zone has no cell in or next to an earlier one's zone
+  //     (sequential); the others go back to their queue. A new cell of an earlier insertion holds a point
+  //     in its power sphere only if a cell of the earlier zone or next to it does (the spheres through a
+  //     boundary facet form a pencil), so each zone is still its point's zone when its turn comes: the
+  //     result is the triangulation of the inserted points, as one-by-one insertion would make it;
+  //  4. give each insertion's new cells their orthocentre and label, then their facets' balls and the
+  //     verdicts (in parallel, by insertion), and queue the bad ones in the order of their ids (sequential).
+  // Every parallel step writes only its own element's slot and reads what the batch began with, and every
+  // choice is made in a fixed order, so no result depends on the threads' timing.
   void drain(RefineStats& stats) {
     while (true) {
-      if (++step_ % 1024 == 0) {
+      if (++step_ % 16 == 0) {
         reporter_.throw_if_cancelled("refine");
         report_progress();
       }
-      if (static_cast<std::int64_t>(complex_.triangulation().number_of_vertices()) >= criteria_.max_vertices) {
+      const std::int64_t vertices = static_cast<std::int64_t>(complex_.triangulation().number_of_vertices());
+      if (vertices >= criteria_.max_vertices) {
         stats.hit_max_vertices = true;
         return;
       }
-      // Rules in the paper's order: facets (R1, R2) before cells (R3).
-      if (facets_.refine_one(*this, stats)) continue;
-      if (cells_.refine_one(*this, scratch_, stats)) continue;
-      return;
+      // Never past the vertex limit: at most the room left is inserted.
+      const std::size_t n = static_cast<std::size_t>(std::min<std::int64_t>(kBatch, criteria_.max_vertices - vertices));
+      if (batch_.size() < kBatch) batch_.resize(kBatch);
+      std::size_t count = facets_.take(n, batch_);
+      const bool facet_batch = count > 0;
+      if (!facet_batch) count = cells_.take(n, batch_);
+      if (count == 0) return;
+      team_.chunks(count, 1, [&](std::size_t, std::size_t begin, std::size_t end) {
+        for (std::size_t k = begin; k < end; ++k) facet_batch ? facets_.plan(batch_[k]) : cells_.plan(batch_[k]);
+      });
+      insert_batch(count, stats);
+      for (std::size_t k = 0; k < count; ++k) {
+        const Candidate& c = batch_[k];
+        if ((c.requeue || c.insertion == Insertion::Deferred) && complex_.current(c.entry.id))
+          facet_batch ? facets_.push(c.entry) : cells_.push(c.entry);
+      }
+    }
+  }
+
+  // Steps 3 and 4 of drain().
+  void insert_batch(std::size_t count, RefineStats& stats) {
+    const std::uint32_t epoch = complex_.next_epoch();
+    const std::uint64_t first_new_id = complex_.next_id();
+    new_cells_.clear();
+    inserted_.assign(1, 0);
+    for (std::size_t k = 0; k < count; ++k) {
+      Candidate& c = batch_[k];
+      if (c.insertion == Insertion::None) continue;
+      // A zone cell an earlier insertion removed may already hold one of its new cells (CGAL reuses the
+      // slots), with a new id and no mark: so a zone cell is free when it is in use, older than the batch's
+      // new cells, and unmarked.
+      bool free = true;
+      for (const Cell& z : c.zone.cells) free = free && complex_.alive_before(z, first_new_id) && z->info().mark != epoch;
+      if (!free) {
+        c.insertion = Insertion::Deferred;
+        continue;
+      }
+      for (const Cell& z : c.zone.cells) z->info().mark = epoch;
+      for (const auto& [z, i] : c.zone.boundary) z->neighbor(i)->info().mark = epoch;
+      complex_.insert_in_zone(c.zone, c.on_surface, new_cells_);
+      inserted_.push_back(new_cells_.size());
+      switch (c.insertion) {
+        case Insertion::R1: ++stats.insertions_r1; break;
+        case Insertion::R2: ++stats.insertions_r2; break;
+        case Insertion::R31: ++stats.insertions_r31; break;
+        case Insertion::R32: ++stats.insertions_r32; break;
+        case Insertion::BoundarySliver31:
+        case Insertion::BoundarySliver32: ++stats.insertions_boundary_sliver; break;
+        case Insertion::None:
+        case Insertion::Deferred: break;
+      }
+    }
+    if (new_cells_.empty()) return;
+    scratch_.hint = new_cells_.back();
+    // By insertion: the new cells of one are next to none of another's, so an insertion's cells get their
+    // orthocentres and labels, then their facets' balls, with no other insertion's results needed.
+    if (work_.size() < new_cells_.size()) work_.resize(new_cells_.size());
+    team_.chunks(inserted_.size() - 1, 1, [&](std::size_t, std::size_t begin, std::size_t end) {
+      thread_local std::vector<Crossing> crossings;
+      for (std::size_t k = inserted_[begin]; k < inserted_[end]; ++k) complex_.born_geometry(new_cells_[k]);
+      for (std::size_t k = inserted_[begin]; k < inserted_[end]; ++k) {
+        facets_.compute(new_cells_[k], first_new_id, crossings, work_[k]);
+        work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
+      }
+    });
+    for (std::size_t k = 0; k < new_cells_.size(); ++k) {
+      facets_.apply(new_cells_[k], work_[k]);
+      cells_.push(new_cells_[k], work_[k].cell);
     }
   }
 
@@ -171,7 +252,9 @@ class Refiner final : public Inserter {
     for (int round = 0; round < 2 && !missing.empty() && !stats.hit_max_vertices; ++round) {
       for (const LabelComponent* c : missing)
         for (const Vec3& p : component_surface(complex_.oracle(), *c).points) insert(p, true, scratch_.hint);
-      drain(stats);
+      // With the manifold repair: a component refined into the mesh can pinch its own surface or its
+      // neighbour's (the liver's two-voxel inclusion did, once the refinement went in batches).
+      settle(stats);
       std::vector<const LabelComponent*> still;
       hint = scratch_.hint;
       for (const LabelComponent* c : missing)
@@ -314,6 +397,10 @@ class Refiner final : public Inserter {
     return left;
   }
 
+  // Elements per refinement batch: a constant, not the thread count, so the mesh does not depend on it. Large
+  // enough to keep two threads busy between the sequential steps, small enough that the batch keeps close
+  // to the queues' priority order.
+  static constexpr std::size_t kBatch = 64;
   static constexpr int kSplitRounds = 4;
   static constexpr int kJunctionRounds = 8;
   // The census's samples per axis in each grid cell a label's boundary crosses: even, so that none falls on
@@ -327,7 +414,12 @@ class Refiner final : public Inserter {
   Reporter& reporter_;
   FacetLevel facets_;
   CellLevel cells_;
+  ThreadTeam team_;
   Scratch scratch_;
+  std::vector<Candidate> batch_;
+  std::vector<Cell> new_cells_;     // of the batch being inserted, in id order
+  std::vector<std::size_t> inserted_;  // insertion k's new cells: new_cells_[inserted_[k], inserted_[k + 1])
+  std::vector<NewCellWork> work_;   // theirs, by position
   ComponentCensus census_;  // the oracle's components per label, and the small ones to check once refined
   std::uint64_t step_ = 0;
   double progress_ = 0;
@@ -343,10 +435,10 @@ double coincidence_mm(const Oracle& oracle, const RefineCriteria& criteria) {
 }  // namespace
 }  // namespace mesher
 
-Refinement refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter) {
+Refinement refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter, int threads) {
   criteria.validate();
   auto complex = std::make_unique<mesher::Complex>(oracle, mesher::coincidence_mm(oracle, criteria));
-  const RefineStats stats = mesher::Refiner(*complex, criteria, reporter).run();
+  const RefineStats stats = mesher::Refiner(*complex, criteria, reporter, resolve_threads(threads)).run();
   return {MeshComplex(std::move(complex)), stats};
 }
 

@@ -30,10 +30,11 @@ struct Meshed {
   RefineStats stats;
   std::optional<PumpResult> pump;
 };
-Meshed mesh_with(const Oracle& oracle, const RefineCriteria& c, const std::optional<PumpCriteria>& pc = std::nullopt, Reporter& reporter = null_reporter()) {
-  Refinement refined = refine(oracle, c, reporter);
+Meshed mesh_with(const Oracle& oracle, const RefineCriteria& c, const std::optional<PumpCriteria>& pc = std::nullopt, Reporter& reporter = null_reporter(),
+                 int threads = 1) {
+  Refinement refined = refine(oracle, c, reporter, threads);
   Meshed r{{}, refined.stats, std::nullopt};
-  if (pc) r.pump = pump(refined.complex, *pc, reporter);
+  if (pc) r.pump = pump(refined.complex, *pc, reporter, {}, threads);
   r.mesh = refined.complex.to_mesh();
   return r;
 }
@@ -1078,6 +1079,141 @@ TEST(ThinStructures, AShellTwoVoxelsThickAndABlockAtTheBorderKeepTheirTopology) 
   EXPECT_EQ(check.labels.at(1).euler_characteristic, 4);
   EXPECT_EQ(check.labels.at(2).components, 1);
   EXPECT_EQ(check.labels.at(2).euler_characteristic, 2);
+}
+
+// --- Threads: refinement and pumping run in batches whose result does not depend on the thread count.
+
+// The same mesh, to the bit: points, tets, labels, faces, and the same counts of what refinement and
+// pumping did.
+void expect_same_meshes(const Meshed& a, const Meshed& b, const std::string& what) {
+  ASSERT_EQ(a.mesh.points.size(), b.mesh.points.size()) << what;
+  ASSERT_EQ(a.mesh.tets.size(), b.mesh.tets.size()) << what;
+  ASSERT_EQ(a.mesh.faces.size(), b.mesh.faces.size()) << what;
+  EXPECT_TRUE(a.mesh.points == b.mesh.points) << what;  // exact doubles
+  for (std::size_t t = 0; t < a.mesh.tets.size(); ++t) {
+    ASSERT_EQ(a.mesh.tets[t].v, b.mesh.tets[t].v) << what << ", tet " << t;
+    ASSERT_EQ(a.mesh.tets[t].label, b.mesh.tets[t].label) << what << ", tet " << t;
+  }
+  for (std::size_t f = 0; f < a.mesh.faces.size(); ++f) {
+    ASSERT_EQ(a.mesh.faces[f].v, b.mesh.faces[f].v) << what << ", face " << f;
+    ASSERT_EQ(a.mesh.faces[f].inside, b.mesh.faces[f].inside) << what << ", face " << f;
+    ASSERT_EQ(a.mesh.faces[f].outside, b.mesh.faces[f].outside) << what << ", face " << f;
+  }
+  EXPECT_EQ(a.stats.vertices, b.stats.vertices) << what;
+  EXPECT_EQ(a.stats.insertions_r2, b.stats.insertions_r2) << what;
+  EXPECT_EQ(a.stats.insertions_r31, b.stats.insertions_r31) << what;
+  EXPECT_EQ(a.stats.insertions_r32, b.stats.insertions_r32) << what;
+  ASSERT_EQ(a.pump.has_value(), b.pump.has_value()) << what;
+  if (a.pump) {
+    EXPECT_EQ(a.pump->pumped, b.pump->pumped) << what;
+    EXPECT_EQ(a.pump->slivers_after, b.pump->slivers_after) << what;
+  }
+}
+
+void expect_same_for_one_two_and_four_threads(const Oracle& oracle, const RefineCriteria& c) {
+  const Meshed one = mesh_with(oracle, c, PumpCriteria{}, null_reporter(), 1);
+  ASSERT_GT(one.mesh.tets.size(), 1000u);  // enough batches to interleave
+  for (const int threads : {2, 4}) expect_same_meshes(one, mesh_with(oracle, c, PumpCriteria{}, null_reporter(), threads), std::to_string(threads) + " threads");
+}
+
+TEST(Threads, SphereIsTheSameForOneTwoAndFourThreads) { expect_same_for_one_two_and_four_threads(make_sphere({1, 2, 3}, 10), criteria(1.5)); }
+
+TEST(Threads, NestedLabelsAreTheSameForOneTwoAndFourThreads) {
+  expect_same_for_one_two_and_four_threads(make_nested_spheres({0, 0, 0}, 4, 7, 10), criteria(1.2));
+}
+
+TEST(Threads, LiverIsTheSameForOneTwoAndFourThreads) { expect_same_for_one_two_and_four_threads(liver_oracle(), coarse_liver_criteria()); }
+
+TEST(Threads, FiftyBallsAreTheSameForOneTwoAndFourThreads) {
+  ImageGeometry g;
+  g.size = {56, 56, 56};
+  const LabelOracle oracle(test::ball_label_image(g, test::random_balls({17, 6, 50, 2, 3.5, 3}), false), {}, "balls");
+  RefineCriteria c = criteria(1.0);
+  c.facet_distance_mm = 0.3;
+  expect_same_for_one_two_and_four_threads(oracle, c);
+}
+
+// What the sequential tests assert of a refined mesh holds with 2 and 4 threads too: valid, the criteria
+// met on termination, the topology of the shapes.
+TEST(Threads, InvariantsHoldWithTwoAndFourThreads) {
+  for (const int threads : {2, 4}) {
+    const RefineCriteria c = criteria(1.5);
+    const Meshed sphere = mesh_with(make_sphere({1, 2, 3}, 10), c, std::nullopt, null_reporter(), threads);
+    expect_valid_and_within_criteria(sphere, c);
+    EXPECT_EQ(check_mesh(sphere.mesh).labels.at(1).euler_characteristic, 2) << threads << " threads";
+
+    const RefineCriteria ct = criteria(1.2);
+    const Meshed torus = mesh_with(make_torus({0, 0, 0}, 6, 2.5), ct, std::nullopt, null_reporter(), threads);
+    expect_valid_and_within_criteria(torus, ct);
+    EXPECT_EQ(check_mesh(torus.mesh).labels.at(1).euler_characteristic, 0) << threads << " threads";
+
+    const Meshed nested = mesh_with(make_nested_spheres({0, 0, 0}, 4, 7, 10), c, PumpCriteria{}, null_reporter(), threads);
+    const MeshCheck check = check_mesh(nested.mesh);
+    EXPECT_TRUE(check.ok()) << (check.findings.empty() ? "" : check.findings.front());
+    ASSERT_EQ(check.labels.size(), 3u);
+    EXPECT_EQ(check.labels.at(1).euler_characteristic, 2) << threads << " threads";
+    EXPECT_EQ(check.labels.at(2).euler_characteristic, 4) << threads << " threads";
+    EXPECT_EQ(check.labels.at(3).euler_characteristic, 4) << threads << " threads";
+    EXPECT_GE(nested.pump->min_quality_after, nested.pump->min_quality_before) << threads << " threads";
+  }
+}
+
+// Cancelled in the middle of a run (not before it starts), refinement and pumping stop with Cancelled on
+// 4 threads, the other threads included.
+TEST(Threads, CancellationStopsAParallelRun) {
+  struct CancelLater : Reporter {
+    explicit CancelLater(std::string_view stage) : stage(stage) {}
+    std::string stage;
+    mutable int asked = 0;
+    bool started = false;
+    void progress(std::string_view s, double, std::string_view) override { started = started || s == stage; }
+    bool cancel_requested() const override { return started && ++asked > 0; }
+  };
+  for (const char* stage : {"refine", "pump"}) {
+    CancelLater cancel(stage);
+    try {
+      mesh_with(make_sphere({0, 0, 0}, 10), criteria(0.7), PumpCriteria{}, cancel, 4);
+      FAIL() << stage << ": not cancelled";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::Cancelled) << stage;
+      EXPECT_NE(std::string(e.what()).find(stage), std::string::npos) << e.what();
+      EXPECT_EQ(cancel.asked, 1) << stage;  // the first check after the stage's first progress report
+    }
+  }
+}
+
+// The vertex limit stops a parallel run at the limit, not past it (a batch is cut to the room left), with
+// the same mesh as one thread; so does the pumping time limit.
+TEST(Threads, LimitsStopAParallelRunCleanly) {
+  RefineCriteria c = criteria(0.3);
+  c.max_vertices = 2000;
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  const Meshed one = mesh_with(sphere, c, std::nullopt, null_reporter(), 1);
+  const Meshed four = mesh_with(sphere, c, std::nullopt, null_reporter(), 4);
+  EXPECT_TRUE(four.stats.hit_max_vertices);
+  EXPECT_LE(four.stats.vertices, 2000);
+  EXPECT_GE(four.stats.vertices, 2000 - 64);  // within one batch of it
+  expect_same_meshes(one, four, "max_vertices");
+  EXPECT_TRUE(check_mesh(four.mesh).ok());
+
+  Refinement refined = refine(make_sphere({0, 0, 0}, 8), criteria(0.8), null_reporter(), 4);
+  PumpCriteria pc;
+  pc.target = 40;  // unreachable: it runs until the limit
+  pc.time_limit_s = 0.05;
+  const PumpResult r = pump(refined.complex, pc, null_reporter(), {}, 4);
+  EXPECT_EQ(r.stopped_by, PumpStop::TimeLimit);
+  EXPECT_LT(r.seconds, 2.0);
+  EXPECT_TRUE(refined.complex.is_valid());
+}
+
+// Twenty runs on four threads (more than this machine's cores: the threads interleave differently each
+// time) give one mesh.
+TEST(Threads, TwentyParallelRunsGiveOneMesh) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  const RefineCriteria c = criteria(0.9);
+  const Meshed first = mesh_with(sphere, c, PumpCriteria{}, null_reporter(), 4);
+  ASSERT_GT(first.mesh.tets.size(), 2000u);
+  for (int run = 1; run < 20; ++run) expect_same_meshes(first, mesh_with(sphere, c, PumpCriteria{}, null_reporter(), 4), "run " + std::to_string(run));
 }
 
 }  // namespace

@@ -107,7 +107,9 @@ PerturbResult expect_perturbation_keeps_the_mesh(const TetMesh& mesh, const Orac
 
 TEST(Perturb, SphereLosesSliversAndKeepsItsSurface) {
   const AnalyticOracle sphere = make_sphere({1, 2, 3}, 10);
-  const RefineCriteria c = criteria(1.5);
+  // A size whose pumped mesh has slivers with surface vertices, so both kinds of move are tried (at 1.5 mm
+  // the batched refinement and pumping leave 4 slivers, all inner; at 1.4 mm, 11 with 5 surface moves).
+  const RefineCriteria c = criteria(1.4);
   const TetMesh mesh = refined_and_pumped(sphere, c);
   const PerturbResult r = expect_perturbation_keeps_the_mesh(
       mesh, sphere,

@@ -575,12 +575,12 @@ void record_refinement(const RefineStats& stats, const Oracle& oracle, MeshRunRe
 TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const PumpCriteria& pump_criteria, const MeshOptions& options,
                   MeshRunReport& report, Reporter& reporter) {
   auto t = std::chrono::steady_clock::now();
-  Refinement refined = refine(oracle, criteria, reporter);
+  Refinement refined = refine(oracle, criteria, reporter, options.threads);
   record_refinement(refined.stats, oracle, report);
   if (options.manifold_fix) report.manifold_fix = fix_manifold(refined.complex, {}, reporter);
   report.refine_s = seconds_since(t);
   if (options.pump) {
-    report.pump = pump(refined.complex, pump_criteria, reporter);
+    report.pump = pump(refined.complex, pump_criteria, reporter, {}, options.threads);
     report.pump_s = report.pump->seconds;
   }
   t = std::chrono::steady_clock::now();

@@ -48,8 +48,9 @@ struct PumpResult {
 using PumpObserver = std::function<void(const MeshComplex&)>;
 
 // Pumps `complex` in place. Call it after refinement (the complex is then not refined further). Throws
-// Error(InvalidArgument) for bad criteria, Error(Cancelled) when the reporter asks to stop.
+// Error(InvalidArgument) for bad criteria, Error(Cancelled) when the reporter asks to stop. `threads`: 0
+// for every core; the result is the same for any count.
 PumpResult pump(MeshComplex& complex, const PumpCriteria& criteria, Reporter& reporter = null_reporter(),
-                const PumpObserver& after_each_move = {});
+                const PumpObserver& after_each_move = {}, int threads = 1);
 
 }  // namespace volmesh

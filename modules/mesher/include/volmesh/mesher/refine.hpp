@@ -97,7 +97,8 @@ struct Refinement {
 
 // Throws Error(InvalidArgument) for bad criteria (RefineCriteria::validate), Error(Cancelled) when the
 // reporter asks to stop.
-Refinement refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter = null_reporter());
+// `threads`: 0 for every core; the result is the same for any count.
+Refinement refine(const Oracle& oracle, const RefineCriteria& criteria, Reporter& reporter = null_reporter(), int threads = 1);
 
 // The Delaunay triangulation of `points` (grid frame, zero weights) with its cells labelled by
 // oracle.subdomain_at at their circumcentres: no refinement, no point added. For hand-built
