@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """volmesh against CGAL Mesh_3, side by side in one run.
 
-Each case is meshed by volmesh, by CGAL Mesh_3 sequentially and by CGAL Mesh_3 with Parallel_tag, in
-alternating order, --repeat times; times are medians and volmesh/CGAL ratios the median of the per-round
+Each case is meshed by volmesh on one thread and on every core this process may use, by CGAL Mesh_3
+sequentially and by CGAL Mesh_3 with Parallel_tag, in alternating order, --repeat times; times are medians and volmesh/CGAL ratios the median of the per-round
 ratios (this machine is noisy). Peak RSS is the whole process's (os.wait4). The meshes of the last round
 are measured by the same `volmesh stats --image` (quality, validity, distance to the image's surface).
 Prints a Markdown report and writes it, with every raw figure as JSON, to --out.
@@ -72,7 +72,8 @@ def cases(images):
              cgal=["2", "0", "2", "2"], exude=False),
     ]
     scaling = []
-    for size in (5, 2.5, 1.3, 0.85):
+    # 0.6 mm: over 5 million tets.
+    for size in (5, 2.5, 1.3, 0.85, 0.6):
         s, d = str(size), str(size / 4)
         scaling.append(dict(name=f"sphere {size} mm", image=sphere, iso=0.0, size=size,
                             volmesh=["--facet-size", s, "--facet-distance", d, "--cell-size", s, "--radius-edge", "2"], cgal=[s, d, s, "2"],
@@ -94,8 +95,13 @@ def run_measured(command):
     return out, wall, usage.ru_maxrss / 1024
 
 
-def mesh_volmesh(bin_dir, case, output):
+# The threads of the "volmesh" runs: every core this process may use (volmesh's default).
+THREADS = len(os.sched_getaffinity(0))
+
+
+def mesh_volmesh(bin_dir, case, output, threads=None):
     command = [bin_dir / "volmesh", "mesh", case["image"]] + (["--iso", case["iso"]] if case["iso"] is not None else [])
+    command += ["--threads", str(threads)] if threads else []
     out, wall, rss = run_measured(command + case["volmesh"] + ["-o", output, "--json"])
     report = json.loads(out)
     s = report["seconds"]
@@ -147,21 +153,21 @@ def ratio(rounds, a, b, key):
 
 
 def measure(bin_dir, case, repeat, work, with_parallel):
-    tools = ["volmesh", "cgal"] + (["cgal-parallel"] if with_parallel and case.get("parallel", True) else [])
+    tools = ["volmesh", "volmesh-1", "cgal"] + (["cgal-parallel"] if with_parallel and case.get("parallel", True) else [])
     rounds = {t: [] for t in tools}
     outputs = {t: work / f"{case['name'].replace(' ', '_')}-{t}.vtu" for t in tools}
     for r in range(repeat):
         order = tools if r % 2 == 0 else list(reversed(tools))
         for tool in order:
             print(f"  {case['name']}: round {r + 1}, {tool}", file=sys.stderr, flush=True)
-            if tool == "volmesh":
-                rounds[tool].append(mesh_volmesh(bin_dir, case, outputs[tool]))
+            if tool.startswith("volmesh"):
+                rounds[tool].append(mesh_volmesh(bin_dir, case, outputs[tool], 1 if tool == "volmesh-1" else THREADS))
             else:
                 rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool == "cgal-parallel"))
     result = {"case": case["name"], "size": case.get("size"), "rounds": rounds, "tools": {}}
     voxels = voxel_volumes(bin_dir, case["image"]) if case["iso"] is None else None
     for tool in tools:
-        s = stats(bin_dir, case, outputs[tool], tool == "volmesh" or case.get("cgal_distance", True))
+        s = stats(bin_dir, case, outputs[tool], tool.startswith("volmesh") or case.get("cgal_distance", True))
         q, check = s["quality"], s["check"]
         distance = s.get("surface_distance", {"max_mm": None, "mean_mm": None})
         result["tools"][tool] = dict(
@@ -174,6 +180,8 @@ def measure(bin_dir, case, repeat, work, with_parallel):
             volume_errors=volume_errors(check["labels"], voxels) if voxels else None)
     for tool in tools[1:]:
         result["tools"][tool]["ratio"] = {k: ratio(rounds, "volmesh", tool, k) for k in ("refine", "pump", "total")}
+    # The parallel mode's promise: the same mesh file, byte for byte, as on one thread.
+    result["same_mesh"] = outputs["volmesh"].read_bytes() == outputs["volmesh-1"].read_bytes()
     if case.get("exude"):
         # The meshes before sliver removal: volmesh without pumping and perturbation, and pumped only; CGAL
         # without exude (both refiners are deterministic, so these are the meshes the post-processes started
@@ -202,28 +210,42 @@ def fmt(value, digits=2):
     return "—" if value is None else f"{value:.{digits}f}"
 
 
+def tool_name(tool):
+    return {"volmesh": f"volmesh {THREADS} threads", "volmesh-1": "volmesh 1 thread", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
+
+
 def markdown(results, scaling, repeat, commit):
     lines = [f"volmesh {commit} against CGAL Mesh_3 5.5.1, {time.strftime('%Y-%m-%d')}, {platform.node()}: {os.cpu_count()} cores, "
              f"{platform.processor() or platform.machine()}; medians of {repeat} alternating rounds. Ratios are volmesh / CGAL "
-             "(median of the per-round ratios; below 1: volmesh faster). Total = the whole process: read, mesh, write.", ""]
-    lines.append("| case | tool | refine s | post-process s | total s | refine ratio | post-process ratio | total ratio | peak RSS MiB | vertices | tets | "
-                 "min / max dihedral | tets < 10° | surface distance max / mean mm | valid |")
-    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+             f"(median of the per-round ratios; below 1: volmesh on {THREADS} threads faster). Total = the whole process: read, mesh, "
+             "write. Refine tets/s: the refined mesh's tets per refine second.", ""]
+    lines.append("| case | tool | refine s | post-process s | total s | refine ratio | post-process ratio | total ratio | refine tets/s | peak RSS MiB | "
+                 "vertices | tets | min / max dihedral | tets < 10° | surface distance max / mean mm | valid |")
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in results:
         for tool, t in r["tools"].items():
             ratios = t.get("ratio", {})
-            name = {"volmesh": "volmesh", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
+            name = tool_name(tool)
             lines.append(f"| {r['case']} | {name} | {fmt(t['refine'])} | {fmt(t['pump'])} | {fmt(t['total'])} | {fmt(ratios.get('refine'))} | "
-                         f"{fmt(ratios.get('pump'))} | {fmt(ratios.get('total'))} | {t['rss']:.0f} | {t['vertices']:,} | {t['tets']:,} | "
+                         f"{fmt(ratios.get('pump'))} | {fmt(ratios.get('total'))} | {t['tets'] / t['refine']:,.0f} | {t['rss']:.0f} | "
+                         f"{t['vertices']:,} | {t['tets']:,} | "
                          f"{t['min_dihedral']:.2f} / {t['max_dihedral']:.2f} | {t['below_10']:,} | "
                          f"{fmt(t['distance_max'], 3)} / {fmt(t['distance_mean'], 3)} | {'yes' if t['valid'] else 'no: ' + '; '.join(t['findings'])} |")
-    lines += ["", "Scaling (sphere of radius 40 mm, facet size = cell size, facet distance a quarter of it, B = 2; sequential):", "",
-              "| size mm | volmesh tets | volmesh refine s | volmesh tets/s | CGAL tets | CGAL refine s | CGAL tets/s | refine ratio |",
-              "|---|---|---|---|---|---|---|---|"]
+    lines += ["", f"volmesh on {THREADS} threads against 1 thread (speed-up: the median of the per-round ratios 1 thread / {THREADS} threads; "
+              "same mesh: the two .vtu files byte for byte):", "", "| case | refine speed-up | post-process speed-up | total speed-up | same mesh |",
+              "|---|---|---|---|---|"]
+    for r in results + scaling:
+        ratios = r["tools"]["volmesh-1"]["ratio"]
+        lines.append(f"| {r['case']} | {fmt(1 / ratios['refine'] if ratios['refine'] else None)} | {fmt(1 / ratios['pump'] if ratios['pump'] else None)} | "
+                     f"{fmt(1 / ratios['total'] if ratios['total'] else None)} | {'yes' if r['same_mesh'] else 'NO'} |")
+    lines += ["", f"Scaling (sphere of radius 40 mm, facet size = cell size, facet distance a quarter of it, B = 2; CGAL sequential):", "",
+              f"| size mm | volmesh tets | volmesh 1 thread refine s | volmesh {THREADS} threads refine s | volmesh {THREADS} threads tets/s | "
+              "CGAL tets | CGAL refine s | CGAL tets/s | refine ratio |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for r in scaling:
-        v, c = r["tools"]["volmesh"], r["tools"]["cgal"]
-        lines.append(f"| {r['size']} | {v['tets']:,} | {fmt(v['refine'])} | {v['tets'] / v['refine']:,.0f} | {c['tets']:,} | {fmt(c['refine'])} | "
-                     f"{c['tets'] / c['refine']:,.0f} | {fmt(c['ratio']['refine'])} |")
+        v, v1, c = r["tools"]["volmesh"], r["tools"]["volmesh-1"], r["tools"]["cgal"]
+        lines.append(f"| {r['size']} | {v['tets']:,} | {fmt(v1['refine'])} | {fmt(v['refine'])} | {v['tets'] / v['refine']:,.0f} | {c['tets']:,} | "
+                     f"{fmt(c['refine'])} | {c['tets'] / c['refine']:,.0f} | {fmt(c['ratio']['refine'])} |")
     lines += ["", "The paper's figures (Oudot, Rineau, Yvinec) next to ours; radius-radius ratio histograms, normalized to [0, 1] "
               "(3 r/R), percent of tets in tenths:", "",
               "| case | source | vertices | tets | radius-radius histogram (0-0.1 … 0.9-1) |", "|---|---|---|---|---|"]
@@ -243,7 +265,7 @@ def markdown(results, scaling, repeat, commit):
             for tool, t in r["tools"].items():
                 errors = t["volume_errors"]
                 worst = max(errors, key=lambda l: abs(errors[l]))
-                name = {"volmesh": "volmesh", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
+                name = tool_name(tool)
                 lines.append(f"| {r['case']} | {name} | {len(errors)} | {sum(abs(e) > 0.01 for e in errors.values())} | "
                              f"{sum(abs(e) > 0.02 for e in errors.values())} | {100 * statistics.median(abs(e) for e in errors.values()):.2f} | "
                              f"{100 * errors[worst]:+.2f} ({worst}) |")
@@ -270,6 +292,7 @@ def main():
     parser.add_argument("--build", default=str(ROOT / "build-bench"), help="build folder configured with -DVOLMESH_BENCH=ON")
     parser.add_argument("--out", default=str(ROOT / "bench-results"), help="folder for the meshes, report.md and report.json")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--scaling-repeat", type=int, default=None, help="rounds of the scaling cases (default: --repeat)")
     parser.add_argument("--cases", default="all", help="comma-separated case names, 'scaling', or 'all'")
     parser.add_argument("--no-parallel", action="store_true", help="skip CGAL's Parallel_tag runs")
     parser.add_argument("--data", help="folder with the anatomy images (brodmann.nii.gz, JHU-WhiteMatter-labels-1mm.nii.gz, "
@@ -287,7 +310,8 @@ def main():
         main_cases += anatomy_cases(args.data, work, bin_dir)
     wanted = None if args.cases == "all" else set(args.cases.split(","))
     results = [measure(bin_dir, c, args.repeat, work, not args.no_parallel) for c in main_cases if wanted is None or c["name"] in wanted]
-    scaling = [measure(bin_dir, c, args.repeat, work, False) for c in scaling_cases] if wanted is None or "scaling" in wanted else []
+    scaling_repeat = args.scaling_repeat or args.repeat
+    scaling = [measure(bin_dir, c, scaling_repeat, work, False) for c in scaling_cases] if wanted is None or "scaling" in wanted else []
     (work / "report.json").write_text(json.dumps({"commit": commit, "repeat": args.repeat, "cases": results, "scaling": scaling}, indent=1))
     report = markdown(results, scaling, args.repeat, commit)
     (work / "report.md").write_text(report)

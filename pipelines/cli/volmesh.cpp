@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"coarse", "default", "fine"}));
   mesh->add_option("--sparse", mesh_options.sparse, "Oracle storage: on (OpenVDB sparse grid), off (dense), auto (sparse for large, mostly empty images)")
       ->check(CLI::IsMember({"auto", "on", "off"}));
-  mesh->add_option("--threads", mesh_options.threads, "Threads to use (0: all): the check and quality passes; refinement and pumping are sequential today. The output is the same for any count");
+  mesh->add_option("--threads", mesh_options.threads, "Threads for refinement, pumping, checking (0: the cores this process may use). The output is the same for any count");
   mesh->add_option("--iso", mesh_options.iso, "Grey level: mesh where the value is above (or below) this isovalue");
   mesh->add_option("--inside", inside, "Grey level: the object is above or below the isovalue")->check(CLI::IsMember({"above", "below"}));
   mesh->add_option("--labels", label_list, "Label maps: the labels to mesh (default: all non-zero)")->delimiter(',');

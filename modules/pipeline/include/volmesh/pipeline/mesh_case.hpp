@@ -105,8 +105,8 @@ struct MeshOptions {
   // Element order: 1, linear tets (the default); 2, 10-node tets with the nodes of boundary and interface
   // edges on the true surface (order2.hpp), written with each format's quadratic element.
   int order = 1;
-  // 0: the cores the process may use (its CPU affinity). The check and the quality figures use them, the
-  // same figures for any count (parallel.hpp); refinement and pumping are sequential today.
+  // 0: the cores the process may use (its CPU affinity). Refinement, pumping, the check and the quality
+  // figures use them, with the same mesh and figures for any count (refiner.cpp, parallel.hpp).
   int threads = 0;
   // Format from each extension. A path with a brace is a surface pattern (mesh_io.hpp: {label}, {name}
   // in the file name, then .stl .ply .obj or .vtp): one closed surface per tissue label of the mesh, named
