@@ -91,8 +91,9 @@ class RetiredIds {
   std::vector<std::uint64_t> bits_;
 };
 
-// The buffers and the locate hint one refinement step uses: kept between steps so they are not
-// reallocated, and one per thread in a parallel mode.
+// The buffers and the locate hint of the refiner's one-point insertions (Complex::insert: the initial
+// sample and the guards' points; the batches have their own), kept between insertions so they are not
+// reallocated.
 struct Scratch {
   Cell hint;                         // where the next point location starts
   std::vector<Crossing> crossings;   // of a dual Voronoi edge with the boundary
@@ -138,8 +139,8 @@ class Complex {
   // The conflict zone of p, from `start`, a cell in conflict with p (or its neighbour `start->neighbor(i)`
   // for i >= 0 when start is not). False if neither is in conflict. zone.coincident: p lies within
   // coincidence_mm of a vertex of the zone (its nearest vertex is one), so it is not to be inserted
-  // (insert() refuses such points too). Only reads the
-  // triangulation: safe from several threads at once while nothing changes it.
+  // (insert() refuses such points too). Only reads the triangulation: safe from several threads at once
+  // while nothing changes it.
   bool find_zone(Vec3 p, Cell start, int i, ConflictZone& zone) const;
   // The surface ball of facet (c, i), as compute_facet_ball() finds it, without storing it; false if the
   // facet is not restricted. Safe from several threads at once.
