@@ -137,21 +137,17 @@ Vertex Complex::insert_in_zone(const ConflictZone& zone, bool on_surface, std::v
   return v;
 }
 
-void Complex::born_geometry(Cell c) {
+void Complex::born_geometry(Cell c, std::optional<Label> inherited) {
   CellInfo& info = c->info();
-  info.label = 0;
-  if (rt_.is_infinite(c)) return;
-  info.circumcenter = cell_center(*this, c);
-  info.label = oracle_.subdomain_at(info.circumcenter);
-}
-
-void Complex::born(Cell c, std::optional<Label> inherited) {
-  CellInfo& info = c->info();
-  info.id = next_id_++;
   info.label = 0;
   if (rt_.is_infinite(c)) return;
   info.circumcenter = cell_center(*this, c);
   info.label = inherited ? *inherited : oracle_.subdomain_at(info.circumcenter);
+}
+
+void Complex::born(Cell c, std::optional<Label> inherited) {
+  born_id(c);
+  born_geometry(c, inherited);
 }
 
 bool Complex::facet_ball(Cell c, int i, std::vector<Crossing>& crossings, FacetBall& ball) const {

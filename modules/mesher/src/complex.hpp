@@ -158,7 +158,7 @@ class Complex {
   // born() in two steps: a fresh id (sequential, in a fixed order), then the orthocentre and label (cell
   // by cell: safe from several threads at once on different cells).
   void born_id(Cell c) { c->info().id = next_id_++; }
-  void born_geometry(Cell c);
+  void born_geometry(Cell c, std::optional<Label> inherited = std::nullopt);
 
   // The weighted circumcentre of c's four vertices; not finite for a flat cell.
   Point orthocenter(Cell c) const;

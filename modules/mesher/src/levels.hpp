@@ -32,13 +32,6 @@ struct QueueEntry {
   int facet;
 };
 
-// The bad elements, larger rank first, then larger priority in classes of 1/16 of a doubling of 1 +
-// priority; within a class, in an order that looks random but is fixed (a hash of the pop count picks the
-// entry). A heap kept the exact order, but 9 in 10 of the entries popped are of cells gone since (on
-// skull-S, 1.7 million of 1.9 million), and each pop of a heap of a million entries cost a dozen cache
-// misses; here a pop or a push costs one. Not first-in first-out within a class: consecutive entries are
-// neighbours (one insertion's new cells), whose zones overlap, and a batch of them had half its elements
-// deferred, against a fifth with the heap's order.
 // The bad elements, larger rank first, then larger priority; ties go to the older cell. A heap, purged of
 // the entries of cells gone since whenever it has doubled since the last purge: 9 in 10 of the entries
 // queued on skull-S were of cells removed before their turn (1.7 million of 1.9 million), and popping them
@@ -47,13 +40,14 @@ struct QueueEntry {
 // a minimum size the manifold repair then never converged, where the exact order takes 4 rounds.)
 class BadQueue {
  public:
-  // `current(id)`: the cell with this id is still in the triangulation.
-  template <typename Current>
-  void push(const QueueEntry& e, const Current& current) {
+  // The complex whose cells the entries name (Complex::current tells the removed ones).
+  explicit BadQueue(const Complex& complex) : complex_(complex) {}
+
+  void push(const QueueEntry& e) {
     heap_.push_back(e);
     std::push_heap(heap_.begin(), heap_.end(), later);
     if (heap_.size() <= 2 * purged_size_ + 4096) return;
-    heap_.erase(std::remove_if(heap_.begin(), heap_.end(), [&](const QueueEntry& q) { return !current(q.id); }), heap_.end());
+    heap_.erase(std::remove_if(heap_.begin(), heap_.end(), [&](const QueueEntry& q) { return !complex_.current(q.id); }), heap_.end());
     std::make_heap(heap_.begin(), heap_.end(), later);
     purged_size_ = heap_.size();
   }
@@ -72,6 +66,7 @@ class BadQueue {
     if (a.rank != b.rank) return a.rank < b.rank;
     return a.priority != b.priority ? a.priority < b.priority : a.id > b.id;
   }
+  const Complex& complex_;
   std::vector<QueueEntry> heap_;
   std::size_t purged_size_ = 0;
 };
@@ -103,13 +98,12 @@ struct NewCellWork {
 // Rules R1 and R2 on the restricted facets D|dO(P), and the surface balls R3.2 looks up.
 class FacetLevel {
  public:
-  FacetLevel(Complex& complex, const RefineCriteria& criteria) : complex_(complex), criteria_(criteria) {}
+  FacetLevel(Complex& complex, const RefineCriteria& criteria) : complex_(complex), criteria_(criteria), queue_(complex) {}
 
   // Computes the balls of c's facets, except those shared with a cell born in the same insertion before c
   // (id in [first_new_id, c's id): already computed from that side), and queues those breaking R1 or R2.
   void enqueue(Cell c, std::uint64_t first_new_id, Scratch& scratch);
   FacetVerdict judge(Cell c, int i, MinSize min_size) const;
-
 
   // Queues every restricted facet of these labels that breaks a criterion (after the criteria changed).
   void requeue(const std::set<Label>& labels);
@@ -123,13 +117,10 @@ class FacetLevel {
   void plan(Candidate& c) const;
   void compute(Cell c, std::uint64_t first_new_id, std::vector<Crossing>& crossings, NewCellWork& work) const;
   void apply(Cell c, const NewCellWork& work);
-  void push(const QueueEntry& e) {
-    queue_.push(e, [this](std::uint64_t id) { return complex_.current(id); });
-  }
+  void push(const QueueEntry& e) { queue_.push(e); }
 
   std::size_t queued() const { return queue_.size(); }
   std::uint64_t popped() const { return popped_; }
-  void clear() { queue_ = {}; }
 
  private:
   void push(Cell c, int i, const FacetVerdict& verdict) { push({verdict.rule == FacetRule::R1 ? 2 : 1, verdict.excess, c->info().id, c, i}); }
@@ -143,16 +134,14 @@ class FacetLevel {
 // Rule R3 on the cells of D|O(P) (R3.2 through the facet level), and the boundary slivers.
 class CellLevel {
  public:
-  CellLevel(Complex& complex, const RefineCriteria& criteria) : complex_(complex), criteria_(criteria) {}
+  CellLevel(Complex& complex, const RefineCriteria& criteria) : complex_(complex), criteria_(criteria), queue_(complex) {}
 
   void enqueue(Cell c);
   // Batches, as FacetLevel's: plan() applies Rule R3.2 (a surface ball holding the circumcentre gives its
   // centre instead) then R3.1 (the circumcentre).
   std::size_t take(std::size_t n, std::vector<Candidate>& batch);
   void plan(Candidate& c) const;
-  void push(const QueueEntry& e) {
-    queue_.push(e, [this](std::uint64_t id) { return complex_.current(id); });
-  }
+  void push(const QueueEntry& e) { queue_.push(e); }
   void push(Cell c, const CellVerdict& verdict) {
     if (verdict.rule != CellRule::None) push({0, verdict.excess, c->info().id, c, -1});
   }
@@ -160,7 +149,6 @@ class CellLevel {
 
   std::size_t queued() const { return queue_.size(); }
   std::uint64_t popped() const { return popped_; }
-  void clear() { queue_ = {}; }
 
  private:
   Complex& complex_;

@@ -36,7 +36,6 @@ class ThreadTeam {
   ThreadTeam(const ThreadTeam&) = delete;
   ThreadTeam& operator=(const ThreadTeam&) = delete;
 
-  int size() const { return static_cast<int>(workers_.size()) + 1; }
   void chunks(std::size_t count, std::size_t grain, const std::function<void(std::size_t chunk, std::size_t begin, std::size_t end)>& body);
 
  private:
