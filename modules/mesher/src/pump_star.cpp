@@ -28,14 +28,12 @@ double StarPumper::quality(const Point& a, const Point& b, const Point& c, const
   return measure(criteria_.quality, tet_quality(vec(a), vec(b), vec(c), vec(d)));
 }
 
-double StarPumper::evaluate_star(Vertex v, PumpScratch& s, double& old_min) const {
+double StarPumper::evaluate_star(Vertex v, PumpScratch& s, double beat) const {
   const Point& p = v->point().point();
   const auto orientation = complex_.triangulation().geom_traits().orientation_3_object();
-  old_min = kInfinity;
   double new_min = kInfinity;
   s.guard.clear();
   for (const Cell& c : s.region) {
-    if (c->info().label != 0) old_min = std::min(old_min, quality(c));
     for (int i = 0; i < 4; ++i) {
       const Cell n = c->neighbor(i);
       if (complex_.is_infinite(n)) return -1;
@@ -52,6 +50,7 @@ double StarPumper::evaluate_star(Vertex v, PumpScratch& s, double& old_min) cons
       for (int e = 0; e < 3; ++e) s.guard.boundary_edge(f[e]->info().index, f[(e + 1) % 3]->info().index, c->info().label);
     }
   }
+  if (!(new_min > s.region_min + 1e-9 && new_min > beat)) return -1;
   if (!s.guard.unchanged(v->info().index)) return -1;
   return new_min;
 }
@@ -79,10 +78,12 @@ void StarPumper::best_move_for(Vertex v, PumpMove& best, PumpScratch& s) const {
   s.in_region.clear();
   s.region.clear();
   s.frontier.clear();
+  s.region_min = kInfinity;
   const auto later = std::greater<>();
   const auto add = [&](Cell c) {
     s.in_region.insert(c);
     s.region.push_back(c);
+    if (c->info().label != 0) s.region_min = std::min(s.region_min, quality(c));
     for (int i = 0; i < 4; ++i) {
       const Cell n = c->neighbor(i);
       if (!s.in_region.contains(n) && !rt.is_infinite(n)) {
@@ -103,9 +104,8 @@ void StarPumper::best_move_for(Vertex v, PumpMove& best, PumpScratch& s) const {
       if (!s.in_region.contains(c)) add(c);
     }
     const double next = s.frontier.empty() ? bound : std::min(std::max(s.frontier.front().first, w), bound);
-    double old_min = 0;
-    const double new_min = evaluate_star(v, s, old_min);
-    if (new_min > old_min + 1e-9 && new_min > best.new_min) {
+    const double new_min = evaluate_star(v, s, best.new_min);
+    if (new_min >= 0) {
       best.v = v;
       best.weight = 0.5 * (w + next);
       best.new_min = new_min;

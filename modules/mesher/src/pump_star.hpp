@@ -23,6 +23,7 @@ struct PumpScratch {
   std::vector<Cell> star, region;
   std::vector<std::pair<double, Cell>> frontier;  // a heap, smallest critical weight first
   BoundaryGuard guard;
+  double region_min = 0;  // the worst quality of the region's labelled cells
 };
 
 class StarPumper {
@@ -41,10 +42,13 @@ class StarPumper {
  private:
   double quality(const Point& a, const Point& b, const Point& c, const Point& d) const;
   // The worst quality of the new labelled cells if `region` (the cells of scratch.in_region) became v's
-  // star, each new cell taking the label of the region cell it is built on; `old_min` gets the region's
-  // worst. -1 if the move is not allowed: a new cell not positively oriented, the region reaching an
-  // infinite cell, or the boundary/interface triangles not exactly the same as before.
-  double evaluate_star(Vertex v, PumpScratch& scratch, double& old_min) const;
+  // star, each new cell taking the label of the region cell it is built on, when that beats both the
+  // region's worst (scratch.region_min) and `beat`. -1 if it does not, or if the move is not allowed: a
+  // new cell not positively oriented, the region reaching an infinite cell, or the boundary/interface
+  // triangles not exactly the same as before. The boundary guard, which sorts the region's edges, runs
+  // last and only for a move that would be taken: run on every candidate it was a quarter of pumping's
+  // time on skull-S (perf).
+  double evaluate_star(Vertex v, PumpScratch& scratch, double beat) const;
   // The power of point p against cell c's orthosphere: p (with weight w) conflicts with c when w exceeds it.
   double critical_weight(const Point& p, Cell c) const;
 
