@@ -16,8 +16,10 @@ void CellLevel::enqueue(Cell c) {
 
 std::size_t CellLevel::take(std::size_t n, std::vector<Candidate>& batch) {
   std::size_t taken = 0;
-  while (taken < n && !queue_.empty()) {
-    const QueueEntry e = queue_.pop();
+  while (taken < n) {
+    const std::optional<QueueEntry> next = queue_.pop();
+    if (!next) break;
+    const QueueEntry& e = *next;
     ++popped_;
     if (!complex_.current(e.id)) continue;
     const CellVerdict verdict = judge(e.cell, MinSize::Respect);

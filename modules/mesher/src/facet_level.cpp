@@ -36,8 +36,10 @@ void FacetLevel::requeue(const std::set<Label>& labels) {
 
 std::size_t FacetLevel::take(std::size_t n, std::vector<Candidate>& batch) {
   std::size_t taken = 0;
-  while (taken < n && !queue_.empty()) {
-    const QueueEntry e = queue_.pop();
+  while (taken < n) {
+    const std::optional<QueueEntry> next = queue_.pop();
+    if (!next) break;
+    const QueueEntry& e = *next;
     ++popped_;
     if (!complex_.current(e.id)) continue;
     const FacetVerdict verdict = judge(e.cell, e.facet, MinSize::Respect);

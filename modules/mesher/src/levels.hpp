@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <optional>
@@ -32,43 +33,141 @@ struct QueueEntry {
   int facet;
 };
 
-// The bad elements, larger rank first, then larger priority; ties go to the older cell. A heap, purged of
-// the entries of cells gone since whenever it has doubled since the last purge: 9 in 10 of the entries
-// queued on skull-S were of cells removed before their turn (1.7 million of 1.9 million), and popping them
-// one by one from a heap of a million entries cost a dozen cache misses each. (A queue by classes of
-// priority, in a fixed shuffled order within a class, was cheaper still but unstable: on the liver without
-// a minimum size the manifold repair then never converged, where the exact order takes 4 rounds.)
+// The bad elements, larger rank first, then larger priority; ties go to the older cell, then to the smaller
+// facet index: a total order, so the pops do not depend on how the queue is laid out.
+//
+// 9 in 10 of the entries queued on skull-S were of cells removed before their turn (1.7 million of 1.9
+// million), and a heap of all entries made each pop walk down through levels out of cache: the binary heap
+// of 40-byte entries was a tenth of the refinement's time, mostly waiting on memory (perf annotate). So the
+// entries go into buckets by priority (its binade and 4 bits of mantissa, per rank: a bucket's entries all
+// come before a lower bucket's), appended unsorted; only the highest non-empty bucket is a heap (4-ary), made
+// when it is first popped, after dropping its dead entries. The pops stay in the exact order. The whole
+// queue is purged of dead entries whenever it has doubled since the last purge, which bounds its memory.
+// (A queue by classes of priority, in a fixed shuffled order within a class, was cheaper still but
+// unstable: on the liver without a minimum size the manifold repair then never converged, where the exact
+// order takes 4 rounds.)
 class BadQueue {
  public:
   // The complex whose cells the entries name (Complex::current tells the removed ones).
-  explicit BadQueue(const Complex& complex) : complex_(complex) {}
+  explicit BadQueue(const Complex& complex) : complex_(complex), buckets_(kBuckets) {}
 
   void push(const QueueEntry& e) {
-    heap_.push_back(e);
-    std::push_heap(heap_.begin(), heap_.end(), later);
-    if (heap_.size() <= 2 * purged_size_ + 4096) return;
-    heap_.erase(std::remove_if(heap_.begin(), heap_.end(), [&](const QueueEntry& q) { return !complex_.current(q.id); }), heap_.end());
-    std::make_heap(heap_.begin(), heap_.end(), later);
-    purged_size_ = heap_.size();
+    const std::size_t b = bucket_of(e.rank, e.priority);
+    Bucket& bucket = buckets_[b];
+    bucket.slots.push_back({e.priority, e.id << 3 | static_cast<std::uint64_t>(e.facet + 1), e.cell});
+    if (bucket.heap) sift_up(bucket.slots, bucket.slots.size() - 1);
+    occupied_[b / 64] |= std::uint64_t{1} << (b % 64);
+    if (++size_ > 2 * purged_size_ + 4096) purge();
   }
-  bool empty() const { return heap_.empty(); }
-  std::size_t size() const { return heap_.size(); }
-  // The first element; the queue must not be empty.
-  QueueEntry pop() {
-    std::pop_heap(heap_.begin(), heap_.end(), later);
-    const QueueEntry e = heap_.back();
-    heap_.pop_back();
-    return e;
+  bool empty() const { return size_ == 0; }
+  std::size_t size() const { return size_; }
+  // The first element, or nothing if the queue is empty: the entries left may all turn out to be dead.
+  std::optional<QueueEntry> pop() {
+    while (size_ > 0) {
+      const std::size_t b = highest_occupied();
+      Bucket& bucket = buckets_[b];
+      if (!bucket.heap) {
+        size_ -= drop_dead(bucket.slots);
+        for (std::size_t i = bucket.slots.size() / kArity + 1; i-- > 0;)
+          if (i < bucket.slots.size()) sift_down(bucket.slots, i);
+        bucket.heap = true;
+        if (bucket.slots.empty()) {
+          occupied_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
+          continue;
+        }
+      }
+      std::vector<Slot>& heap = bucket.slots;
+      const Slot top = heap.front();
+      heap.front() = heap.back();
+      heap.pop_back();
+      if (!heap.empty()) sift_down(heap, 0);
+      else occupied_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
+      --size_;
+      return QueueEntry{static_cast<int>(b / kPerRank), top.priority, top.key >> 3, top.cell, static_cast<int>(top.key & 7) - 1};
+    }
+    return std::nullopt;
   }
 
  private:
-  static bool later(const QueueEntry& a, const QueueEntry& b) {
-    if (a.rank != b.rank) return a.rank < b.rank;
-    return a.priority != b.priority ? a.priority < b.priority : a.id > b.id;
+  static constexpr std::size_t kRanks = 3, kPerRank = 64 * 16, kBuckets = kRanks * kPerRank;
+  static constexpr std::size_t kArity = 4;
+  struct Slot {
+    double priority;
+    std::uint64_t key;  // id << 3 | (facet + 1)
+    Cell cell;
+  };
+  struct Bucket {
+    std::vector<Slot> slots;
+    bool heap = false;  // slots is a heap (only a bucket that has been the highest)
+  };
+  // Non-decreasing in (rank, priority): binades 2^-32 to 2^31 (the extremes clamped) split in 16 each.
+  static std::size_t bucket_of(int rank, double priority) {
+    std::size_t b = 0;
+    if (priority > 0) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &priority, sizeof bits);
+      const int binade = static_cast<int>(bits >> 52) - 1023;
+      b = binade < -32 ? 0 : binade > 31 ? kPerRank - 1 : static_cast<std::size_t>(binade + 32) << 4 | (bits >> 48 & 15);
+    }
+    return static_cast<std::size_t>(rank) * kPerRank + b;
   }
+  // The queue must not be empty.
+  std::size_t highest_occupied() const {
+    std::size_t w = occupied_.size();
+    while (occupied_[--w] == 0) {
+    }
+    return w * 64 + 63 - static_cast<std::size_t>(__builtin_clzll(occupied_[w]));
+  }
+  // a goes before b.
+  static bool before(const Slot& a, const Slot& b) { return a.priority != b.priority ? a.priority > b.priority : a.key < b.key; }
+  static void sift_up(std::vector<Slot>& heap, std::size_t i) {
+    const Slot moving = heap[i];
+    while (i > 0) {
+      const std::size_t parent = (i - 1) / kArity;
+      if (!before(moving, heap[parent])) break;
+      heap[i] = heap[parent];
+      i = parent;
+    }
+    heap[i] = moving;
+  }
+  static void sift_down(std::vector<Slot>& heap, std::size_t i) {
+    const Slot moving = heap[i];
+    const std::size_t n = heap.size();
+    while (true) {
+      const std::size_t first = kArity * i + 1;
+      if (first >= n) break;
+      std::size_t best = first;
+      for (std::size_t c = first + 1; c < std::min(first + kArity, n); ++c)
+        if (before(heap[c], heap[best])) best = c;
+      if (!before(heap[best], moving)) break;
+      heap[i] = heap[best];
+      i = best;
+    }
+    heap[i] = moving;
+  }
+  // Returns how many were dropped.
+  std::size_t drop_dead(std::vector<Slot>& slots) const {
+    const std::size_t before = slots.size();
+    slots.erase(std::remove_if(slots.begin(), slots.end(), [&](const Slot& q) { return !complex_.current(q.key >> 3); }), slots.end());
+    return before - slots.size();
+  }
+  void purge() {
+    size_ = 0;
+    for (std::size_t b = 0; b < kBuckets; ++b) {
+      Bucket& bucket = buckets_[b];
+      if (bucket.slots.empty()) continue;
+      drop_dead(bucket.slots);
+      bucket.heap = false;  // made again when popped
+      if (bucket.slots.empty()) occupied_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
+      size_ += bucket.slots.size();
+    }
+    purged_size_ = size_;
+  }
+
   const Complex& complex_;
-  std::vector<QueueEntry> heap_;
-  std::size_t purged_size_ = 0;
+  std::vector<Bucket> buckets_;
+  std::array<std::uint64_t, kBuckets / 64> occupied_{};
+  std::size_t size_ = 0, purged_size_ = 0;
 };
 
 // Deferred: its zone touched an earlier insertion's in the batch; it goes back to its queue.
