@@ -142,17 +142,36 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
 
   // Conformity and the faces the labels imply.
   step(kConformity);
+  // By ranges of vertices on the threads (FaceGroups), each range's findings kept apart and added up in
+  // range order: the faces come out in the order of one sequential pass.
+  struct Groups {
+    std::int64_t overshared = 0;
+    std::vector<std::array<std::uint32_t, 2>> same_label;  // tets across a face, same label
+    std::vector<Face> derived;
+  };
+  const detail::FaceGroups groups(mesh);
+  constexpr std::size_t kVertexGrain = 16384;
+  std::vector<Groups> ranges(chunk_count(groups.vertices(), kVertexGrain));
+  parallel_chunks(groups.vertices(), kVertexGrain, resolve_threads(threads), [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+    Groups& g = ranges[chunk];
+    groups.visit(begin, end, [&](const detail::TetFace* first, const detail::TetFace* last) {
+      if (last - first > 2) ++g.overshared;
+      if (last - first == 2 && mesh.tets[first[0].tet].label == mesh.tets[first[1].tet].label) g.same_label.push_back({first[0].tet, first[1].tet});
+      detail::derive_face(mesh, first, last, g.derived);
+    });
+  });
   UnionFind tets(mesh.tets.size());
   std::vector<Face> expected;  // derive_faces(mesh), from the same pass
-  detail::for_each_face_group(mesh, [&](const detail::TetFace* begin, const detail::TetFace* end) {
-    if (end - begin > 2) ++r.overshared_faces;
-    if (end - begin == 2 && mesh.tets[begin[0].tet].label == mesh.tets[begin[1].tet].label) tets.unite(begin[0].tet, begin[1].tet);
-    detail::derive_face(mesh, begin, end, expected);
-  });
+  for (const Groups& g : ranges) {
+    r.overshared_faces += g.overshared;
+    for (const auto& [a, b] : g.same_label) tets.unite(a, b);
+    expected.insert(expected.end(), g.derived.begin(), g.derived.end());
+  }
+  ranges.clear();
   note(r.findings, r.overshared_faces, "triangles shared by more than two tets (non-conforming)");
-  std::map<MeshLabel, std::set<std::uint32_t>> roots;
-  for (std::size_t t = 0; t < mesh.tets.size(); ++t) roots[mesh.tets[t].label].insert(tets.find(static_cast<std::uint32_t>(t)));
-  for (auto& [label, set] : roots) r.labels[label].components = static_cast<int>(set.size());
+  // Tets are united only with tets of their label, so each component of a label has one root, a tet of it.
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    if (tets.find(static_cast<std::uint32_t>(t)) == t) ++r.labels[mesh.tets[t].label].components;
 
   step(kDerive);
   sort_faces(expected);

@@ -24,6 +24,25 @@ struct TetFace {
 // inside, more if it is not conforming), the groups in key order and each by (tet, local).
 void for_each_face_group(const TetMesh& mesh, const std::function<void(const TetFace* begin, const TetFace* end)>& group);
 
+// The same groups, listed by the smallest vertex of their key, so that ranges of vertices can be visited
+// apart (on several threads: visit() is const). The faces are listed by a counting sort into a vertex ->
+// faces table of 4 bytes a face; each vertex's few faces are sorted when visited. The order of one sort of
+// all faces by (key, tet, local), without holding that list: the one sort was half of check_mesh's time on
+// 687k tets, and its list of 20-byte entries its largest allocation (measured with perf).
+class FaceGroups {
+ public:
+  explicit FaceGroups(const TetMesh& mesh);
+  // Smallest vertices run over [0, vertices()).
+  std::size_t vertices() const { return start_.empty() ? 0 : start_.size() - 1; }
+  // Calls group(begin, end) for each group whose smallest vertex is in [first, last), in key order.
+  void visit(std::size_t first, std::size_t last, const std::function<void(const TetFace* begin, const TetFace* end)>& group) const;
+
+ private:
+  const TetMesh& mesh_;
+  std::vector<std::size_t> start_;    // vertex v's faces are faces_[start_[v], start_[v + 1])
+  std::vector<std::uint32_t> faces_;  // tet * 4 + local
+};
+
 // The tet's face `f`, oriented out of the tet, inside = the tet's label.
 Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside);
 

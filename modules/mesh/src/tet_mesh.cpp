@@ -34,11 +34,7 @@ double signed_volume(const TetMesh& mesh, const Tet& t) {
 
 namespace detail {
 
-void for_each_face_group(const TetMesh& mesh, const std::function<void(const TetFace* begin, const TetFace* end)>& group) {
-  // The faces listed by the smallest vertex of their key (a counting sort into a vertex -> faces table of 4
-  // bytes a face), then each vertex's few faces sorted by the rest of the key: the order of one sort of all
-  // faces by (key, tet, local), without holding that list. The one sort was half of check_mesh's time on
-  // 687k tets, and its list of 20-byte entries its largest allocation (measured with perf).
+FaceGroups::FaceGroups(const TetMesh& mesh) : mesh_(mesh) {
   const auto smallest = [&](std::size_t t, int f) {
     const auto& v = mesh.tets[t].v;
     const auto& k = kOutwardFace[f];
@@ -48,24 +44,25 @@ void for_each_face_group(const TetMesh& mesh, const std::function<void(const Tet
   for (const Tet& t : mesh.tets)
     for (const VertexId v : t.v) largest = std::max(largest, v);
   const std::size_t vertices = mesh.tets.empty() ? 0 : static_cast<std::size_t>(largest) + 1;
-  std::vector<std::size_t> start(vertices + 1, 0);
+  start_.assign(vertices + 1, 0);
   for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-    for (int f = 0; f < 4; ++f) ++start[smallest(t, f) + 1];
-  for (std::size_t v = 1; v < start.size(); ++v) start[v] += start[v - 1];
-  std::vector<std::uint32_t> faces(mesh.tets.size() * 4);  // tet * 4 + local
-  {
-    std::vector<std::size_t> next(start.begin(), start.end() - 1);
-    for (std::size_t t = 0; t < mesh.tets.size(); ++t)
-      for (int f = 0; f < 4; ++f) faces[next[smallest(t, f)]++] = static_cast<std::uint32_t>(t * 4 + static_cast<std::size_t>(f));
-  }
+    for (int f = 0; f < 4; ++f) ++start_[smallest(t, f) + 1];
+  for (std::size_t v = 1; v < start_.size(); ++v) start_[v] += start_[v - 1];
+  faces_.resize(mesh.tets.size() * 4);
+  std::vector<std::size_t> next(start_.begin(), start_.end() - 1);
+  for (std::size_t t = 0; t < mesh.tets.size(); ++t)
+    for (int f = 0; f < 4; ++f) faces_[next[smallest(t, f)]++] = static_cast<std::uint32_t>(t * 4 + static_cast<std::size_t>(f));
+}
+
+void FaceGroups::visit(std::size_t first, std::size_t last, const std::function<void(const TetFace* begin, const TetFace* end)>& group) const {
   std::vector<TetFace> bucket;
-  for (std::size_t v = 0; v < vertices; ++v) {
+  for (std::size_t v = first; v < last; ++v) {
     bucket.clear();
-    for (std::size_t k = start[v]; k < start[v + 1]; ++k) {
+    for (std::size_t k = start_[v]; k < start_[v + 1]; ++k) {
       TetFace face;
-      face.tet = faces[k] / 4;
-      face.local = static_cast<std::uint8_t>(faces[k] % 4);
-      for (int c = 0; c < 3; ++c) face.key[c] = mesh.tets[face.tet].v[kOutwardFace[face.local][c]];
+      face.tet = faces_[k] / 4;
+      face.local = static_cast<std::uint8_t>(faces_[k] % 4);
+      for (int c = 0; c < 3; ++c) face.key[c] = mesh_.tets[face.tet].v[kOutwardFace[face.local][c]];
       std::sort(face.key.begin(), face.key.end());
       bucket.push_back(face);
     }
@@ -78,6 +75,11 @@ void for_each_face_group(const TetMesh& mesh, const std::function<void(const Tet
       i = j;
     }
   }
+}
+
+void for_each_face_group(const TetMesh& mesh, const std::function<void(const TetFace* begin, const TetFace* end)>& group) {
+  const FaceGroups groups(mesh);
+  groups.visit(0, groups.vertices(), group);
 }
 
 Face outward_face(const TetMesh& mesh, const TetFace& f, MeshLabel outside) { return volmesh::outward_face(mesh.tets[f.tet], f.local, outside); }
