@@ -117,11 +117,14 @@ QualityReport quality_report(const TetMesh& mesh, int threads) {
   return r;
 }
 
-std::vector<double> min_dihedral_per_tet(const TetMesh& mesh) {
-  std::vector<double> angles;
-  angles.reserve(mesh.tets.size());
-  for (const Tet& t : mesh.tets)
-    angles.push_back(tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]).min_dihedral_deg);
+std::vector<double> min_dihedral_per_tet(const TetMesh& mesh, int threads) {
+  std::vector<double> angles(mesh.tets.size());
+  parallel_chunks(mesh.tets.size(), 16384, resolve_threads(threads), [&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) {
+      const Tet& t = mesh.tets[k];
+      angles[k] = tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]).min_dihedral_deg;
+    }
+  });
   return angles;
 }
 

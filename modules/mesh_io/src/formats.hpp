@@ -84,6 +84,6 @@ void write_vtu(const TetMesh& mesh, const std::filesystem::path& file, const std
                const MeshWriteOptions& options, const std::string& target);
 TetMesh read_vtu(const std::filesystem::path& path);
 // vtu.cpp (VTK): the legacy binary .vtk (version 4.2) of the tets, the .vtu's cell data, SPACE=LPS in its header
-void write_vtk_legacy(const TetMesh& mesh, const std::filesystem::path& file, const std::string& target);
+void write_vtk_legacy(const TetMesh& mesh, const std::filesystem::path& file, const std::string& target, int threads);
 
 }  // namespace volmesh::detail

@@ -123,7 +123,7 @@ void write_mesh(const TetMesh& mesh, const fs::path& path, MeshFormat format, co
       detail::write_vtu(mesh, outputs.add(path), faces, format, options, target);
       break;
     }
-    case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, outputs.add(path), target); break;
+    case MeshFormat::VtkLegacy: detail::write_vtk_legacy(mesh, outputs.add(path), target, options.threads); break;
     case MeshFormat::Msh41Ascii:
     case MeshFormat::Msh41Binary:
     case MeshFormat::Msh22Ascii: detail::write_msh(mesh, outputs.add(path), format, options, target); break;

@@ -14,6 +14,8 @@
 #include <vtkExecutive.h>
 #include <vtkFieldData.h>
 #include <vtkIdTypeArray.h>
+#include <vtkTypeInt32Array.h>
+#include <vtkTypeInt64Array.h>
 #include <vtkIntArray.h>
 #include <vtkNew.h>
 #include <vtkPoints.h>
@@ -123,21 +125,32 @@ vtkSmartPointer<vtkPoints> make_points(const TetMesh& mesh) {
 // `count` cells of `nodes_per_cell` nodes each, the first ones of nodes_of(cell): VTK's node order for the
 // linear and the quadratic tetrahedron (types 10, 24) and triangle (5, 22) is volmesh's (kTetEdges, kFaceEdges,
 // as vtkQuadraticTetra's documentation lists them: mid-edge nodes of (0,1), (1,2), (2,0), (0,3), (1,3), (2,3)).
-template <typename NodesOf>
-vtkSmartPointer<vtkCellArray> make_cells(std::size_t count, int nodes_per_cell, NodesOf nodes_of) {
-  vtkNew<vtkIdTypeArray> offsets, connectivity;
+template <typename Ids, typename NodesOf>
+vtkSmartPointer<vtkCellArray> fill_cells(std::size_t count, int nodes_per_cell, NodesOf nodes_of) {
+  using Id = typename Ids::ValueType;
+  vtkNew<Ids> offsets, connectivity;
   offsets->SetNumberOfValues(static_cast<vtkIdType>(count + 1));
   connectivity->SetNumberOfValues(static_cast<vtkIdType>(count * static_cast<std::size_t>(nodes_per_cell)));
-  vtkIdType k = 0;
+  Id k = 0;
   for (std::size_t e = 0; e < count; ++e) {
     offsets->SetValue(static_cast<vtkIdType>(e), k);
     const auto nodes = nodes_of(e);
-    for (int i = 0; i < nodes_per_cell; ++i) connectivity->SetValue(k++, static_cast<vtkIdType>(nodes[i]));
+    for (int i = 0; i < nodes_per_cell; ++i) connectivity->SetValue(k++, static_cast<Id>(nodes[i]));
   }
   offsets->SetValue(static_cast<vtkIdType>(count), k);
   auto cells = vtkSmartPointer<vtkCellArray>::New();
   cells->SetData(offsets, connectivity);
   return cells;
+}
+
+// 32-bit offsets and connectivity when every id fits, as VTK's own cell arrays store them by default: the
+// writer stores them as they are, and half the bytes to compress made the skull-S .vtu write about a third
+// faster. Readers take either width.
+template <typename NodesOf>
+vtkSmartPointer<vtkCellArray> make_cells(std::size_t count, int nodes_per_cell, std::size_t node_count, NodesOf nodes_of) {
+  constexpr std::size_t kInt32 = static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());
+  if (count * static_cast<std::size_t>(nodes_per_cell) < kInt32 && node_count < kInt32) return fill_cells<vtkTypeInt32Array>(count, nodes_per_cell, nodes_of);
+  return fill_cells<vtkTypeInt64Array>(count, nodes_per_cell, nodes_of);
 }
 
 // VTK's error codes are errno values below FirstVTKErrorCode (the writers store the system error) and its own
@@ -199,17 +212,17 @@ vtkDataArray* label_array(vtkUnstructuredGrid* grid) {
 }
 
 // The tets with cell data Label and MinDihedral: the grid of both VTK formats.
-vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* points) {
+vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* points, int threads) {
   auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
   grid->SetPoints(points);
   grid->SetCells(mesh.quadratic() ? VTK_QUADRATIC_TETRA : VTK_TETRA,
-                 make_cells(mesh.tets.size(), mesh.quadratic() ? 10 : 4, [&](std::size_t t) { return mesh.tet_nodes(t); }));
+                 make_cells(mesh.tets.size(), mesh.quadratic() ? 10 : 4, mesh.node_count(), [&](std::size_t t) { return mesh.tet_nodes(t); }));
   vtkNew<vtkIntArray> labels;
   labels->SetName("Label");
   labels->SetNumberOfValues(static_cast<vtkIdType>(mesh.tets.size()));
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) labels->SetValue(static_cast<vtkIdType>(t), mesh.tets[t].label);
   grid->GetCellData()->AddArray(labels);
-  const std::vector<double> angles = min_dihedral_per_tet(mesh);
+  const std::vector<double> angles = min_dihedral_per_tet(mesh, threads);
   vtkNew<vtkDoubleArray> min_dihedral;
   min_dihedral->SetName("MinDihedral");
   min_dihedral->SetNumberOfValues(static_cast<vtkIdType>(angles.size()));
@@ -232,10 +245,10 @@ void write_legacy_grid(vtkUnstructuredGrid* grid, const fs::path& file, const st
 
 }  // namespace
 
-void write_vtk_legacy(const TetMesh& mesh, const fs::path& file, const std::string& target) {
+void write_vtk_legacy(const TetMesh& mesh, const fs::path& file, const std::string& target, int threads) {
   check_edge_nodes(mesh, target);
   const vtkSmartPointer<vtkPoints> points = make_points(mesh);
-  write_legacy_grid(tet_grid(mesh, points), file, target);
+  write_legacy_grid(tet_grid(mesh, points, threads), file, target);
 }
 
 // Each tissue's name as field data: an int array named after it holding (label, 3), the form meshio gives
@@ -258,14 +271,14 @@ void write_vtu(const TetMesh& mesh, const fs::path& file, const fs::path& faces_
                const std::string& target) {
   check_edge_nodes(mesh, target);
   const vtkSmartPointer<vtkPoints> points = make_points(mesh);
-  const vtkSmartPointer<vtkUnstructuredGrid> grid = tet_grid(mesh, points);
+  const vtkSmartPointer<vtkUnstructuredGrid> grid = tet_grid(mesh, points, options.threads);
   add_tissue_names(grid, mesh, options);
 
   // The faces share the mesh's point list, so vertex ids mean the same in both files.
   vtkNew<vtkUnstructuredGrid> faces;
   faces->SetPoints(points);
   faces->SetCells(mesh.quadratic() ? VTK_QUADRATIC_TRIANGLE : VTK_TRIANGLE,
-                  make_cells(mesh.faces.size(), mesh.quadratic() ? 6 : 3, [&](std::size_t f) { return mesh.face_nodes(f); }));
+                  make_cells(mesh.faces.size(), mesh.quadratic() ? 6 : 3, mesh.node_count(), [&](std::size_t f) { return mesh.face_nodes(f); }));
   vtkNew<vtkIntArray> pairs, inside;
   pairs->SetName("LabelPair");
   pairs->SetNumberOfComponents(2);

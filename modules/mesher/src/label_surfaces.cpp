@@ -1,20 +1,42 @@
 #include "label_surfaces.hpp"
 
+#include "volmesh/core/parallel.hpp"
+
 namespace volmesh::mesher {
 
-std::map<Label, LabelSurface> label_surfaces(const Complex& complex) {
-  std::map<Label, LabelSurface> surfaces;
+std::map<Label, LabelSurface> label_surfaces(const Complex& complex, int threads) {
+  // By chunks of the finite cells (listed first: the container has no random access) on the threads, each
+  // chunk's surfaces joined in chunk order: the order of one pass over the cells. The pass reads every cell
+  // and its four neighbours' labels, a whole-complex scan each manifold repair round and manifold fix
+  // round (perf: 1.4% of a skull-S run each).
   const Rt& rt = complex.triangulation();
-  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
-    for (int i = 0; i < 4; ++i) {
-      const Label a = c->info().label, b = complex.label_of(c->neighbor(i));
-      if (a >= b) continue;
-      const SurfaceTriangle t{c->vertex((i + 1) & 3)->info().index, c->vertex((i + 2) & 3)->info().index, c->vertex((i + 3) & 3)->info().index};
-      for (const Label l : {a, b})
-        if (l != 0) {
-          surfaces[l].triangles.push_back(t);
-          surfaces[l].sides.push_back({c, i});
-        }
+  std::vector<Cell> cells;
+  cells.reserve(rt.tds().number_of_cells());
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
+  constexpr std::size_t kGrain = 32768;
+  std::vector<std::map<Label, LabelSurface>> parts(chunk_count(cells.size(), kGrain));
+  parallel_chunks(cells.size(), kGrain, resolve_threads(threads), [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+    std::map<Label, LabelSurface>& surfaces = parts[chunk];
+    for (std::size_t k = begin; k < end; ++k) {
+      const Cell c = cells[k];
+      for (int i = 0; i < 4; ++i) {
+        const Label a = c->info().label, b = complex.label_of(c->neighbor(i));
+        if (a >= b) continue;
+        const SurfaceTriangle t{c->vertex((i + 1) & 3)->info().index, c->vertex((i + 2) & 3)->info().index, c->vertex((i + 3) & 3)->info().index};
+        for (const Label l : {a, b})
+          if (l != 0) {
+            surfaces[l].triangles.push_back(t);
+            surfaces[l].sides.push_back({c, i});
+          }
+      }
+    }
+  });
+  std::map<Label, LabelSurface> surfaces;
+  for (const auto& part : parts)
+    for (const auto& [label, piece] : part) {
+      LabelSurface& s = surfaces[label];
+      s.triangles.insert(s.triangles.end(), piece.triangles.begin(), piece.triangles.end());
+      s.sides.insert(s.sides.end(), piece.sides.begin(), piece.sides.end());
     }
   return surfaces;
 }

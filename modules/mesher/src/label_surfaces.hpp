@@ -20,7 +20,7 @@ struct LabelSurface {
 
 // The facets between cells of different labels, each once per non-zero label it bounds, in the order of
 // the finite cells. (No labelled cell touches an infinite one: the far corners keep the hull away from the
-// domain.)
-std::map<Label, LabelSurface> label_surfaces(const Complex& complex);
+// domain.) `threads` (0: every core) share the scan; the result is the same for any count.
+std::map<Label, LabelSurface> label_surfaces(const Complex& complex, int threads);
 
 }  // namespace volmesh::mesher

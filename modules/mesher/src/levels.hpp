@@ -259,7 +259,7 @@ class CellLevel {
 // Where a label's surface is pinched, the centre of the largest surface ball around each pinched vertex or
 // edge end, in a fixed order, each once: the points the manifold repair inserts. Empty when every label's
 // surface is a manifold, or the balls left there are under the minimum size.
-std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria);
+std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria, int threads);
 
 // The junction curves, where three labels or more meet (the triple lines of an atlas, the rim where two
 // tissues meet the background): the restricted facets give them as the edges of facets of three label

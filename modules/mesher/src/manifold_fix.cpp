@@ -31,17 +31,11 @@ struct Defect {
   std::uint64_t a, b;
 };
 
-std::vector<Defect> find_defects(const Complex& complex, ManifoldFixResult* count = nullptr) {
+std::vector<Defect> find_defects(const Complex& complex, int threads) {
   std::vector<Defect> defects;
-  for (const auto& [label, surface] : mesher::label_surfaces(complex)) {
-    const auto edges = nonmanifold_edges(surface.triangles);
-    const auto vertices = pinched_vertices(surface.triangles);
-    for (const auto& e : edges) defects.push_back({label, e[0], e[1]});
-    for (const std::uint64_t v : vertices) defects.push_back({label, v, 0});
-    if (count) {
-      count->nonmanifold_edges_left += static_cast<std::int64_t>(edges.size());
-      count->pinched_vertices_left += static_cast<std::int64_t>(vertices.size());
-    }
+  for (const auto& [label, surface] : mesher::label_surfaces(complex, threads)) {
+    for (const auto& e : nonmanifold_edges(surface.triangles)) defects.push_back({label, e[0], e[1]});
+    for (const std::uint64_t v : pinched_vertices(surface.triangles)) defects.push_back({label, v, 0});
   }
   return defects;
 }
@@ -146,6 +140,7 @@ bool fix_vertex(const Complex& complex, Vertex v, Label label, Relabeller& relab
 
 void ManifoldFixCriteria::validate() const {
   if (max_rounds < 0) throw Error(ErrorCode::InvalidArgument, "max_rounds", std::to_string(max_rounds) + " must be >= 0");
+  if (threads < 0) throw Error(ErrorCode::InvalidArgument, "threads", std::to_string(threads) + " must be >= 0");
 }
 
 ManifoldFixResult fix_manifold(MeshComplex& handle, const ManifoldFixCriteria& criteria, Reporter& reporter) {
@@ -154,9 +149,12 @@ ManifoldFixResult fix_manifold(MeshComplex& handle, const ManifoldFixCriteria& c
   ManifoldFixResult result;
   Relabeller relabeller(complex, result);
   std::set<std::tuple<Label, std::uint64_t, std::uint64_t>> fixed_before;
+  // Every exit below leaves `defects` as found on the complex as it is (the loop stops when nothing was
+  // relabelled since): what is left needs no scan of its own.
+  std::vector<Defect> defects;
   while (true) {
     reporter.throw_if_cancelled("manifold");
-    const std::vector<Defect> defects = find_defects(complex);
+    defects = find_defects(complex, criteria.threads);
     if (defects.empty()) break;
     if (result.rounds == criteria.max_rounds) {
       result.hit_round_limit = true;
@@ -189,7 +187,7 @@ ManifoldFixResult fix_manifold(MeshComplex& handle, const ManifoldFixCriteria& c
     if (!changed) break;
     ++result.rounds;
   }
-  find_defects(complex, &result);
+  for (const Defect& d : defects) ++(d.b != 0 ? result.nonmanifold_edges_left : result.pinched_vertices_left);
   return result;
 }
 

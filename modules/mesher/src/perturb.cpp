@@ -12,6 +12,7 @@
 #include "dihedral.hpp"
 #include "vertex_mover.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/parallel.hpp"
 
 namespace volmesh {
 namespace {
@@ -49,31 +50,46 @@ std::string_view to_string(PerturbStop stop) {
   return "unknown";
 }
 
-PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria& criteria, Reporter& reporter) {
+PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria& criteria, Reporter& reporter, int threads) {
   criteria.validate();
   const auto start = std::chrono::steady_clock::now();
   PerturbResult r;
-  // The tets below the target, worst first (ties by index: deterministic), and the smallest angle.
+  // The tets below the target, worst first (ties by index: deterministic), and the smallest angle. By chunks
+  // of tets on the threads, joined in chunk order before the sort.
+  const int workers = resolve_threads(threads);
   const auto slivers = [&](double* smallest) {
+    constexpr std::size_t kGrain = 16384;
+    struct Part {
+      std::vector<std::pair<double, std::uint32_t>> found;
+      double smallest = 180;
+    };
+    std::vector<Part> parts(chunk_count(mesh.tets.size(), kGrain));
+    parallel_chunks(mesh.tets.size(), kGrain, workers, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+      Part& part = parts[chunk];
+      for (std::size_t t = begin; t < end; ++t) {
+        const Tet& tet = mesh.tets[t];
+        const Vec3 p[4] = {mesh.points[tet.v[0]], mesh.points[tet.v[1]], mesh.points[tet.v[2]], mesh.points[tet.v[3]]};
+        const double angle = min_dihedral_deg(p);
+        part.smallest = std::min(part.smallest, angle);
+        if (angle < criteria.target_deg) part.found.emplace_back(angle, static_cast<std::uint32_t>(t));
+      }
+    });
     std::vector<std::pair<double, std::uint32_t>> found;
     *smallest = 180;
-    for (std::uint32_t t = 0; t < mesh.tets.size(); ++t) {
-      const Tet& tet = mesh.tets[t];
-      const Vec3 p[4] = {mesh.points[tet.v[0]], mesh.points[tet.v[1]], mesh.points[tet.v[2]], mesh.points[tet.v[3]]};
-      const double angle = min_dihedral_deg(p);
-      *smallest = std::min(*smallest, angle);
-      if (angle < criteria.target_deg) found.emplace_back(angle, t);
+    for (const Part& part : parts) {
+      found.insert(found.end(), part.found.begin(), part.found.end());
+      *smallest = std::min(*smallest, part.smallest);
     }
     std::sort(found.begin(), found.end());
     return found;
   };
   std::vector<std::pair<double, std::uint32_t>> bad = slivers(&r.min_dihedral_before_deg);
+  double smallest_now = r.min_dihedral_before_deg;  // of the last scan
   r.slivers_before = static_cast<std::int64_t>(bad.size());
   if ((criteria.contract_ratio > 0 || criteria.worst_contract_ratio > 0) && !bad.empty()) {
     r.edges_contracted =
         mesher::contract_short_edges(mesh, criteria.target_deg, criteria.contract_ratio, criteria.worst_contract_ratio).edges_contracted;
-    double smallest = 0;
-    bad = slivers(&smallest);
+    bad = slivers(&smallest_now);
   }
   mesher::VertexMover perturber(mesh, oracle, criteria);
   r.fixed_vertices = perturber.fixed_vertices();
@@ -103,8 +119,7 @@ PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria
       }
     }
     r.moves += moves_in_pass;
-    double smallest = 0;
-    bad = slivers(&smallest);
+    bad = slivers(&smallest_now);
     if (out_of_time) {
       r.stopped_by = PerturbStop::TimeLimit;
       break;
@@ -120,11 +135,14 @@ PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria
     r.surface_vertices_moved += perturber.is_surface(v);
     r.max_displacement_mm = std::max(r.max_displacement_mm, norm(mesh.points[v] - original[v]));
   }
-  // Last, the slivers still flat on a surface go to the label across it (this renumbers the mesh).
-  if (!bad.empty()) r.boundary_slivers_flipped = mesher::flip_boundary_slivers(mesh, criteria.target_deg);
-  double smallest = 0;
-  r.slivers_after = static_cast<std::int64_t>(slivers(&smallest).size());
-  r.min_dihedral_after_deg = smallest;
+  // Last, the slivers still flat on a surface go to the label across it (this renumbers the mesh). Without
+  // it, `bad` is the last scan's, of the mesh as it is.
+  if (!bad.empty()) {
+    r.boundary_slivers_flipped = mesher::flip_boundary_slivers(mesh, criteria.target_deg);
+    bad = slivers(&smallest_now);
+  }
+  r.slivers_after = static_cast<std::int64_t>(bad.size());
+  r.min_dihedral_after_deg = smallest_now;
   r.seconds = seconds_since(start);
   reporter.progress("perturb", 1, std::to_string(r.vertices_moved) + " vertices moved");
   return r;

@@ -236,7 +236,7 @@ TEST(ManifoldRepair, InsertsSurfaceBallCentresAtAHandMadePinch) {
   ASSERT_GT(before.pinched_vertices + before.nonmanifold_edges, 0) << "the hand-made complex is not pinched";
   RefineCriteria criteria;
   criteria.facet_size_mm = 1;
-  const std::vector<Vec3> points = manifold_repair_points(complex, criteria);
+  const std::vector<Vec3> points = manifold_repair_points(complex, criteria, 1);
   EXPECT_FALSE(points.empty());
   bool near_apex = false;
   for (const Vec3& p : points) {
@@ -253,12 +253,12 @@ TEST(ManifoldRepair, InsertsSurfaceBallCentresAtAHandMadePinch) {
   // With a minimum size, the apex is probed: the cone itself is pinched there, at any scale, so no point
   // is inserted near it (the manifold fix decides it); the coarse cap is still refined.
   criteria.min_size_mm = 0.05;
-  const std::vector<Vec3> probed = manifold_repair_points(complex, criteria);
+  const std::vector<Vec3> probed = manifold_repair_points(complex, criteria, 1);
   EXPECT_FALSE(probed.empty());
   for (const Vec3& p : probed) EXPECT_GT(norm(p), 1.5) << to_string(p);
   // Balls under the minimum size are left alone: nothing to insert then.
   criteria.min_size_mm = 100;
-  EXPECT_TRUE(manifold_repair_points(complex, criteria).empty());
+  EXPECT_TRUE(manifold_repair_points(complex, criteria, 1).empty());
 }
 
 TEST(ManifoldRepair, LeavesAManifoldSurfaceAlone) {
@@ -279,7 +279,7 @@ TEST(ManifoldRepair, LeavesAManifoldSurfaceAlone) {
   ASSERT_EQ(check.pinched_vertices + check.nonmanifold_edges, 0);
   RefineCriteria criteria;
   criteria.facet_size_mm = 1;
-  EXPECT_TRUE(manifold_repair_points(complex, criteria).empty());
+  EXPECT_TRUE(manifold_repair_points(complex, criteria, 1).empty());
 }
 
 }  // namespace

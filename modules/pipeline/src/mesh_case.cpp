@@ -577,7 +577,11 @@ TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const Pu
   auto t = std::chrono::steady_clock::now();
   Refinement refined = refine(oracle, criteria, reporter, options.threads);
   record_refinement(refined.stats, oracle, report);
-  if (options.manifold_fix) report.manifold_fix = fix_manifold(refined.complex, {}, reporter);
+  if (options.manifold_fix) {
+    ManifoldFixCriteria fix;
+    fix.threads = options.threads;
+    report.manifold_fix = fix_manifold(refined.complex, fix, reporter);
+  }
   report.refine_s = seconds_since(t);
   if (options.pump) {
     report.pump = pump(refined.complex, pump_criteria, reporter, {}, options.threads);
@@ -590,7 +594,7 @@ TetMesh make_mesh(const Oracle& oracle, const RefineCriteria& criteria, const Pu
     PerturbCriteria perturb_criteria;
     perturb_criteria.target_deg = pump_criteria.target;
     perturb_criteria.facet_distance_mm = criteria.facet_distance_mm;
-    report.perturb = perturb(mesh, oracle, perturb_criteria, reporter);
+    report.perturb = perturb(mesh, oracle, perturb_criteria, reporter, options.threads);
     report.perturb_s = report.perturb->seconds;
   }
   if (options.order == 2) {
@@ -877,6 +881,7 @@ void write_mesh_outputs(const MeshResult& result, const std::vector<std::filesys
   const std::vector<MeshOutput> meshes = check_outputs({}, options);
   MeshWriteOptions write_options;
   write_options.label_names = result.report.tissue_names;
+  write_options.threads = options.threads;
   write_outputs({}, result.mesh, options, meshes, write_options, nullptr, reporter);
 }
 
@@ -885,6 +890,7 @@ MeshRunReport run_mesh(const std::filesystem::path& input, const MeshOptions& op
   const RunSetup setup = run_setup(options, is_segmentation_file(input));
   // The outputs name the labels as the report does: a segmentation's names are known once it is read.
   MeshWriteOptions write_options;
+  write_options.threads = options.threads;
   MeshResult result = mesh_oracle(
       input.string(), options, setup, reporter,
       [&](const OracleChoice& choice, MeshRunReport& report) { return read_oracle(input, options, choice, report, reporter); },

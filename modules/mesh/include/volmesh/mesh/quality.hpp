@@ -42,8 +42,8 @@ struct QualityReport {
 // `threads`: 0 for every core; the figures are the same for any count (parallel.hpp).
 QualityReport quality_report(const TetMesh& mesh, int threads = 1);
 
-// Per-tet minimum dihedral angle, for writers that store it as cell data.
-std::vector<double> min_dihedral_per_tet(const TetMesh& mesh);
+// Per-tet minimum dihedral angle, for writers that store it as cell data; the same for any `threads`.
+std::vector<double> min_dihedral_per_tet(const TetMesh& mesh, int threads = 1);
 
 struct DistanceStats {
   double max_mm = 0;

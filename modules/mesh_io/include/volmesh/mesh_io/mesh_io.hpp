@@ -82,6 +82,9 @@ std::string_view extension_of(MeshFormat format) noexcept;
 struct MeshWriteOptions {
   // Tissue names for physical groups, element sets and surfaces; a label without a name is "label_<value>".
   std::map<MeshLabel, std::string> label_names;
+  // For the per-tet figures some formats store (the .vtu's MinDihedral; 0: every core). The files are the
+  // same for any count.
+  int threads = 1;
 };
 
 // The name used for a label, and for a label pair ("<inside>_<outside>", "outside" for 0).

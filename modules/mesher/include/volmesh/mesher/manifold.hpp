@@ -22,6 +22,7 @@ namespace volmesh {
 
 struct ManifoldFixCriteria {
   int max_rounds = 32;  // each round fixes every defect found at its start; the fixes can make new ones nearby
+  int threads = 1;      // for the scans for defects (0: every core); the result is the same for any count
   // Throws Error(InvalidArgument) naming the field.
   void validate() const;
 };

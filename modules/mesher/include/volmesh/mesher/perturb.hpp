@@ -78,7 +78,10 @@ struct PerturbResult {
 
 // Moves vertices of `mesh` (world coordinates, as MeshComplex::to_mesh returns it) in place; `oracle` is the
 // one the mesh was refined from. Throws Error(InvalidArgument) for bad criteria, Error(Cancelled) when the
-// reporter asks to stop (the mesh is then valid, with the moves made so far).
-PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria& criteria = {}, Reporter& reporter = null_reporter());
+// reporter asks to stop (the mesh is then valid, with the moves made so far). `threads` (0: every core)
+// share the scans of all tets for slivers; the moves are made in order, so the result is the same for any
+// count.
+PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria& criteria = {}, Reporter& reporter = null_reporter(),
+                      int threads = 1);
 
 }  // namespace volmesh
