@@ -23,13 +23,28 @@ struct Sliver {
   bool operator<(const Sliver& o) const { return priority != o.priority ? priority < o.priority : id > o.id; }
 };
 
-// The worst quality over the labelled cells, and how many are below the target.
-void measure_after(const mesher::Complex& complex, const mesher::StarPumper& pumper, double target, PumpResult& r) {
-  r.min_quality_after = std::numeric_limits<double>::infinity();
+// The labelled cells, in the container's order, and their qualities, found on the threads: the two scans
+// of every cell (before and after) were a third of pumping's sequential time on skull-S (perf).
+struct Scored {
+  std::vector<mesher::Cell> cells;
+  std::vector<double> quality;
+};
+Scored score_labelled(const mesher::Complex& complex, const mesher::StarPumper& pumper, ThreadTeam& team) {
+  Scored s;
   const mesher::Rt& rt = complex.triangulation();
-  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-    if (c->info().label == 0) continue;
-    const double q = pumper.quality(c);
+  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c)
+    if (c->info().label != 0) s.cells.push_back(c);
+  s.quality.resize(s.cells.size());
+  team.chunks(s.cells.size(), 4096, [&](std::size_t, std::size_t begin, std::size_t end) {
+    for (std::size_t k = begin; k < end; ++k) s.quality[k] = pumper.quality(s.cells[k]);
+  });
+  return s;
+}
+
+// The worst quality over the labelled cells, and how many are below the target.
+void measure_after(const mesher::Complex& complex, const mesher::StarPumper& pumper, double target, ThreadTeam& team, PumpResult& r) {
+  r.min_quality_after = std::numeric_limits<double>::infinity();
+  for (const double q : score_labelled(complex, pumper, team).quality) {
     r.min_quality_after = std::min(r.min_quality_after, q);
     r.slivers_after += q < target;
   }
@@ -53,15 +68,18 @@ PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& r
   const mesher::Rt& rt = complex.triangulation();
   const mesher::StarPumper pumper(complex, pc);
   PumpResult r;
+  ThreadTeam team(resolve_threads(threads));
   std::priority_queue<Sliver> slivers;
   r.min_quality_before = std::numeric_limits<double>::infinity();
-  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-    if (c->info().label == 0) continue;
-    const double q = pumper.quality(c);
-    r.min_quality_before = std::min(r.min_quality_before, q);
-    if (q < pc.target) {
-      ++r.slivers_before;
-      slivers.push({pc.target - q, c->info().id, c});
+  {
+    const Scored before = score_labelled(complex, pumper, team);
+    for (std::size_t k = 0; k < before.cells.size(); ++k) {
+      const double q = before.quality[k];
+      r.min_quality_before = std::min(r.min_quality_before, q);
+      if (q < pc.target) {
+        ++r.slivers_before;
+        slivers.push({pc.target - q, before.cells[k]->info().id, before.cells[k]});
+      }
     }
   }
   // In batches, as the refinement (refiner.cpp): the worst kBatch slivers, the best move of each found in
@@ -75,7 +93,6 @@ PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& r
     mesher::PumpMove best;
   };
   std::vector<Planned> batch;
-  ThreadTeam team(resolve_threads(threads));
   std::int64_t round = 0;
   bool unimproved = false;
   std::vector<mesher::Cell> star;
@@ -141,7 +158,7 @@ PumpResult pump(MeshComplex& complex_handle, const PumpCriteria& pc, Reporter& r
       }
     }
   }
-  measure_after(complex, pumper, pc.target, r);
+  measure_after(complex, pumper, pc.target, team, r);
   if (r.stopped_by == PumpStop::Target && (unimproved || r.slivers_after > 0)) r.stopped_by = PumpStop::NoImprovement;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   reporter.progress("pump", 1, std::to_string(r.pumped) + " weights changed");

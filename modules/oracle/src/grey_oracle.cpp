@@ -31,6 +31,37 @@ GreyLevelOracle::GreyLevelOracle(const Volume& volume, const GreyOracleOptions& 
     values_[n] = static_cast<float>(value);
     return sign_ * (value - iso_) > 0;
   });
+  classify_cells();
+}
+
+void GreyLevelOracle::classify_cells() {
+  const auto& n = grid_.nodes();
+  row_words_ = static_cast<std::size_t>(n[0] + 63) / 64;
+  const std::size_t rows = static_cast<std::size_t>(n[1] * n[2]);
+  inside_.assign(row_words_ * rows, 0);
+  mixed_.assign(row_words_ * rows, 0);
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j) {
+      std::uint64_t* row = &inside_[row_words_ * static_cast<std::size_t>(j + n[1] * k)];
+      for (std::int64_t i = 0; i < n[0]; ++i)
+        if (node(i, j, k) > 0) row[i / 64] |= std::uint64_t{1} << (i % 64);
+    }
+  // A cell's corners are the nodes i, i+1 of four rows: all inside where the rows' AND has both bits, all
+  // outside where their OR has neither. The last node of a row, column or layer starts no cell.
+  for (std::int64_t k = 0; k + 1 < n[2]; ++k)
+    for (std::int64_t j = 0; j + 1 < n[1]; ++j) {
+      const auto row = [&](std::int64_t jj, std::int64_t kk) { return &inside_[row_words_ * static_cast<std::size_t>(jj + n[1] * kk)]; };
+      const std::uint64_t *r0 = row(j, k), *r1 = row(j + 1, k), *r2 = row(j, k + 1), *r3 = row(j + 1, k + 1);
+      std::uint64_t* m = &mixed_[row_words_ * static_cast<std::size_t>(j + n[1] * k)];
+      for (std::size_t w = 0; w < row_words_; ++w) {
+        const auto next = [&](const std::uint64_t* r) { return w + 1 < row_words_ ? r[w + 1] : 0; };
+        const std::uint64_t all = r0[w] & r1[w] & r2[w] & r3[w], any = r0[w] | r1[w] | r2[w] | r3[w];
+        const std::uint64_t all_next = next(r0) & next(r1) & next(r2) & next(r3), any_next = next(r0) | next(r1) | next(r2) | next(r3);
+        // Bit i of the shifted words: node i + 1.
+        const std::uint64_t all_right = all >> 1 | all_next << 63, any_right = any >> 1 | any_next << 63;
+        m[w] = ~((all & all_right) | ~(any | any_right));
+      }
+    }
 }
 
 Vec3 GreyLevelOracle::grid_to_world(Vec3 p) const { return grid_.to_world(p); }
@@ -46,7 +77,8 @@ Label GreyLevelOracle::subdomain_at(Vec3 p) const { return g_at(p) > 0 ? label_ 
 
 void GreyLevelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
   detail::grey_crossings(grid_, [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); },
-                         sign_ * (outside_value_ - iso_), label_, a, b, out);
+                         sign_ * (outside_value_ - iso_), label_, a, b, out,
+                         [this](std::int64_t i, std::int64_t j, std::int64_t k) { return uniform(i, j, k); });
 }
 
 std::pair<Volume, Vec3> GreyLevelOracle::node_classes() const {

@@ -56,9 +56,22 @@ class GreyLevelOracle final : public Oracle {
     return sign_ * (static_cast<double>(values_[grid_.index(i, j, k)]) - iso_);
   }
   double g_at(Vec3 p) const;
+  // Cell (i, j, k) (corners (i..i+1, j..j+1, k..k+1)): +1 all corners inside, -1 all outside, 0 neither.
+  int uniform(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const std::size_t bit = static_cast<std::size_t>(i) + 64 * (row_words_ * static_cast<std::size_t>(j + grid_.nodes()[1] * k));
+    const std::uint64_t mask = std::uint64_t{1} << (bit % 64);
+    if (mixed_[bit / 64] & mask) return 0;
+    return inside_[bit / 64] & mask ? 1 : -1;
+  }
+  void classify_cells();
 
   detail::PaddedGrid grid_;
   std::vector<float> values_;  // padded voxel values, x fastest
+  // Bitmaps by padded node, each (j, k) row padded to whole words: the node is inside (g > 0); the cell
+  // whose lowest corner it is has corners on both sides. A segment's walk reads one bit for most cells
+  // instead of their 8 corners (the crossings were 8% of a skull-S run, perf).
+  std::size_t row_words_ = 0;
+  std::vector<std::uint64_t> inside_, mixed_;
   double iso_ = 0, sign_ = 1, outside_value_ = 0;
   Label label_ = 1;
   Box3 box_;

@@ -28,11 +28,18 @@ double grey_g_at(const PaddedGrid& grid, const Nodes& node, double g_outside, Ve
   return trilinear(g, u[0], u[1], u[2]);
 }
 
+// A cell's corners all inside (+1), all outside (-1), or neither (0), as far as a storage knows without
+// reading them: this one knows nothing.
+struct UnknownCells {
+  int operator()(std::int64_t, std::int64_t, std::int64_t) const { return 0; }
+};
+
 // Appends the label changes (0 <-> label) along [a, b]: the exact roots of the cubic restriction of the
-// interpolant to each cell's piece of the segment.
-template <class Nodes>
+// interpolant to each cell's piece of the segment. `uniform(i, j, k)` (UnknownCells) may tell a cell whose
+// corners are all on one side without their 8 values: most cells a segment walks through are.
+template <class Nodes, class Uniform = UnknownCells>
 void grey_crossings(const PaddedGrid& grid, const Nodes& node, double g_outside, Label label, Vec3 a, Vec3 b,
-                    std::vector<Crossing>& out) {
+                    std::vector<Crossing>& out, const Uniform& uniform = {}) {
   const std::size_t first = out.size();
   double ua[3], du[3];
   grid.to_index(a, b, ua, du);
@@ -44,6 +51,14 @@ void grey_crossings(const PaddedGrid& grid, const Nodes& node, double g_outside,
     if (!started) {
       inside = grey_g_at(grid, node, g_outside, a + t_enter * (b - a)) > 0;
       started = true;
+    }
+    if (const int side = uniform(i, j, k); side != 0) {
+      // As below for a cell found all on one side from its corners.
+      if (inside != (side > 0)) {
+        append_crossing(out, first, {t_enter, a + t_enter * (b - a), inside ? label : 0, side > 0 ? label : 0}, t_tolerance);
+        inside = side > 0;
+      }
+      return;
     }
     const double g[8] = {node(i, j, k),     node(i + 1, j, k),     node(i, j + 1, k),     node(i + 1, j + 1, k),
                          node(i, j, k + 1), node(i + 1, j, k + 1), node(i, j + 1, k + 1), node(i + 1, j + 1, k + 1)};
