@@ -93,7 +93,15 @@ namespace {
 
 constexpr auto kSpin = std::chrono::milliseconds(2);
 
-inline void cpu_relax() {
+// One step of a spin wait. Every 64th step yields the core: with more threads than cores (--threads above
+// the core count, or a container's CPU quota below what the machine shows) the thread being waited for may
+// need this one's core. Without it, skull-S with 4 threads on 2 cores refined in 24 s instead of 4.3 s:
+// each batch's barrier spun out whole time slices.
+inline void cpu_relax(unsigned spins) {
+  if (spins % 64 == 0) {
+    std::this_thread::yield();
+    return;
+  }
 #if defined(__x86_64__) || defined(__i386__)
   __builtin_ia32_pause();
 #else
@@ -128,7 +136,7 @@ void ThreadTeam::work(std::uint64_t seen) {
         s.wake.wait(lock, [&] { return s.generation.load() != seen; });
         break;
       }
-      cpu_relax();
+      cpu_relax(spins);
     }
     seen = s.generation.load(std::memory_order_acquire);
     {
@@ -163,7 +171,7 @@ void ThreadTeam::chunks(std::size_t count, std::size_t grain, const std::functio
   s.run_chunks();
   // Every worker joins each loop (it may find no chunk left), so the next loop cannot start while one is
   // still in this one.
-  while (s.finished.load(std::memory_order_acquire) < static_cast<int>(workers_.size())) cpu_relax();
+  for (unsigned spins = 1; s.finished.load(std::memory_order_acquire) < static_cast<int>(workers_.size()); ++spins) cpu_relax(spins);
   if (s.error) std::rethrow_exception(s.error);
 }
 
