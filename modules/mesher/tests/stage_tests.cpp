@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <random>
+#include <set>
 #include <tuple>
 
 #include "../../oracle/tests/random_balls.hpp"
@@ -186,13 +189,18 @@ TEST(Triangulation, HandlesCompareInTheOrderTheyWereCreatedWhateverTheHeap) {
 
 // The complex's own insert: a point within the coincidence distance of a vertex is that vertex (the
 // tanglecube once got flat tets from surface ball centres 1e-14 mm from a vertex).
+// Five sample points inside a sphere of radius 5 and the far corners, every cell born.
+void build_five_point_complex(Complex& complex, Scratch& scratch) {
+  complex.insert_far_corners();
+  for (const Vec3& p : {Vec3{0, 0, 0}, Vec3{2, 0, 0}, Vec3{0, 2, 0}, Vec3{0, 0, 2}, Vec3{1, 1, 1}}) complex.insert_sample(p, true, scratch);
+  for (auto c = complex.triangulation().all_cells_begin(); c != complex.triangulation().all_cells_end(); ++c) complex.born(c);
+}
+
 TEST(Complex, ANearDuplicatePointIsNotInserted) {
   const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
   Complex complex(sphere, 1e-3);
   Scratch scratch;
-  complex.insert_far_corners();
-  for (const Vec3& p : {Vec3{0, 0, 0}, Vec3{2, 0, 0}, Vec3{0, 2, 0}, Vec3{0, 0, 2}, Vec3{1, 1, 1}}) complex.insert_sample(p, true, scratch);
-  for (auto c = complex.triangulation().all_cells_begin(); c != complex.triangulation().all_cells_end(); ++c) complex.born(c);
+  build_five_point_complex(complex, scratch);
   const std::size_t before = complex.triangulation().number_of_vertices();
   EXPECT_FALSE(complex.insert({2, 0, 0}, true, scratch.hint, scratch)) << "an exact duplicate";
   EXPECT_FALSE(complex.insert({2 + 4e-4, 3e-4, 0}, true, scratch.hint, scratch)) << "5e-4 mm from a vertex";
@@ -202,6 +210,71 @@ TEST(Complex, ANearDuplicatePointIsNotInserted) {
   EXPECT_FALSE(scratch.new_cells.empty());
   for (const Cell& c : scratch.new_cells) EXPECT_GE(c->info().id, scratch.first_new_id);
   EXPECT_EQ(complex.problem(), "");
+}
+
+// The refinement queue pops its live entries in the exact order (rank, then priority, then the older cell,
+// then the smaller facet), with pushes and pops interleaved as the refiner makes them, priorities spread
+// over many binades and tied, and entries of removed cells mixed in (skipped, as the levels' take() does).
+TEST(BadQueue, PopsLiveEntriesInExactOrderAcrossBucketsAndTies) {
+  const AnalyticOracle sphere = make_sphere({0, 0, 0}, 5);
+  Complex complex(sphere, 1e-3);
+  Scratch scratch;
+  build_five_point_complex(complex, scratch);
+  Rt& rt = complex.triangulation();
+  std::vector<std::uint64_t> before;
+  for (auto c = rt.all_cells_begin(); c != rt.all_cells_end(); ++c) before.push_back(c->info().id);
+  ASSERT_TRUE(complex.insert({0.5, 0.4, 0.3}, true, scratch.hint, scratch));
+  std::vector<std::uint64_t> dead;
+  for (const std::uint64_t id : before)
+    if (!complex.current(id)) dead.push_back(id);
+  ASSERT_FALSE(dead.empty());
+  const Cell cell = rt.finite_cells_begin();
+
+  const auto key = [](const QueueEntry& e) { return std::make_tuple(-e.rank, -e.priority, e.id, e.facet); };
+  const auto first = [&](const QueueEntry& a, const QueueEntry& b) { return key(a) < key(b); };
+  std::set<QueueEntry, decltype(first)> model(first);
+  BadQueue queue(complex);
+  std::mt19937_64 random(7);
+  std::uniform_real_distribution<double> exponent(-40, 40), unit(0, 1);
+  std::vector<double> seen_priorities;
+  std::uint64_t next_id = 1000;
+  std::size_t popped_live = 0;
+  for (int round = 0; round < 400; ++round) {
+    const int pushes = static_cast<int>(random() % 200), pops = static_cast<int>(random() % 200);
+    for (int k = 0; k < pushes; ++k) {
+      QueueEntry e{static_cast<int>(random() % 3), 0, 0, cell, static_cast<int>(random() % 5) - 1};
+      // A tie with an earlier priority one time in four; beyond the clamped binades sometimes.
+      e.priority = !seen_priorities.empty() && unit(random) < 0.25 ? seen_priorities[random() % seen_priorities.size()] : std::pow(2.0, exponent(random));
+      seen_priorities.push_back(e.priority);
+      const bool removed = unit(random) < 0.2;
+      e.id = removed ? dead[random() % dead.size()] : next_id++;
+      queue.push(e);
+      if (!removed) model.insert(e);
+    }
+    for (int k = 0; k < pops; ++k) {
+      const std::optional<QueueEntry> e = queue.pop();
+      if (!e) {
+        ASSERT_TRUE(model.empty());
+        break;
+      }
+      if (!complex.current(e->id)) continue;
+      ASSERT_FALSE(model.empty());
+      const QueueEntry expected = *model.begin();
+      ASSERT_EQ(key(*e), key(expected)) << "pop " << popped_live;
+      model.erase(model.begin());
+      ++popped_live;
+    }
+  }
+  while (const std::optional<QueueEntry> e = queue.pop()) {
+    if (!complex.current(e->id)) continue;
+    ASSERT_FALSE(model.empty());
+    ASSERT_EQ(key(*e), key(*model.begin()));
+    model.erase(model.begin());
+    ++popped_live;
+  }
+  EXPECT_TRUE(model.empty());
+  EXPECT_TRUE(queue.empty());
+  EXPECT_GT(popped_live, 20000u);
 }
 
 // A double cone x^2 + y^2 < z^2 (inside a ball of radius 3), sampled on its surface with its apex: the
