@@ -15,7 +15,11 @@ std::map<Label, LabelSurface> label_surfaces(const Complex& complex, int threads
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
   constexpr std::size_t kGrain = 32768;
   std::vector<std::map<Label, LabelSurface>> parts(chunk_count(cells.size(), kGrain));
-  parallel_chunks(cells.size(), kGrain, resolve_threads(threads), [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+  // A ThreadTeam rather than parallel_chunks (oneTBB): the refiner calls this between its batches, and
+  // ThreadSanitizer cannot see the ordering oneTBB's uninstrumented library makes (it reported the
+  // refinement's earlier writes as races with this scan's reads).
+  ThreadTeam team(resolve_threads(threads));
+  team.chunks(cells.size(), kGrain, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     std::map<Label, LabelSurface>& surfaces = parts[chunk];
     for (std::size_t k = begin; k < end; ++k) {
       const Cell c = cells[k];
