@@ -144,8 +144,8 @@ vtkSmartPointer<vtkCellArray> fill_cells(std::size_t count, int nodes_per_cell, 
 }
 
 // 32-bit offsets and connectivity when every id fits, as VTK's own cell arrays store them by default: the
-// writer stores them as they are, and half the bytes to compress made the skull-S .vtu write about a third
-// faster. Readers take either width.
+// writer stores them as they are, so there are half the bytes to compress (skull-S: 16.5 -> 15.7 MB, the
+// write 0.58-0.67 -> 0.51-0.52 s in two runs each). Readers take either width.
 template <typename NodesOf>
 vtkSmartPointer<vtkCellArray> make_cells(std::size_t count, int nodes_per_cell, std::size_t node_count, NodesOf nodes_of) {
   constexpr std::size_t kInt32 = static_cast<std::size_t>(std::numeric_limits<std::int32_t>::max());

@@ -15,24 +15,11 @@ void CellLevel::enqueue(Cell c) {
 }
 
 std::size_t CellLevel::take(std::size_t n, std::vector<Candidate>& batch) {
-  std::size_t taken = 0;
-  while (taken < n) {
-    const std::optional<QueueEntry> next = queue_.pop();
-    if (!next) break;
-    const QueueEntry& e = *next;
-    ++popped_;
-    if (!complex_.current(e.id)) continue;
+  return queue_.take(n, batch, [&](const QueueEntry& e, Candidate& c) {
     const CellVerdict verdict = judge(e.cell, MinSize::Respect);
-    if (verdict.rule == CellRule::None) continue;
-    bool duplicate = false;
-    for (std::size_t k = 0; k < taken && !duplicate; ++k) duplicate = batch[k].entry.id == e.id;
-    if (duplicate) continue;
-    Candidate& c = batch[taken++];
-    c.entry = e;
     c.sliver = verdict.rule == CellRule::BoundarySliver;
-    c.requeue = false;
-  }
-  return taken;
+    return verdict.rule != CellRule::None;
+  });
 }
 
 void CellLevel::plan(Candidate& c) const {

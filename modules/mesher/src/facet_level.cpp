@@ -35,24 +35,11 @@ void FacetLevel::requeue(const std::set<Label>& labels) {
 }
 
 std::size_t FacetLevel::take(std::size_t n, std::vector<Candidate>& batch) {
-  std::size_t taken = 0;
-  while (taken < n) {
-    const std::optional<QueueEntry> next = queue_.pop();
-    if (!next) break;
-    const QueueEntry& e = *next;
-    ++popped_;
-    if (!complex_.current(e.id)) continue;
+  return queue_.take(n, batch, [&](const QueueEntry& e, Candidate& c) {
     const FacetVerdict verdict = judge(e.cell, e.facet, MinSize::Respect);
-    if (verdict.rule == FacetRule::None) continue;
-    bool duplicate = false;
-    for (std::size_t k = 0; k < taken && !duplicate; ++k) duplicate = batch[k].entry.id == e.id && batch[k].entry.facet == e.facet;
-    if (duplicate) continue;
-    Candidate& c = batch[taken++];
-    c.entry = e;
     c.insertion = verdict.rule == FacetRule::R1 ? Insertion::R1 : Insertion::R2;
-    c.requeue = false;
-  }
-  return taken;
+    return verdict.rule != FacetRule::None;
+  });
 }
 
 void FacetLevel::plan(Candidate& c) const {

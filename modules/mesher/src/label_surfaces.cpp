@@ -4,7 +4,7 @@
 
 namespace volmesh::mesher {
 
-std::map<Label, LabelSurface> label_surfaces(const Complex& complex, int threads) {
+std::map<Label, LabelSurface> label_surfaces(const Complex& complex, ThreadTeam& team) {
   // By chunks of the finite cells (listed first: the container has no random access) on the threads, each
   // chunk's surfaces joined in chunk order: the order of one pass over the cells. The pass reads every cell
   // and its four neighbours' labels, a whole-complex scan each manifold repair round and manifold fix
@@ -15,10 +15,9 @@ std::map<Label, LabelSurface> label_surfaces(const Complex& complex, int threads
   for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
   constexpr std::size_t kGrain = 32768;
   std::vector<std::map<Label, LabelSurface>> parts(chunk_count(cells.size(), kGrain));
-  // A ThreadTeam rather than parallel_chunks (oneTBB): the refiner calls this between its batches, and
+  // On a ThreadTeam (the refiner's own, between its batches) rather than parallel_chunks (oneTBB):
   // ThreadSanitizer cannot see the ordering oneTBB's uninstrumented library makes (it reported the
   // refinement's earlier writes as races with this scan's reads).
-  ThreadTeam team(resolve_threads(threads));
   team.chunks(cells.size(), kGrain, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
     std::map<Label, LabelSurface>& surfaces = parts[chunk];
     for (std::size_t k = begin; k < end; ++k) {

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "complex.hpp"
+#include "volmesh/core/parallel.hpp"
 #include "volmesh/mesh/surface_topology.hpp"
 
 namespace volmesh::mesher {
@@ -20,7 +21,7 @@ struct LabelSurface {
 
 // The facets between cells of different labels, each once per non-zero label it bounds, in the order of
 // the finite cells. (No labelled cell touches an infinite one: the far corners keep the hull away from the
-// domain.) `threads` (0: every core) share the scan; the result is the same for any count.
-std::map<Label, LabelSurface> label_surfaces(const Complex& complex, int threads);
+// domain.) The scan is shared by the team's threads; the result is the same for any count.
+std::map<Label, LabelSurface> label_surfaces(const Complex& complex, ThreadTeam& team);
 
 }  // namespace volmesh::mesher

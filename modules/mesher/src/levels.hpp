@@ -19,6 +19,7 @@
 
 #include "complex.hpp"
 #include "criteria_eval.hpp"
+#include "volmesh/core/parallel.hpp"
 #include "volmesh/mesher/refine.hpp"
 
 namespace volmesh::mesher {
@@ -46,6 +47,8 @@ struct QueueEntry {
 // (A queue by classes of priority, in a fixed shuffled order within a class, was cheaper still but
 // unstable: on the liver without a minimum size the manifold repair then never converged, where the exact
 // order takes 4 rounds.)
+struct Candidate;
+
 class BadQueue {
  public:
   // The complex whose cells the entries name (Complex::current tells the removed ones).
@@ -56,11 +59,16 @@ class BadQueue {
     Bucket& bucket = buckets_[b];
     bucket.slots.push_back({e.priority, e.id << 3 | static_cast<std::uint64_t>(e.facet + 1), e.cell});
     if (bucket.heap) sift_up(bucket.slots, bucket.slots.size() - 1);
-    occupied_[b / 64] |= std::uint64_t{1} << (b % 64);
+    set_occupied(b, true);
     if (++size_ > 2 * purged_size_ + 4096) purge();
   }
   bool empty() const { return size_ == 0; }
   std::size_t size() const { return size_; }
+  std::uint64_t popped() const { return popped_; }
+  // Pops up to n live entries into batch[0..), each element once, and returns how many: accept(entry,
+  // candidate) judges a live entry, fills its candidate and returns true if it is still to refine.
+  template <class Accept>
+  std::size_t take(std::size_t n, std::vector<Candidate>& batch, Accept&& accept);
   // The first element, or nothing if the queue is empty: the entries left may all turn out to be dead.
   std::optional<QueueEntry> pop() {
     while (size_ > 0) {
@@ -68,11 +76,10 @@ class BadQueue {
       Bucket& bucket = buckets_[b];
       if (!bucket.heap) {
         size_ -= drop_dead(bucket.slots);
-        for (std::size_t i = bucket.slots.size() / kArity + 1; i-- > 0;)
-          if (i < bucket.slots.size()) sift_down(bucket.slots, i);
+        make_heap(bucket.slots);
         bucket.heap = true;
         if (bucket.slots.empty()) {
-          occupied_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
+          set_occupied(b, false);
           continue;
         }
       }
@@ -81,8 +88,9 @@ class BadQueue {
       heap.front() = heap.back();
       heap.pop_back();
       if (!heap.empty()) sift_down(heap, 0);
-      else occupied_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
+      else set_occupied(b, false);
       --size_;
+      ++popped_;
       return QueueEntry{static_cast<int>(b / kPerRank), top.priority, top.key >> 3, top.cell, static_cast<int>(top.key & 7) - 1};
     }
     return std::nullopt;
@@ -110,6 +118,10 @@ class BadQueue {
       b = binade < -32 ? 0 : binade > 31 ? kPerRank - 1 : static_cast<std::size_t>(binade + 32) << 4 | (bits >> 48 & 15);
     }
     return static_cast<std::size_t>(rank) * kPerRank + b;
+  }
+  void set_occupied(std::size_t b, bool occupied) {
+    const std::uint64_t bit = std::uint64_t{1} << (b % 64);
+    occupied_[b / 64] = occupied ? occupied_[b / 64] | bit : occupied_[b / 64] & ~bit;
   }
   // The queue must not be empty.
   std::size_t highest_occupied() const {
@@ -145,6 +157,10 @@ class BadQueue {
     }
     heap[i] = moving;
   }
+  static void make_heap(std::vector<Slot>& slots) {
+    for (std::size_t i = slots.size() / kArity + 1; i-- > 0;)
+      if (i < slots.size()) sift_down(slots, i);
+  }
   // Returns how many were dropped.
   std::size_t drop_dead(std::vector<Slot>& slots) const {
     const std::size_t before = slots.size();
@@ -158,7 +174,7 @@ class BadQueue {
       if (bucket.slots.empty()) continue;
       drop_dead(bucket.slots);
       bucket.heap = false;  // made again when popped
-      if (bucket.slots.empty()) occupied_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
+      if (bucket.slots.empty()) set_occupied(b, false);
       size_ += bucket.slots.size();
     }
     purged_size_ = size_;
@@ -168,6 +184,7 @@ class BadQueue {
   std::vector<Bucket> buckets_;
   std::array<std::uint64_t, kBuckets / 64> occupied_{};
   std::size_t size_ = 0, purged_size_ = 0;
+  std::uint64_t popped_ = 0;  // entries popped, dead ones included
 };
 
 // Deferred: its zone touched an earlier insertion's in the batch; it goes back to its queue.
@@ -184,6 +201,24 @@ struct Candidate {
   ConflictZone zone;     // of the point to insert
   ConflictZone spare;    // R3: the circumcentre's zone, while a surface ball's centre is tried
 };
+
+template <class Accept>
+std::size_t BadQueue::take(std::size_t n, std::vector<Candidate>& batch, Accept&& accept) {
+  std::size_t taken = 0;
+  while (taken < n) {
+    const std::optional<QueueEntry> e = pop();
+    if (!e) break;
+    if (!complex_.current(e->id)) continue;
+    const auto same = [&](const Candidate& c) { return c.entry.id == e->id && c.entry.facet == e->facet; };
+    if (std::any_of(batch.begin(), batch.begin() + static_cast<std::ptrdiff_t>(taken), same)) continue;
+    Candidate& c = batch[taken];
+    if (!accept(*e, c)) continue;
+    c.entry = *e;
+    c.requeue = false;
+    ++taken;
+  }
+  return taken;
+}
 
 // The balls and verdicts of a new cell's facets (those it is the one to compute, FacetLevel::compute) and
 // the cell's own verdict, found in parallel and applied in a fixed order.
@@ -219,7 +254,7 @@ class FacetLevel {
   void push(const QueueEntry& e) { queue_.push(e); }
 
   std::size_t queued() const { return queue_.size(); }
-  std::uint64_t popped() const { return popped_; }
+  std::uint64_t popped() const { return queue_.popped(); }
 
  private:
   void push(Cell c, int i, const FacetVerdict& verdict) { push({verdict.rule == FacetRule::R1 ? 2 : 1, verdict.excess, c->info().id, c, i}); }
@@ -227,7 +262,6 @@ class FacetLevel {
   Complex& complex_;
   const RefineCriteria& criteria_;
   BadQueue queue_;
-  std::uint64_t popped_ = 0;
 };
 
 // Rule R3 on the cells of D|O(P) (R3.2 through the facet level), and the boundary slivers.
@@ -247,19 +281,18 @@ class CellLevel {
   CellVerdict judge(Cell c, MinSize min_size) const;
 
   std::size_t queued() const { return queue_.size(); }
-  std::uint64_t popped() const { return popped_; }
+  std::uint64_t popped() const { return queue_.popped(); }
 
  private:
   Complex& complex_;
   const RefineCriteria& criteria_;
   BadQueue queue_;
-  std::uint64_t popped_ = 0;
 };
 
 // Where a label's surface is pinched, the centre of the largest surface ball around each pinched vertex or
 // edge end, in a fixed order, each once: the points the manifold repair inserts. Empty when every label's
 // surface is a manifold, or the balls left there are under the minimum size.
-std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria, int threads);
+std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria, ThreadTeam& team);
 
 // The junction curves, where three labels or more meet (the triple lines of an atlas, the rim where two
 // tissues meet the background): the restricted facets give them as the edges of facets of three label

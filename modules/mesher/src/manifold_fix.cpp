@@ -31,9 +31,9 @@ struct Defect {
   std::uint64_t a, b;
 };
 
-std::vector<Defect> find_defects(const Complex& complex, int threads) {
+std::vector<Defect> find_defects(const Complex& complex, ThreadTeam& team) {
   std::vector<Defect> defects;
-  for (const auto& [label, surface] : mesher::label_surfaces(complex, threads)) {
+  for (const auto& [label, surface] : mesher::label_surfaces(complex, team)) {
     for (const auto& e : nonmanifold_edges(surface.triangles)) defects.push_back({label, e[0], e[1]});
     for (const std::uint64_t v : pinched_vertices(surface.triangles)) defects.push_back({label, v, 0});
   }
@@ -152,9 +152,10 @@ ManifoldFixResult fix_manifold(MeshComplex& handle, const ManifoldFixCriteria& c
   // Every exit below leaves `defects` as found on the complex as it is (the loop stops when nothing was
   // relabelled since): what is left needs no scan of its own.
   std::vector<Defect> defects;
+  ThreadTeam team(resolve_threads(criteria.threads));
   while (true) {
     reporter.throw_if_cancelled("manifold");
-    defects = find_defects(complex, criteria.threads);
+    defects = find_defects(complex, team);
     if (defects.empty()) break;
     if (result.rounds == criteria.max_rounds) {
       result.hit_round_limit = true;

@@ -81,13 +81,13 @@ bool truly_pinched_at_vertex(const Oracle& oracle, Label label, Vec3 v, double r
 
 }  // namespace
 
-std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria, int threads) {
+std::vector<Vec3> manifold_repair_points(const Complex& complex, const RefineCriteria& criteria, ThreadTeam& team) {
   // Probed at a few minimum sizes: with the default of a tenth of a voxel, a quarter of a voxel.
   const double probe_mm = 2.5 * criteria.min_size_mm;
   // Around each pinched edge or vertex the true surface is not pinched at, the largest surface Delaunay
   // ball (not under the minimum size).
   std::vector<Vec3> centers;
-  for (const auto& [label, surface] : label_surfaces(complex, threads)) {
+  for (const auto& [label, surface] : label_surfaces(complex, team)) {
     const std::vector<SurfaceTriangle>& triangles = surface.triangles;
     const auto edges = nonmanifold_edges(triangles);
     const auto vertices = pinched_vertices(triangles);

@@ -26,7 +26,7 @@ class Refiner {
  public:
   // The criteria are copied: the volume guard tightens per-label facet distances as it goes.
   Refiner(Complex& complex, const RefineCriteria& criteria, Reporter& reporter, int threads)
-      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria_), cells_(complex, criteria_), threads_(threads), team_(threads) {}
+      : complex_(complex), criteria_(criteria), reporter_(reporter), facets_(complex, criteria_), cells_(complex, criteria_), team_(threads) {}
 
   RefineStats run() {
     const auto start = std::chrono::steady_clock::now();
@@ -75,7 +75,7 @@ class Refiner {
     while (true) {
       drain(stats);
       if (stats.hit_max_vertices) break;
-      const std::vector<Vec3> repair = manifold_repair_points(complex_, criteria_, threads_);
+      const std::vector<Vec3> repair = manifold_repair_points(complex_, criteria_, team_);
       if (repair.empty()) break;
       if (stats.manifold_rounds == criteria_.max_manifold_rounds) {
         stats.hit_manifold_round_limit = true;
@@ -414,7 +414,6 @@ class Refiner {
   Reporter& reporter_;
   FacetLevel facets_;
   CellLevel cells_;
-  int threads_;
   ThreadTeam team_;
   Scratch scratch_;
   std::vector<Candidate> batch_;

@@ -307,9 +307,10 @@ TEST(ManifoldRepair, InsertsSurfaceBallCentresAtAHandMadePinch) {
   build_cone_complex(complex, scratch);
   const MeshCheck before = check_mesh(complex.to_mesh());
   ASSERT_GT(before.pinched_vertices + before.nonmanifold_edges, 0) << "the hand-made complex is not pinched";
+  ThreadTeam team(2);
   RefineCriteria criteria;
   criteria.facet_size_mm = 1;
-  const std::vector<Vec3> points = manifold_repair_points(complex, criteria, 1);
+  const std::vector<Vec3> points = manifold_repair_points(complex, criteria, team);
   EXPECT_FALSE(points.empty());
   bool near_apex = false;
   for (const Vec3& p : points) {
@@ -326,12 +327,12 @@ TEST(ManifoldRepair, InsertsSurfaceBallCentresAtAHandMadePinch) {
   // With a minimum size, the apex is probed: the cone itself is pinched there, at any scale, so no point
   // is inserted near it (the manifold fix decides it); the coarse cap is still refined.
   criteria.min_size_mm = 0.05;
-  const std::vector<Vec3> probed = manifold_repair_points(complex, criteria, 1);
+  const std::vector<Vec3> probed = manifold_repair_points(complex, criteria, team);
   EXPECT_FALSE(probed.empty());
   for (const Vec3& p : probed) EXPECT_GT(norm(p), 1.5) << to_string(p);
   // Balls under the minimum size are left alone: nothing to insert then.
   criteria.min_size_mm = 100;
-  EXPECT_TRUE(manifold_repair_points(complex, criteria, 1).empty());
+  EXPECT_TRUE(manifold_repair_points(complex, criteria, team).empty());
 }
 
 TEST(ManifoldRepair, LeavesAManifoldSurfaceAlone) {
@@ -350,9 +351,10 @@ TEST(ManifoldRepair, LeavesAManifoldSurfaceAlone) {
     for (int i = 0; i < 4; ++i) complex.compute_facet_ball(c, i, scratch);
   const MeshCheck check = check_mesh(complex.to_mesh());
   ASSERT_EQ(check.pinched_vertices + check.nonmanifold_edges, 0);
+  ThreadTeam team(2);
   RefineCriteria criteria;
   criteria.facet_size_mm = 1;
-  EXPECT_TRUE(manifold_repair_points(complex, criteria, 1).empty());
+  EXPECT_TRUE(manifold_repair_points(complex, criteria, team).empty());
 }
 
 }  // namespace
