@@ -81,11 +81,13 @@ def cases(images):
     return main, scaling
 
 
-def run_measured(command):
-    """Runs command; returns its stdout, wall seconds and its own peak RSS in MiB (wait4). Raises on failure."""
+def run_measured(command, cpus=None):
+    """Runs command (on the CPUs `cpus` only, if given); returns its stdout, wall seconds and its own peak RSS in MiB
+    (wait4). Raises on failure."""
     start = time.monotonic()
     with open(os.devnull, "w") as null:
-        process = subprocess.Popen([str(c) for c in command], stdout=subprocess.PIPE, stderr=null, text=True)
+        pin = (lambda: os.sched_setaffinity(0, cpus)) if cpus else None
+        process = subprocess.Popen([str(c) for c in command], stdout=subprocess.PIPE, stderr=null, text=True, preexec_fn=pin)
         out = process.stdout.read()
         _, status, usage = os.wait4(process.pid, 0)
     wall = time.monotonic() - start
@@ -110,14 +112,17 @@ def mesh_volmesh(bin_dir, case, output, threads=None):
     return dict(refine=s["refine"], pump=post, total=wall, rss=rss, vertices=report["vertices"], tets=report["tets"])
 
 
-def mesh_cgal(bin_dir, case, output, parallel):
+def mesh_cgal(bin_dir, case, output, parallel, one_core=False):
+    """one_core: Parallel_tag on one CPU and refinement only (no exude): how much of its parallel mode's speed is
+    its parallel refiner's own algorithm rather than the second core; its total is not comparable, so none."""
     image = case.get("cgal_image", case["image"])
     mode = ["grey", image, case["iso"]] if case["iso"] is not None else ["labels", image]
-    extra = (["--exude"] if case.get("exude") else []) + (["--parallel"] if parallel else [])
-    out, wall, rss = run_measured([bin_dir / "cgal_mesh3"] + mode + case["cgal"] + extra + ["-o", output])
+    extra = (["--exude"] if case.get("exude") and not one_core else []) + (["--parallel"] if parallel else [])
+    cpus = {min(os.sched_getaffinity(0))} if one_core else None
+    out, wall, rss = run_measured([bin_dir / "cgal_mesh3"] + mode + case["cgal"] + extra + ["-o", output], cpus)
     report = json.loads(out)
-    return dict(refine=report["refine"]["seconds"], pump=report["exude"]["seconds"] if "exude" in report else None, total=wall, rss=rss,
-                vertices=report["refine"]["vertices"], tets=report["refine"]["tets"])
+    return dict(refine=report["refine"]["seconds"], pump=report["exude"]["seconds"] if "exude" in report else None,
+                total=None if one_core else wall, rss=rss, vertices=report["refine"]["vertices"], tets=report["refine"]["tets"])
 
 
 def stats(bin_dir, case, mesh, distance=True):
@@ -153,7 +158,7 @@ def ratio(rounds, a, b, key):
 
 
 def measure(bin_dir, case, repeat, work, with_parallel):
-    tools = ["volmesh", "volmesh-1", "cgal"] + (["cgal-parallel"] if with_parallel and case.get("parallel", True) else [])
+    tools = ["volmesh", "volmesh-1", "cgal"] + (["cgal-parallel", "cgal-parallel-1"] if with_parallel and case.get("parallel", True) else [])
     rounds = {t: [] for t in tools}
     outputs = {t: work / f"{case['name'].replace(' ', '_')}-{t}.vtu" for t in tools}
     for r in range(repeat):
@@ -163,7 +168,7 @@ def measure(bin_dir, case, repeat, work, with_parallel):
             if tool.startswith("volmesh"):
                 rounds[tool].append(mesh_volmesh(bin_dir, case, outputs[tool], 1 if tool == "volmesh-1" else THREADS))
             else:
-                rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool == "cgal-parallel"))
+                rounds[tool].append(mesh_cgal(bin_dir, case, outputs[tool], tool.startswith("cgal-parallel"), tool == "cgal-parallel-1"))
     result = {"case": case["name"], "size": case.get("size"), "rounds": rounds, "tools": {}}
     voxels = voxel_volumes(bin_dir, case["image"]) if case["iso"] is None else None
     for tool in tools:
@@ -211,7 +216,8 @@ def fmt(value, digits=2):
 
 
 def tool_name(tool):
-    return {"volmesh": f"volmesh {THREADS} threads", "volmesh-1": "volmesh 1 thread", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel"}[tool]
+    return {"volmesh": f"volmesh {THREADS} threads", "volmesh-1": "volmesh 1 thread", "cgal": "CGAL seq", "cgal-parallel": "CGAL parallel",
+            "cgal-parallel-1": "CGAL parallel, 1 core, no exude"}[tool]
 
 
 def markdown(results, scaling, repeat, commit):

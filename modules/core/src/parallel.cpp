@@ -66,7 +66,7 @@ struct ThreadTeam::State {
   std::mutex mutex;
   std::condition_variable wake;
   std::atomic<std::uint64_t> generation{0};  // one more for each loop, and for the stop
-  bool stop = false;                         // under mutex (read after generation changes)
+  std::atomic<bool> stop{false};             // set before the generation changes
   // The current loop.
   const std::function<void(std::size_t, std::size_t, std::size_t)>* body = nullptr;
   std::size_t count = 0, grain = 1, chunks = 0;
@@ -138,11 +138,11 @@ void ThreadTeam::work(std::uint64_t seen) {
       }
       cpu_relax(spins);
     }
+    // Not under the mutex: the caller holds it while it starts a loop, and a spinning worker that saw the
+    // loop start and then blocked on the mutex slept through most of the loop (waking takes ~0.1 ms on
+    // these virtual machines): the caller waited for it at the end of every loop.
     seen = s.generation.load(std::memory_order_acquire);
-    {
-      std::lock_guard<std::mutex> lock(s.mutex);
-      if (s.stop) return;
-    }
+    if (s.stop.load(std::memory_order_acquire)) return;
     s.run_chunks();
     s.finished.fetch_add(1, std::memory_order_acq_rel);
   }

@@ -101,40 +101,115 @@ bool Complex::find_zone(Vec3 p, Cell start, int i, ConflictZone& zone) const {
     for (int j = 0; j < 4; ++j) {
       const Cell n = c->neighbor(j);
       const auto [conflict, first] = test(n);
-      if (!conflict) zone.boundary.emplace_back(c, j);
+      if (!conflict) zone.boundary.push_back({c, j, n->index(c)});
       else if (first) zone.cells.push_back(n);
     }
   }
   // p's nearest vertex is joined to it once inserted, so it is a vertex of the zone's boundary.
-  for (const auto& [c, j] : zone.boundary)
+  for (const auto& [c, j, mirror] : zone.boundary)
     for (int k = 1; k < 4; ++k)
       if (norm(position(c->vertex((j + k) & 3)) - p) < coincidence_mm_) zone.coincident = true;
   return true;
 }
 
 Vertex Complex::insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
-  // The cells outside the zone across its boundary facets: once the zone is replaced, each boundary facet's
-  // new cell is found across it from them, in the zone's order.
-  std::vector<std::pair<Cell, int>>& outside = outside_;
-  outside.clear();
-  for (const auto& [c, j] : zone.boundary) {
-    const Cell o = c->neighbor(j);
-    outside.emplace_back(o, o->index(c));
-  }
-  for (const Cell& c : zone.cells) retire(c->info().id);
-  const WeightedPoint wp(point(zone.point), 0);
+  const std::size_t first = new_cells.size();
+  const Vertex v = reserve(zone, on_surface, new_cells);
+  fill(zone, v, new_cells.data() + first);
+  finish(zone, new_cells.data() + first);
+  return v;
+}
+
+Vertex Complex::reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
   Tds& tds = rt_.tds();
-  const Vertex v = tds.is_small_hole(zone.boundary.size())
-                       ? tds._insert_in_small_hole(zone.cells, zone.boundary)
-                       : rt_.insert_in_hole(wp, zone.cells.begin(), zone.cells.end(), zone.boundary.front().first, zone.boundary.front().second);
-  v->set_point(wp);
+  const Vertex v = tds.create_vertex();
+  v->set_point(WeightedPoint(point(zone.point), 0));
   v->info().on_surface = on_surface;
   v->info().index = next_vertex_index_++;
-  for (const auto& [o, j] : outside) {
-    new_cells.push_back(o->neighbor(j));
+  for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
+    new_cells.push_back(tds.create_cell());
     born_id(new_cells.back());
   }
   return v;
+}
+
+namespace {
+
+// The edges of a zone's boundary, each shared by two boundary facets: open addressing on the pair of
+// vertex addresses (only matched, never ordered by), one table per thread.
+class EdgeTable {
+ public:
+  void reset(std::size_t edges) {
+    std::size_t size = 16;
+    while (size < 2 * edges) size *= 2;
+    slots_.assign(size, Slot{});
+  }
+  // Joins facet i of n to the new cell met before across the same edge (a, b), or records it.
+  void join(Vertex a, Vertex b, Cell n, int i) {
+    std::uintptr_t lo = reinterpret_cast<std::uintptr_t>(&*a), hi = reinterpret_cast<std::uintptr_t>(&*b);
+    if (hi < lo) std::swap(lo, hi);
+    const std::size_t mask = slots_.size() - 1;
+    std::size_t h = static_cast<std::size_t>((lo ^ hi * 31) * 0x9E3779B97F4A7C15ull >> 40) & mask;
+    while (slots_[h].lo && !(slots_[h].lo == lo && slots_[h].hi == hi)) h = (h + 1) & mask;
+    Slot& slot = slots_[h];
+    if (!slot.lo) {
+      slot = {lo, hi, n, i};
+      return;
+    }
+    n->set_neighbor(i, slot.cell);
+    slot.cell->set_neighbor(slot.index, n);
+  }
+
+ private:
+  struct Slot {
+    std::uintptr_t lo = 0, hi = 0;
+    Cell cell;
+    int index = 0;
+  };
+  std::vector<Slot> slots_;
+};
+
+}  // namespace
+
+void Complex::fill(const ConflictZone& zone, Vertex v, const Cell* cells) {
+  // The zone is star-shaped from its point (it is the union of the cells whose power spheres hold it), so
+  // each boundary facet and the point make a new cell: the zone cell with the point in place of the vertex
+  // opposite the facet, which keeps the cell's orientation (as CGAL's create_star_3 makes it). Two new
+  // cells are neighbours across the triangle of the point and a boundary edge, the edge their facets share.
+  thread_local EdgeTable edges;
+  edges.reset(3 * zone.boundary.size() / 2);
+  for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
+    const auto& [c, j, mirror] = zone.boundary[m];
+    const Cell n = cells[m];
+    n->set_vertices(c->vertex(0), c->vertex(1), c->vertex(2), c->vertex(3));
+    n->set_vertex(j, v);
+    const Cell o = c->neighbor(j);
+    n->set_neighbor(j, o);
+    o->set_neighbor(mirror, n);
+    for (int i = 0; i < 4; ++i) {
+      if (i == j) continue;
+      // Facet i of n: the point and the boundary facet's edge without vertex i.
+      int e[2], k = 0;
+      for (int t = 0; t < 4; ++t)
+        if (t != i && t != j) e[k++] = t;
+      edges.join(c->vertex(e[0]), c->vertex(e[1]), n, i);
+    }
+  }
+  v->set_cell(cells[0]);
+  // The zone's cells are freed in finish(), on one thread: their balls are freed here.
+  for (const Cell& z : zone.cells) z->info().facets = FacetBalls();
+}
+
+void Complex::finish(const ConflictZone& zone, const Cell* cells) {
+  // A boundary vertex may point at a zone cell; it is in a new cell of every zone it is on, and the last
+  // one written (in the batch's order) is where it points.
+  for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
+    const int j = zone.boundary[m].facet;
+    for (int k = 0; k < 4; ++k)
+      if (k != j) cells[m]->vertex(k)->set_cell(cells[m]);
+  }
+  for (const Cell& c : zone.cells) retire(c->info().id);
+  rt_.tds().delete_cells(zone.cells.begin(), zone.cells.end());
 }
 
 void Complex::born_geometry(Cell c, std::optional<Label> inherited) {

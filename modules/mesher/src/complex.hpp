@@ -67,14 +67,22 @@ class CellTable {
 // (CGAL's incident_cells marks the cells it visits), in a fixed order: breadth first from v->cell().
 void incident_cells(Vertex v, CellTable& seen, std::vector<Cell>& out);
 
+// A facet on a conflict zone's boundary: facet `facet` of the zone cell `cell`, which is facet `mirror` of
+// the cell across it, outside the zone.
+struct ZoneFacet {
+  Cell cell;
+  int facet;
+  int mirror;
+};
+
 // The conflict zone of a point (zero weight): the cells whose power sphere holds it, and the facets on the
-// zone's boundary as (zone cell, index). Found without writing to the triangulation, so several threads can
-// find zones at once (Complex::find_zone).
+// zone's boundary. Found without writing to the triangulation, so several threads can find zones at once
+// (Complex::find_zone).
 struct ConflictZone {
   Vec3 point;
   bool coincident = false;
   std::vector<Cell> cells;
-  std::vector<std::pair<Cell, int>> boundary;
+  std::vector<ZoneFacet> boundary;
 };
 
 // The ids of the cells insert_in_zone() removed, one bit each: the refinement queues' entries are
@@ -154,7 +162,19 @@ class Complex {
   // Inserts zone.point into its zone, found on the current triangulation (or on an earlier one, if no
   // insertion since touched the zone or a cell next to it: then it is still the point's zone); the new
   // cells get ids (born_id()) but no orthocentre or label yet (born_geometry()). Appends them to new_cells.
+  // In three steps, so that the insertions of a batch fill their zones on several threads:
+  //  - reserve(): the point's vertex and one new cell per boundary facet, appended to new_cells in the
+  //    order of zone.boundary, with their ids; the zone's ids retired (sequential: CGAL's containers are not
+  //    thread-safe);
+  //  - fill(): the new cells' vertices and neighbours, the outside cells' links to them. Safe from several
+  //    threads at once for zones of which none has a cell in or next to another's (then two zones share no
+  //    cell and no facet: the writes to a cell next to two of them are to different neighbour slots);
+  //  - finish(): the zone's vertices pointed at new cells (a vertex can be on several zones' boundaries),
+  //    the zone's cells freed (sequential). `cells`: this insertion's new cells.
   Vertex insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
+  Vertex reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
+  static void fill(const ConflictZone& zone, Vertex v, const Cell* cells);
+  void finish(const ConflictZone& zone, const Cell* cells);
   // born() in two steps: a fresh id (sequential, in a fixed order), then the orthocentre and label (cell
   // by cell: safe from several threads at once on different cells).
   void born_id(Cell c) { c->info().id = next_id_++; }
@@ -204,7 +224,6 @@ class Complex {
   Rt rt_;
   std::uint64_t next_id_ = 1, next_vertex_index_ = 1;
   std::uint32_t epoch_ = 0;
-  std::vector<std::pair<Cell, int>> outside_;  // insert_in_zone's buffer
   RetiredIds retired_;
   void retire(std::uint64_t id) { retired_.retire(id); }
 };

@@ -109,13 +109,15 @@ class Refiner {
   //     R2, before cells, R3), the worst first (BadQueue);
   //  2. plan each (in parallel): its refinement point and that point's conflict zone, on the triangulation
   //     as the batch began;
-  //  3. insert them in priority order, each whose zone has no cell in or next to an earlier one's zone
-  //     (sequential); the others go back to their queue. A new cell of an earlier insertion holds a point
-  //     in its power sphere only if a cell of the earlier zone or next to it does (the spheres through a
-  //     boundary facet form a pencil), so each zone is still its point's zone when its turn comes: the
-  //     result is the triangulation of the inserted points, as one-by-one insertion would make it;
+  //  3. insert them in priority order, each whose zone has no cell in or next to an earlier one's zone;
+  //     the others go back to their queue. A new cell of an earlier insertion holds a point in its power
+  //     sphere only if a cell of the earlier zone or next to it does (the spheres through a boundary facet
+  //     form a pencil), so each zone is still its point's zone when its turn comes: the result is the
+  //     triangulation of the inserted points, as one-by-one insertion would make it. Which insertions are
+  //     made, and their cells, are decided in order (sequential); the zones are filled in parallel;
   //  4. give each insertion's new cells their orthocentre and label, then their facets' balls and the
-  //     verdicts (in parallel, by insertion), and queue the bad ones in the order of their ids (sequential).
+  //     verdicts (in parallel, by insertion, with step 3's filling), and queue the bad ones in the order of
+  //     their ids (sequential).
   // Every parallel step writes only its own element's slot and reads what the batch began with, and every
   // choice is made in a fixed order, so no result depends on the threads' timing.
   void drain(RefineStats& stats) {
@@ -154,21 +156,22 @@ class Refiner {
     const std::uint64_t first_new_id = complex_.next_id();
     new_cells_.clear();
     inserted_.assign(1, 0);
+    pending_.clear();
+    // Which insertions are made, and their vertices and cells reserved, in priority order. No cell is freed
+    // before the batch's last reservation (Complex::finish), so every zone cell is still the cell its zone
+    // was found with, and a zone is free when none of its cells is marked.
     for (std::size_t k = 0; k < count; ++k) {
       Candidate& c = batch_[k];
       if (c.insertion == Insertion::None) continue;
-      // A zone cell an earlier insertion removed may already hold one of its new cells (CGAL reuses the
-      // slots), with a new id and no mark: so a zone cell is free when it is in use, older than the batch's
-      // new cells, and unmarked.
       bool free = true;
-      for (const Cell& z : c.zone.cells) free = free && complex_.alive_before(z, first_new_id) && z->info().mark != epoch;
+      for (const Cell& z : c.zone.cells) free = free && z->info().mark != epoch;
       if (!free) {
         c.insertion = Insertion::Deferred;
         continue;
       }
       for (const Cell& z : c.zone.cells) z->info().mark = epoch;
-      for (const auto& [z, i] : c.zone.boundary) z->neighbor(i)->info().mark = epoch;
-      complex_.insert_in_zone(c.zone, c.on_surface, new_cells_);
+      for (const ZoneFacet& f : c.zone.boundary) f.cell->neighbor(f.facet)->info().mark = epoch;
+      pending_.push_back({&c.zone, complex_.reserve(c.zone, c.on_surface, new_cells_)});
       inserted_.push_back(new_cells_.size());
       switch (c.insertion) {
         case Insertion::R1: ++stats.insertions_r1; break;
@@ -182,18 +185,24 @@ class Refiner {
       }
     }
     if (new_cells_.empty()) return;
-    scratch_.hint = new_cells_.back();
-    // By insertion: the new cells of one are next to none of another's, so an insertion's cells get their
-    // orthocentres and labels, then their facets' balls, with no other insertion's results needed.
+    // By insertion: the new cells of one are next to none of another's, so an insertion fills its zone, and
+    // its cells get their orthocentres and labels, then their facets' balls, with no other insertion's
+    // results needed (the cells next to two zones are written in different neighbour slots, and read here
+    // only for their ids and orthocentres).
     if (work_.size() < new_cells_.size()) work_.resize(new_cells_.size());
-    team_.chunks(inserted_.size() - 1, 1, [&](std::size_t, std::size_t begin, std::size_t end) {
+    team_.chunks(pending_.size(), 1, [&](std::size_t, std::size_t begin, std::size_t end) {
       thread_local std::vector<Crossing> crossings;
-      for (std::size_t k = inserted_[begin]; k < inserted_[end]; ++k) complex_.born_geometry(new_cells_[k]);
-      for (std::size_t k = inserted_[begin]; k < inserted_[end]; ++k) {
-        facets_.compute(new_cells_[k], first_new_id, crossings, work_[k]);
-        work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
+      for (std::size_t j = begin; j < end; ++j) {
+        Complex::fill(*pending_[j].zone, pending_[j].vertex, new_cells_.data() + inserted_[j]);
+        for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) complex_.born_geometry(new_cells_[k]);
+        for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) {
+          facets_.compute(new_cells_[k], first_new_id, crossings, work_[k]);
+          work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
+        }
       }
     });
+    for (std::size_t j = 0; j < pending_.size(); ++j) complex_.finish(*pending_[j].zone, new_cells_.data() + inserted_[j]);
+    scratch_.hint = new_cells_.back();
     for (std::size_t k = 0; k < new_cells_.size(); ++k) {
       facets_.apply(new_cells_[k], work_[k]);
       cells_.push(new_cells_[k], work_[k].cell);
@@ -420,6 +429,11 @@ class Refiner {
   std::vector<Cell> new_cells_;     // of the batch being inserted, in id order
   std::vector<std::size_t> inserted_;  // insertion k's new cells: new_cells_[inserted_[k], inserted_[k + 1])
   std::vector<NewCellWork> work_;   // theirs, by position
+  struct Pending {
+    const ConflictZone* zone;
+    Vertex vertex;
+  };
+  std::vector<Pending> pending_;    // the batch's insertions, in order
   ComponentCensus census_;  // the oracle's components per label, and the small ones to check once refined
   std::uint64_t step_ = 0;
   double progress_ = 0;

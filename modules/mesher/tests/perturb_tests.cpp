@@ -107,20 +107,29 @@ PerturbResult expect_perturbation_keeps_the_mesh(const TetMesh& mesh, const Orac
 
 TEST(Perturb, SphereLosesSliversAndKeepsItsSurface) {
   const AnalyticOracle sphere = make_sphere({1, 2, 3}, 10);
-  // A size whose pumped mesh has slivers with surface vertices, so both kinds of move are tried (at 1.5 mm
-  // the batched refinement and pumping leave 4 slivers, all inner; at 1.4 mm, 11 with 5 surface moves).
-  const RefineCriteria c = criteria(1.4);
-  const TetMesh mesh = refined_and_pumped(sphere, c);
-  const PerturbResult r = expect_perturbation_keeps_the_mesh(
-      mesh, sphere,
-      [](Vec3 p) {
-        return std::abs(norm(p - Vec3{1, 2, 3}) - 10);
-      },
-      c.facet_distance_mm);
-  EXPECT_GT(r.slivers_before, 0);
-  EXPECT_LT(r.slivers_after, r.slivers_before);
-  EXPECT_GT(r.surface_vertices_moved, 0);
-  EXPECT_GT(r.min_dihedral_after_deg, r.min_dihedral_before_deg);
+  // Which slivers pumping leaves, and whether any has a surface vertex, changes with the smallest change in
+  // the refinement (at 1.4 mm one build left 11 slivers with 5 surface moves, the next none on the surface);
+  // so several sizes, each perturbed with the same guarantees, those with slivers left losing some, and
+  // surface moves among them all, so both kinds of move are tried.
+  std::int64_t with_slivers = 0, surface_moves = 0;
+  for (const double size_mm : {1.3, 1.4, 1.5, 1.6}) {
+    SCOPED_TRACE(size_mm);
+    const RefineCriteria c = criteria(size_mm);
+    const TetMesh mesh = refined_and_pumped(sphere, c);
+    const PerturbResult r = expect_perturbation_keeps_the_mesh(
+        mesh, sphere,
+        [](Vec3 p) {
+          return std::abs(norm(p - Vec3{1, 2, 3}) - 10);
+        },
+        c.facet_distance_mm);
+    if (r.slivers_before == 0) continue;
+    ++with_slivers;
+    EXPECT_LT(r.slivers_after, r.slivers_before);
+    EXPECT_GT(r.min_dihedral_after_deg, r.min_dihedral_before_deg);
+    surface_moves += r.surface_vertices_moved;
+  }
+  EXPECT_GE(with_slivers, 2);
+  EXPECT_GT(surface_moves, 0);
 }
 
 TEST(Perturb, NestedLabelsKeepTheirInterfaces) {
