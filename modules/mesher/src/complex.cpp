@@ -114,23 +114,27 @@ bool Complex::find_zone(Vec3 p, Cell start, int i, ConflictZone& zone) const {
 
 Vertex Complex::insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
   const std::size_t first = new_cells.size();
-  const Vertex v = reserve(zone, on_surface, new_cells);
-  fill(zone, v, new_cells.data() + first);
-  finish(zone, new_cells.data() + first);
-  return v;
+  Insertion insertion = reserve(zone, on_surface, new_cells);
+  insertion.cells = new_cells.data() + first;
+  thread_local std::vector<std::uint64_t> old_ids;
+  old_ids.resize(zone.cells.size());
+  fill(zone, insertion, old_ids.data());
+  finish(zone, insertion, old_ids.data());
+  return insertion.vertex;
 }
 
-Vertex Complex::reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
+Complex::Insertion Complex::reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
   Tds& tds = rt_.tds();
   const Vertex v = tds.create_vertex();
   v->set_point(WeightedPoint(point(zone.point), 0));
   v->info().on_surface = on_surface;
   v->info().index = next_vertex_index_++;
-  for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
-    new_cells.push_back(tds.create_cell());
-    born_id(new_cells.back());
-  }
-  return v;
+  const std::size_t reused = std::min(zone.cells.size(), zone.boundary.size());
+  new_cells.insert(new_cells.end(), zone.cells.begin(), zone.cells.begin() + static_cast<std::ptrdiff_t>(reused));
+  for (std::size_t m = reused; m < zone.boundary.size(); ++m) new_cells.push_back(tds.create_cell());
+  const Insertion insertion{v, next_id_, nullptr};
+  next_id_ += zone.boundary.size();
+  return insertion;
 }
 
 namespace {
@@ -171,45 +175,58 @@ class EdgeTable {
 
 }  // namespace
 
-void Complex::fill(const ConflictZone& zone, Vertex v, const Cell* cells) {
+void Complex::fill(const ConflictZone& zone, const Insertion& insertion, std::uint64_t* old_ids) {
   // The zone is star-shaped from its point (it is the union of the cells whose power spheres hold it), so
   // each boundary facet and the point make a new cell: the zone cell with the point in place of the vertex
   // opposite the facet, which keeps the cell's orientation (as CGAL's create_star_3 makes it). Two new
   // cells are neighbours across the triangle of the point and a boundary edge, the edge their facets share.
+  // The zone cells are rewritten as new cells, so what is read of them is read first.
+  struct Side {
+    std::array<Vertex, 4> vertices;
+    Cell outside;
+    int facet, mirror;
+  };
+  thread_local std::vector<Side> sides;
+  sides.clear();
+  for (const auto& [c, j, mirror] : zone.boundary) sides.push_back({{c->vertex(0), c->vertex(1), c->vertex(2), c->vertex(3)}, c->neighbor(j), j, mirror});
+  for (std::size_t k = 0; k < zone.cells.size(); ++k) old_ids[k] = zone.cells[k]->info().id;
   thread_local EdgeTable edges;
-  edges.reset(3 * zone.boundary.size() / 2);
-  for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
-    const auto& [c, j, mirror] = zone.boundary[m];
-    const Cell n = cells[m];
-    n->set_vertices(c->vertex(0), c->vertex(1), c->vertex(2), c->vertex(3));
+  edges.reset(3 * sides.size() / 2);
+  const Vertex v = insertion.vertex;
+  for (std::size_t m = 0; m < sides.size(); ++m) {
+    const Side& side = sides[m];
+    const int j = side.facet;
+    const Cell n = insertion.cells[m];
+    n->info() = CellInfo();
+    n->info().id = insertion.first_id + m;
+    n->set_vertices(side.vertices[0], side.vertices[1], side.vertices[2], side.vertices[3]);
     n->set_vertex(j, v);
-    const Cell o = c->neighbor(j);
-    n->set_neighbor(j, o);
-    o->set_neighbor(mirror, n);
+    n->set_neighbor(j, side.outside);
+    side.outside->set_neighbor(side.mirror, n);
     for (int i = 0; i < 4; ++i) {
       if (i == j) continue;
       // Facet i of n: the point and the boundary facet's edge without vertex i.
       int e[2], k = 0;
       for (int t = 0; t < 4; ++t)
         if (t != i && t != j) e[k++] = t;
-      edges.join(c->vertex(e[0]), c->vertex(e[1]), n, i);
+      edges.join(side.vertices[e[0]], side.vertices[e[1]], n, i);
     }
   }
-  v->set_cell(cells[0]);
-  // The zone's cells are freed in finish(), on one thread: their balls are freed here.
-  for (const Cell& z : zone.cells) z->info().facets = FacetBalls();
+  v->set_cell(insertion.cells[0]);
 }
 
-void Complex::finish(const ConflictZone& zone, const Cell* cells) {
+void Complex::finish(const ConflictZone& zone, const Insertion& insertion, const std::uint64_t* old_ids) {
   // A boundary vertex may point at a zone cell; it is in a new cell of every zone it is on, and the last
   // one written (in the batch's order) is where it points.
   for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
+    const Cell n = insertion.cells[m];
     const int j = zone.boundary[m].facet;
     for (int k = 0; k < 4; ++k)
-      if (k != j) cells[m]->vertex(k)->set_cell(cells[m]);
+      if (k != j) n->vertex(k)->set_cell(n);
   }
-  for (const Cell& c : zone.cells) retire(c->info().id);
-  rt_.tds().delete_cells(zone.cells.begin(), zone.cells.end());
+  for (std::size_t k = 0; k < zone.cells.size(); ++k) retire(old_ids[k]);
+  if (zone.cells.size() > zone.boundary.size())
+    rt_.tds().delete_cells(zone.cells.begin() + static_cast<std::ptrdiff_t>(zone.boundary.size()), zone.cells.end());
 }
 
 void Complex::born_geometry(Cell c, std::optional<Label> inherited) {

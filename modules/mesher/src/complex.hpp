@@ -162,19 +162,28 @@ class Complex {
   // Inserts zone.point into its zone, found on the current triangulation (or on an earlier one, if no
   // insertion since touched the zone or a cell next to it: then it is still the point's zone); the new
   // cells get ids (born_id()) but no orthocentre or label yet (born_geometry()). Appends them to new_cells.
-  // In three steps, so that the insertions of a batch fill their zones on several threads:
-  //  - reserve(): the point's vertex and one new cell per boundary facet, appended to new_cells in the
-  //    order of zone.boundary, with their ids; the zone's ids retired (sequential: CGAL's containers are not
-  //    thread-safe);
-  //  - fill(): the new cells' vertices and neighbours, the outside cells' links to them. Safe from several
-  //    threads at once for zones of which none has a cell in or next to another's (then two zones share no
-  //    cell and no facet: the writes to a cell next to two of them are to different neighbour slots);
-  //  - finish(): the zone's vertices pointed at new cells (a vertex can be on several zones' boundaries),
-  //    the zone's cells freed (sequential). `cells`: this insertion's new cells.
   Vertex insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
-  Vertex reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
-  static void fill(const ConflictZone& zone, Vertex v, const Cell* cells);
-  void finish(const ConflictZone& zone, const Cell* cells);
+  // The same in three steps, so that the insertions of a batch fill their zones on several threads. The
+  // new cells, one per boundary facet, are the zone's own cells (as many as there are, with new ids) and
+  // fresh ones for the rest: an insertion makes about 6 cells more than it removes, so most need no
+  // allocation.
+  //  - reserve(): the point's vertex, the fresh cells and the new cells' ids, appended to new_cells in the
+  //    order of zone.boundary (sequential: CGAL's containers are not thread-safe);
+  //  - fill(): the new cells' vertices, neighbours and ids, the outside cells' links to them, the zone
+  //    cells' old ids into `old_ids`. Safe from several threads at once for zones of which none has a cell
+  //    in or next to another's (then two zones share no cell and no facet: the writes to a cell next to two
+  //    of them are to different neighbour slots);
+  //  - finish(): the zone's vertices pointed at new cells (a vertex can be on several zones' boundaries),
+  //    the old ids retired, the zone cells left over (when it had more than it has boundary facets) freed
+  //    (sequential).
+  struct Insertion {
+    Vertex vertex;
+    std::uint64_t first_id;  // of the new cells, in the order of zone.boundary
+    const Cell* cells;       // the new cells (into new_cells: set once it stops growing)
+  };
+  Insertion reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
+  static void fill(const ConflictZone& zone, const Insertion& insertion, std::uint64_t* old_ids);
+  void finish(const ConflictZone& zone, const Insertion& insertion, const std::uint64_t* old_ids);
   // born() in two steps: a fresh id (sequential, in a fixed order), then the orthocentre and label (cell
   // by cell: safe from several threads at once on different cells).
   void born_id(Cell c) { c->info().id = next_id_++; }

@@ -50,7 +50,7 @@ void FacetLevel::plan(Candidate& c) const {
   if (!complex_.find_zone(ball.center, c.entry.cell, c.entry.facet, c.zone) || c.zone.coincident) c.insertion = Insertion::None;
 }
 
-void FacetLevel::compute(Cell c, std::uint64_t first_new_id, std::vector<Crossing>& crossings, NewCellWork& work) const {
+void FacetLevel::compute(Cell c, std::uint64_t first_new_id, const CellTable& shared, std::vector<Crossing>& crossings, NewCellWork& work) const {
   work.computed = work.restricted = work.outside = 0;
   if (complex_.is_infinite(c)) return;
   for (int i = 0; i < 4; ++i) {
@@ -60,10 +60,11 @@ void FacetLevel::compute(Cell c, std::uint64_t first_new_id, std::vector<Crossin
     work.computed |= 1 << i;
     const bool restricted = complex_.facet_ball(c, i, crossings, work.ball[i]);
     // This cell's side, and a new neighbour's (the same insertion's: no other is next to it), now; an
-    // older neighbour's in apply(), in order, as another insertion's cells may be next to it too.
+    // older neighbour's too, unless another insertion's cells are next to it as well: then in apply(), in
+    // order.
     c->info().facets.set(i, restricted ? &work.ball[i] : nullptr);
-    if (fresh) n->info().facets.set(n->index(c), restricted ? &work.ball[i] : nullptr);
-    else work.outside |= 1 << i;
+    if (fresh || (!complex_.is_infinite(n) && !shared.contains(n))) n->info().facets.set(n->index(c), restricted ? &work.ball[i] : nullptr);
+    else if (!complex_.is_infinite(n)) work.outside |= 1 << i;
     if (!restricted) continue;
     work.restricted |= 1 << i;
     work.verdict[i] = judge_facet(criteria_, work.ball[i], facet_corners(c, i), Complex::all_on_surface(c, i), MinSize::Respect);
@@ -76,7 +77,7 @@ void FacetLevel::apply(Cell c, const NewCellWork& work) {
     const bool restricted = work.restricted >> i & 1;
     if (work.outside >> i & 1) {
       const Cell n = c->neighbor(i);
-      if (!complex_.is_infinite(n)) n->info().facets.set(n->index(c), restricted ? &work.ball[i] : nullptr);
+      n->info().facets.set(n->index(c), restricted ? &work.ball[i] : nullptr);
     }
     if (restricted && work.verdict[i].rule != FacetRule::None) push(c, i, work.verdict[i]);
   }

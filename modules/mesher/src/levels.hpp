@@ -225,7 +225,7 @@ std::size_t BadQueue::take(std::size_t n, std::vector<Candidate>& batch, Accept&
 struct NewCellWork {
   std::array<FacetBall, 4> ball;
   std::array<FacetVerdict, 4> verdict;
-  std::uint8_t computed = 0, restricted = 0, outside = 0;  // bit i: facet i (outside: shared with an older cell)
+  std::uint8_t computed = 0, restricted = 0, outside = 0;  // bit i: facet i (outside: shared with an older cell next to two zones)
   CellVerdict cell;
 };
 
@@ -245,11 +245,12 @@ class FacetLevel {
   // Batches (refiner.cpp). take(): pops up to n live bad facets into batch[0..), returns how many (each
   // facet once). plan(): its ball centre and that point's zone (read-only; parallel). compute(): the balls
   // and verdicts of a new cell's facets but those shared with a new cell of a smaller id >= first_new_id
-  // (parallel: it stores them on the sides that are this insertion's cells); apply() stores them on the
-  // older cells' sides and queues the bad ones (in id order).
+  // (parallel: it stores them on the sides that are this insertion's cells, and on an older cell's side
+  // unless that cell is in `shared`, next to another insertion's zone too); apply() stores them on the
+  // older shared cells' sides and queues the bad ones (in id order).
   std::size_t take(std::size_t n, std::vector<Candidate>& batch);
   void plan(Candidate& c) const;
-  void compute(Cell c, std::uint64_t first_new_id, std::vector<Crossing>& crossings, NewCellWork& work) const;
+  void compute(Cell c, std::uint64_t first_new_id, const CellTable& shared, std::vector<Crossing>& crossings, NewCellWork& work) const;
   void apply(Cell c, const NewCellWork& work);
   void push(const QueueEntry& e) { queue_.push(e); }
 

@@ -157,9 +157,12 @@ class Refiner {
     new_cells_.clear();
     inserted_.assign(1, 0);
     pending_.clear();
-    // Which insertions are made, and their vertices and cells reserved, in priority order. No cell is freed
-    // before the batch's last reservation (Complex::finish), so every zone cell is still the cell its zone
-    // was found with, and a zone is free when none of its cells is marked.
+    shared_.clear();
+    std::size_t old_ids = 0;
+    // Which insertions are made, and their vertices and cells reserved, in priority order. No cell is
+    // rewritten or freed before the batch's last reservation (Complex::fill and finish come after), so every
+    // zone cell is still the cell its zone was found with, and a zone is free when none of its cells is
+    // marked.
     for (std::size_t k = 0; k < count; ++k) {
       Candidate& c = batch_[k];
       if (c.insertion == Insertion::None) continue;
@@ -170,8 +173,15 @@ class Refiner {
         continue;
       }
       for (const Cell& z : c.zone.cells) z->info().mark = epoch;
-      for (const ZoneFacet& f : c.zone.boundary) f.cell->neighbor(f.facet)->info().mark = epoch;
-      pending_.push_back({&c.zone, complex_.reserve(c.zone, c.on_surface, new_cells_)});
+      // A cell next to this zone and already marked is next to an earlier one's too (were it in one, this
+      // zone would have a cell next to it): its side of the facets is written in order, not in parallel.
+      for (const ZoneFacet& f : c.zone.boundary) {
+        CellInfo& outside = f.cell->neighbor(f.facet)->info();
+        if (outside.mark == epoch) shared_.insert(f.cell->neighbor(f.facet));
+        outside.mark = epoch;
+      }
+      pending_.push_back({&c.zone, complex_.reserve(c.zone, c.on_surface, new_cells_), old_ids});
+      old_ids += c.zone.cells.size();
       inserted_.push_back(new_cells_.size());
       switch (c.insertion) {
         case Insertion::R1: ++stats.insertions_r1; break;
@@ -185,23 +195,25 @@ class Refiner {
       }
     }
     if (new_cells_.empty()) return;
+    for (std::size_t j = 0; j < pending_.size(); ++j) pending_[j].insertion.cells = new_cells_.data() + inserted_[j];
+    old_ids_.resize(old_ids);
     // By insertion: the new cells of one are next to none of another's, so an insertion fills its zone, and
     // its cells get their orthocentres and labels, then their facets' balls, with no other insertion's
-    // results needed (the cells next to two zones are written in different neighbour slots, and read here
-    // only for their ids and orthocentres).
+    // results needed (a cell next to two zones is written in different neighbour slots, and otherwise read
+    // only for its id and orthocentre: its balls are stored in order, after).
     if (work_.size() < new_cells_.size()) work_.resize(new_cells_.size());
     team_.chunks(pending_.size(), 1, [&](std::size_t, std::size_t begin, std::size_t end) {
       thread_local std::vector<Crossing> crossings;
       for (std::size_t j = begin; j < end; ++j) {
-        Complex::fill(*pending_[j].zone, pending_[j].vertex, new_cells_.data() + inserted_[j]);
+        Complex::fill(*pending_[j].zone, pending_[j].insertion, old_ids_.data() + pending_[j].old_ids);
         for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) complex_.born_geometry(new_cells_[k]);
         for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) {
-          facets_.compute(new_cells_[k], first_new_id, crossings, work_[k]);
+          facets_.compute(new_cells_[k], first_new_id, shared_, crossings, work_[k]);
           work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
         }
       }
     });
-    for (std::size_t j = 0; j < pending_.size(); ++j) complex_.finish(*pending_[j].zone, new_cells_.data() + inserted_[j]);
+    for (const Pending& p : pending_) complex_.finish(*p.zone, p.insertion, old_ids_.data() + p.old_ids);
     scratch_.hint = new_cells_.back();
     for (std::size_t k = 0; k < new_cells_.size(); ++k) {
       facets_.apply(new_cells_[k], work_[k]);
@@ -431,9 +443,12 @@ class Refiner {
   std::vector<NewCellWork> work_;   // theirs, by position
   struct Pending {
     const ConflictZone* zone;
-    Vertex vertex;
+    Complex::Insertion insertion;
+    std::size_t old_ids;  // where its zone cells' ids go in old_ids_
   };
   std::vector<Pending> pending_;    // the batch's insertions, in order
+  std::vector<std::uint64_t> old_ids_;
+  CellTable shared_;                // the cells next to two of the batch's zones
   ComponentCensus census_;  // the oracle's components per label, and the small ones to check once refined
   std::uint64_t step_ = 0;
   double progress_ = 0;
