@@ -9,36 +9,55 @@
 
 namespace volmesh {
 
-TetQuality tet_quality(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+namespace {
+
+// The extreme cosines of a tet's dihedral angles and its face area sum. The dihedral angle at the edge
+// shared by faces f and g is pi minus the angle between their outward normals. acos decreases, so the
+// extreme angles are those of the extreme cosines: two acos, not six (the pumper evaluates this for every
+// tet of every star it tries). A face of zero area makes an angle 0 (degenerate).
+struct DihedralCosines {
+  double largest = -1, smallest = 1, area_sum = 0;
+  bool degenerate = false;
+};
+
+DihedralCosines dihedral_cosines(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
   const Vec3 p[4] = {a, b, c, d};
   // Outward face normals (length = twice the face area), face f opposite vertex f.
   Vec3 n[4];
   double length[4];
-  double area_sum = 0;
+  DihedralCosines r;
   for (int f = 0; f < 4; ++f) {
     const int* k = detail::kOutwardFace[f];
     n[f] = cross(p[k[1]] - p[k[0]], p[k[2]] - p[k[0]]);
     length[f] = norm(n[f]);
-    area_sum += 0.5 * length[f];
+    r.area_sum += 0.5 * length[f];
   }
-  // The dihedral angle at the edge shared by faces f and g is pi minus the angle between their outward
-  // normals. acos decreases, so the extreme angles are those of the extreme cosines: two acos, not six
-  // (the pumper evaluates this for every tet of every star it tries). A face of zero area makes an angle 0.
-  double largest = -1, smallest = 1;
-  bool degenerate = false;
   for (int f = 0; f < 4; ++f)
     for (int g = f + 1; g < 4; ++g) {
       const double cosine = std::clamp(-dot(n[f], n[g]) / (length[f] * length[g]), -1.0, 1.0);
       if (!std::isfinite(cosine)) {
-        degenerate = true;
+        r.degenerate = true;
         continue;
       }
-      largest = std::max(largest, cosine);
-      smallest = std::min(smallest, cosine);
+      r.largest = std::max(r.largest, cosine);
+      r.smallest = std::min(r.smallest, cosine);
     }
+  return r;
+}
+
+double min_angle_deg(const DihedralCosines& r) { return r.degenerate ? 0 : std::acos(r.largest) * 180 / kPi; }
+
+}  // namespace
+
+double min_dihedral_deg(Vec3 a, Vec3 b, Vec3 c, Vec3 d) { return min_angle_deg(dihedral_cosines(a, b, c, d)); }
+
+TetQuality tet_quality(Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+  const Vec3 p[4] = {a, b, c, d};
+  const DihedralCosines cosines = dihedral_cosines(a, b, c, d);
+  const double area_sum = cosines.area_sum;
   TetQuality q;
-  q.min_dihedral_deg = degenerate ? 0 : std::acos(largest) * 180 / kPi;
-  q.max_dihedral_deg = std::acos(smallest) * 180 / kPi;
+  q.min_dihedral_deg = min_angle_deg(cosines);
+  q.max_dihedral_deg = std::acos(cosines.smallest) * 180 / kPi;
   const Vec3 u = b - a, v = c - a, w = d - a;
   const double six_volume = dot(u, cross(v, w));
   // Circumcentre offset from a: (|u|^2 v x w + |v|^2 w x u + |w|^2 u x v) / (2 u . (v x w)).
@@ -122,7 +141,7 @@ std::vector<double> min_dihedral_per_tet(const TetMesh& mesh, int threads) {
   parallel_chunks(mesh.tets.size(), 16384, resolve_threads(threads), [&](std::size_t, std::size_t begin, std::size_t end) {
     for (std::size_t k = begin; k < end; ++k) {
       const Tet& t = mesh.tets[k];
-      angles[k] = tet_quality(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]).min_dihedral_deg;
+      angles[k] = min_dihedral_deg(mesh.points[t.v[0]], mesh.points[t.v[1]], mesh.points[t.v[2]], mesh.points[t.v[3]]);
     }
   });
   return angles;

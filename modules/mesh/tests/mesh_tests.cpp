@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 #include <map>
 #include <set>
 
@@ -35,6 +38,24 @@ TEST(Quality, SliverHasTinyAndHugeDihedralsAndNoRadiusRatio) {
   EXPECT_LT(r.min_dihedral_deg, 3);
   EXPECT_GT(r.max_dihedral_deg, 175);
   EXPECT_LT(r.radius_ratio, 0.02);
+}
+
+TEST(Quality, MinDihedralAloneIsTetQualitysToTheBit) {
+  // The passes that need only the smallest angle (pumping, the boundary-sliver rule) must decide as the
+  // full measure would: the same bits, on well-shaped, flat, degenerate and inverted tets.
+  std::uint64_t state = 12345;
+  const auto next = [&] {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  };
+  std::vector<std::array<Vec3, 4>> tets = {{{{0, 0, 0}, {1, 0, 0.01}, {1, 1, 0}, {0, 1, 0.01}}},
+                                           {{{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {0, 1, 0}}},  // a face of zero area
+                                           {{{0, 0, 0}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}}}};
+  for (int k = 0; k < 1000; ++k) tets.push_back({{{next(), next(), next()}, {next(), next(), next()}, {next(), next(), next()}, {next(), next(), 1e-3 * next()}}});
+  for (const auto& t : tets) {
+    const double alone = min_dihedral_deg(t[0], t[1], t[2], t[3]), full = tet_quality(t[0], t[1], t[2], t[3]).min_dihedral_deg;
+    EXPECT_TRUE(alone == full || (std::isnan(alone) && std::isnan(full))) << alone << " " << full;
+  }
 }
 
 TEST(BoxMesh, IsValidWithTwoClosedLabels) {

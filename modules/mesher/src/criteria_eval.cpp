@@ -103,7 +103,7 @@ CellVerdict judge_cell(const RefineCriteria& criteria, Label label, Vec3 circumc
   // A boundary sliver, refined because pumping cannot remove it (RefineCriteria::boundary_sliver_angle_deg).
   const double bound = criteria.boundary_sliver_angle_deg;
   if (bound <= 0 || !all_on_surface) return {};
-  const double angle = tet_quality(corners[0], corners[1], corners[2], corners[3]).min_dihedral_deg;
+  const double angle = min_dihedral_deg(corners[0], corners[1], corners[2], corners[3]);
   if (angle < bound) return {CellRule::BoundarySliver, bound / std::max(angle, 1e-3) - 1};
   return {};
 }

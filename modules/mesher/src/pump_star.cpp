@@ -15,17 +15,19 @@ namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 
-double measure(PumpQuality quality, const TetQuality& q) { return quality == PumpQuality::MinDihedral ? q.min_dihedral_deg : q.radius_ratio; }
+double measure(PumpQuality quality, Vec3 a, Vec3 b, Vec3 c, Vec3 d) {
+  return quality == PumpQuality::MinDihedral ? min_dihedral_deg(a, b, c, d) : tet_quality(a, b, c, d).radius_ratio;
+}
 
 }  // namespace
 
 double StarPumper::quality(Cell c) const {
   const std::array<Vec3, 4> p = corners(c);
-  return measure(criteria_.quality, tet_quality(p[0], p[1], p[2], p[3]));
+  return measure(criteria_.quality, p[0], p[1], p[2], p[3]);
 }
 
 double StarPumper::quality(const Point& a, const Point& b, const Point& c, const Point& d) const {
-  return measure(criteria_.quality, tet_quality(vec(a), vec(b), vec(c), vec(d)));
+  return measure(criteria_.quality, vec(a), vec(b), vec(c), vec(d));
 }
 
 double StarPumper::evaluate_star(Vertex v, PumpScratch& s, double beat) const {

@@ -20,6 +20,9 @@ struct TetQuality {
 };
 
 TetQuality tet_quality(Vec3 a, Vec3 b, Vec3 c, Vec3 d);
+// tet_quality(a, b, c, d).min_dihedral_deg alone (the same bits, a third of the work): for the passes that
+// need only it (pumping's default measure, the boundary-sliver rule, the .vtu's MinDihedral).
+double min_dihedral_deg(Vec3 a, Vec3 b, Vec3 c, Vec3 d);
 
 struct Histogram {
   double lo = 0, hi = 1;             // range covered by the bins
