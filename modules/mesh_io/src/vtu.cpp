@@ -9,7 +9,7 @@
 #include <vtkCellType.h>
 #include <vtkCommand.h>
 #include <vtkDataArray.h>
-#include <vtkDoubleArray.h>
+#include <vtkFloatArray.h>
 #include <vtkErrorCode.h>
 #include <vtkExecutive.h>
 #include <vtkFieldData.h>
@@ -222,11 +222,13 @@ vtkSmartPointer<vtkUnstructuredGrid> tet_grid(const TetMesh& mesh, vtkPoints* po
   labels->SetNumberOfValues(static_cast<vtkIdType>(mesh.tets.size()));
   for (std::size_t t = 0; t < mesh.tets.size(); ++t) labels->SetValue(static_cast<vtkIdType>(t), mesh.tets[t].label);
   grid->GetCellData()->AddArray(labels);
+  // Single precision, as a viewer needs it: the 8-byte doubles' low bits are noise to zlib, which spent more
+  // time on this array than on the connectivity.
   const std::vector<double> angles = min_dihedral_per_tet(mesh, threads);
-  vtkNew<vtkDoubleArray> min_dihedral;
+  vtkNew<vtkFloatArray> min_dihedral;
   min_dihedral->SetName("MinDihedral");
   min_dihedral->SetNumberOfValues(static_cast<vtkIdType>(angles.size()));
-  for (std::size_t t = 0; t < angles.size(); ++t) min_dihedral->SetValue(static_cast<vtkIdType>(t), angles[t]);
+  for (std::size_t t = 0; t < angles.size(); ++t) min_dihedral->SetValue(static_cast<vtkIdType>(t), static_cast<float>(angles[t]));
   grid->GetCellData()->AddArray(min_dihedral);
   return grid;
 }
