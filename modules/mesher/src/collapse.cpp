@@ -249,16 +249,11 @@ void compact_mesh(TetMesh& mesh, const std::vector<char>& alive) {
   mesh.faces = derive_faces(mesh);
 }
 
-CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double short_ratio, double worst_ratio) {
+CollapseResult contract_short_edges(TetMesh& mesh, const std::vector<std::pair<double, std::uint32_t>>& slivers, double target_deg, double short_ratio,
+                                    double worst_ratio) {
   CollapseResult r;
   Contractor contractor(mesh);
-  std::vector<std::pair<double, std::uint32_t>> bad;
-  for (std::uint32_t t = 0; t < mesh.tets.size(); ++t) {
-    const double angle = contractor.angle(t);
-    if (angle < target_deg) bad.emplace_back(angle, t);
-  }
-  std::sort(bad.begin(), bad.end());
-  for (const auto& [angle, t] : bad) {
+  for (const auto& [angle, t] : slivers) {
     if (!contractor.alive(t) || contractor.angle(t) >= target_deg) continue;
     const Tet& tet = mesh.tets[t];
     // Its shortest edge, if short against its longest.

@@ -12,6 +12,9 @@
 #include <cstdint>
 #include <vector>
 
+#include <utility>
+#include <vector>
+
 #include "volmesh/mesh/tet_mesh.hpp"
 
 namespace volmesh::mesher {
@@ -23,7 +26,9 @@ struct CollapseResult {
 // Contracts, among the edges of tets whose smallest dihedral angle is below `target_deg`, those shorter
 // than `short_ratio` times the longest edge of their tet, or than `worst_ratio` times it for the tets below
 // half the target; then renumbers the vertices (in their order) and derives the faces. Deterministic.
-CollapseResult contract_short_edges(TetMesh& mesh, double target_deg, double short_ratio, double worst_ratio);
+// `slivers`: those tets as (min_dihedral_deg, tet), sorted (perturb's scan, which found them on the threads).
+CollapseResult contract_short_edges(TetMesh& mesh, const std::vector<std::pair<double, std::uint32_t>>& slivers, double target_deg, double short_ratio,
+                                    double worst_ratio);
 
 // Keeps the tets whose `alive` flag is set, drops the vertices no tet uses (the others keep their order)
 // and derives the faces.

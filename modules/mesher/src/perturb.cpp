@@ -88,7 +88,7 @@ PerturbResult perturb(TetMesh& mesh, const Oracle& oracle, const PerturbCriteria
   r.slivers_before = static_cast<std::int64_t>(bad.size());
   if ((criteria.contract_ratio > 0 || criteria.worst_contract_ratio > 0) && !bad.empty()) {
     r.edges_contracted =
-        mesher::contract_short_edges(mesh, criteria.target_deg, criteria.contract_ratio, criteria.worst_contract_ratio).edges_contracted;
+        mesher::contract_short_edges(mesh, bad, criteria.target_deg, criteria.contract_ratio, criteria.worst_contract_ratio).edges_contracted;
     bad = slivers(&smallest_now);
   }
   mesher::VertexMover perturber(mesh, oracle, criteria);

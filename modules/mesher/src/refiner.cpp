@@ -389,25 +389,37 @@ class Refiner {
   // The elements left breaking a criterion because of the minimum size, counted, and where: grouped by the
   // cell of a grid of kSpotSize_mm they fall in (a cell circumcentre, a facet's centroid), the fullest
   // groups first (ties by position), at most kMaxSpots.
-  std::int64_t left_by_min_size(std::vector<MinSizeSpot>& spots) const {
-    std::map<std::array<std::int64_t, 3>, MinSizeSpot> groups;
-    std::int64_t left = 0;
-    const auto add = [&](Vec3 p) {
-      ++left;
-      MinSizeSpot& spot = groups[{static_cast<std::int64_t>(std::floor(p.x / kSpotSize_mm)), static_cast<std::int64_t>(std::floor(p.y / kSpotSize_mm)),
-                                  static_cast<std::int64_t>(std::floor(p.z / kSpotSize_mm))}];
-      spot.point = spot.point + p;
-      ++spot.elements;
-    };
+  std::int64_t left_by_min_size(std::vector<MinSizeSpot>& spots) {
+    // The judging on the threads, by chunks of the finite cells, each chunk's points in one pass's order;
+    // grouped in chunk order, so the sums are those of one pass (a whole-complex scan after every refinement:
+    // skull-S refined in 3.72 s instead of 3.80 on two threads).
     const Rt& rt = complex_.triangulation();
-    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) {
-      if (cells_.judge(c, MinSize::Ignore).rule != CellRule::None) add(c->info().circumcenter);
-      for (int i = 0; i < 4; ++i)
-        if (complex_.first_side(c, i) && facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None) {
-          const std::array<Vec3, 3> f = facet_corners(c, i);
-          add((1.0 / 3) * (f[0] + f[1] + f[2]));
-        }
-    }
+    std::vector<Cell> cells;
+    cells.reserve(rt.tds().number_of_cells());
+    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
+    constexpr std::size_t kGrain = 32768;
+    std::vector<std::vector<Vec3>> left(chunk_count(cells.size(), kGrain));
+    team_.chunks(cells.size(), kGrain, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
+      for (std::size_t k = begin; k < end; ++k) {
+        const Cell c = cells[k];
+        if (cells_.judge(c, MinSize::Ignore).rule != CellRule::None) left[chunk].push_back(c->info().circumcenter);
+        for (int i = 0; i < 4; ++i)
+          if (complex_.first_side(c, i) && facets_.judge(c, i, MinSize::Ignore).rule != FacetRule::None) {
+            const std::array<Vec3, 3> f = facet_corners(c, i);
+            left[chunk].push_back((1.0 / 3) * (f[0] + f[1] + f[2]));
+          }
+      }
+    });
+    std::map<std::array<std::int64_t, 3>, MinSizeSpot> groups;
+    std::int64_t count = 0;
+    for (const std::vector<Vec3>& points : left)
+      for (const Vec3& p : points) {
+        ++count;
+        MinSizeSpot& spot = groups[{static_cast<std::int64_t>(std::floor(p.x / kSpotSize_mm)), static_cast<std::int64_t>(std::floor(p.y / kSpotSize_mm)),
+                                    static_cast<std::int64_t>(std::floor(p.z / kSpotSize_mm))}];
+        spot.point = spot.point + p;
+        ++spot.elements;
+      }
     spots.clear();
     for (auto& [key, spot] : groups) {
       spot.point = (1.0 / static_cast<double>(spot.elements)) * spot.point;
@@ -415,7 +427,7 @@ class Refiner {
     }
     std::stable_sort(spots.begin(), spots.end(), [](const MinSizeSpot& a, const MinSizeSpot& b) { return a.elements > b.elements; });
     if (spots.size() > kMaxSpots) spots.resize(kMaxSpots);
-    return left;
+    return count;
   }
 
   // Elements per refinement batch: a constant, not the thread count, so the mesh does not depend on it. Large
