@@ -151,6 +151,22 @@ Complex::Insertion Complex::reserve(const ConflictZone& zone, bool on_surface, s
 
 namespace {
 
+constexpr std::size_t kCellHeadroom = 8192;
+
+}  // namespace
+
+bool Complex::cells_running_low() const {
+  const auto& cells = rt_.tds().cells();
+  return cells.capacity() - cells.size() < kCellHeadroom;
+}
+
+void Complex::grow_cells() {
+  auto& cells = rt_.tds().cells();
+  cells.reserve(cells.capacity() + 1);
+}
+
+namespace {
+
 // The edges of a zone's boundary, each shared by two boundary facets: open addressing on the pair of
 // vertex addresses (only matched, never ordered by), one table per thread.
 class EdgeTable {

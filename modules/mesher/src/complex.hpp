@@ -182,6 +182,13 @@ class Complex {
     const Cell* cells;       // the new cells (into new_cells: set once it stops growing)
   };
   Insertion reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
+  // Growing the cell container touches each new page (its free list runs through the new block): a twentieth
+  // of the main thread's time in skull-S's refinement on two threads, page faults mostly. So the batches
+  // grow it ahead, by one block when fewer than kCellHeadroom free cells are left (cells_running_low(), a
+  // fixed rule: the slots cells get, and so the mesh, do not depend on the threads), on a thread of the
+  // parallel phase (grow_cells()): safe then, as nothing else creates, frees or iterates over cells.
+  bool cells_running_low() const;
+  void grow_cells();
   static void fill(const ConflictZone& zone, const Insertion& insertion, std::uint64_t* old_ids);
   void finish(const ConflictZone& zone, const Insertion& insertion, const std::uint64_t* old_ids);
   // born() in two steps: a fresh id (sequential, in a fixed order), then the orthocentre and label (cell

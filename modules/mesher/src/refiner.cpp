@@ -202,15 +202,20 @@ class Refiner {
     // results needed (a cell next to two zones is written in different neighbour slots, and otherwise read
     // only for its id and orthocentre: its balls are stored in order, after).
     if (work_.size() < new_cells_.size()) work_.resize(new_cells_.size());
-    team_.chunks(pending_.size(), 1, [&](std::size_t, std::size_t begin, std::size_t end) {
+    // Chunk 0 grows the cell container when it runs low (Complex::grow_cells): taken first, beside the fills.
+    const std::size_t grow = complex_.cells_running_low() ? 1 : 0;
+    team_.chunks(grow + pending_.size(), 1, [&](std::size_t chunk, std::size_t, std::size_t) {
       thread_local std::vector<Crossing> crossings;
-      for (std::size_t j = begin; j < end; ++j) {
-        Complex::fill(*pending_[j].zone, pending_[j].insertion, old_ids_.data() + pending_[j].old_ids);
-        for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) complex_.born_geometry(new_cells_[k]);
-        for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) {
-          facets_.compute(new_cells_[k], first_new_id, shared_, crossings, work_[k]);
-          work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
-        }
+      if (chunk < grow) {
+        complex_.grow_cells();
+        return;
+      }
+      const std::size_t j = chunk - grow;
+      Complex::fill(*pending_[j].zone, pending_[j].insertion, old_ids_.data() + pending_[j].old_ids);
+      for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) complex_.born_geometry(new_cells_[k]);
+      for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) {
+        facets_.compute(new_cells_[k], first_new_id, shared_, crossings, work_[k]);
+        work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
       }
     });
     for (const Pending& p : pending_) complex_.finish(*p.zone, p.insertion, old_ids_.data() + p.old_ids);
