@@ -253,20 +253,20 @@ MeshCheck check_mesh(const TetMesh& mesh, Reporter& reporter, int threads) {
     std::sort(edges.begin(), edges.end());
     std::sort(vertices.begin(), vertices.end());
     const std::size_t vertex_count = static_cast<std::size_t>(std::unique(vertices.begin(), vertices.end()) - vertices.begin());
+    // Each run of one edge: its faces joined, and a non-manifold edge unless it has exactly two (as
+    // nonmanifold_edges() counts them, from the list already sorted here).
     UnionFind parts(faces.size());
+    SurfaceFigures& out = figures[k];
     std::size_t edge_count = 0;
-    for (std::size_t e = 0, first = 0; e < edges.size(); ++e) {
-      if (e == 0 || edges[e][0] != edges[e - 1][0] || edges[e][1] != edges[e - 1][1]) {
-        first = e;
-        ++edge_count;
-      } else {
-        parts.unite(edges[first][2], edges[e][2]);
-      }
+    for (std::size_t i = 0; i < edges.size();) {
+      std::size_t j = i + 1;
+      for (; j < edges.size() && edges[j][0] == edges[i][0] && edges[j][1] == edges[i][1]; ++j) parts.unite(edges[i][2], edges[j][2]);
+      ++edge_count;
+      out.nonmanifold_edges += j - i != 2;
+      i = j;
     }
     std::vector<SurfaceTriangle> triangles;
     for (const Face* f : faces) triangles.push_back({f->v[0], f->v[1], f->v[2]});
-    SurfaceFigures& out = figures[k];
-    out.nonmanifold_edges = static_cast<std::int64_t>(nonmanifold_edges(triangles).size());
     out.pinched_vertices = static_cast<std::int64_t>(pinched_vertices(triangles).size());
     int components = 0;
     double area = 0;
