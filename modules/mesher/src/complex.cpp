@@ -126,16 +126,16 @@ bool Complex::find_zone(Vec3 p, Cell start, int i, ConflictZone& zone) const {
 
 Vertex Complex::insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
   const std::size_t first = new_cells.size();
-  Insertion insertion = reserve(zone, on_surface, new_cells);
-  insertion.cells = new_cells.data() + first;
+  Reservation reserved = reserve(zone, on_surface, new_cells);
+  reserved.cells = new_cells.data() + first;
   thread_local std::vector<std::uint64_t> old_ids;
   old_ids.resize(zone.cells.size());
-  fill(zone, insertion, old_ids.data());
-  finish(zone, insertion, old_ids.data());
-  return insertion.vertex;
+  fill(zone, reserved, old_ids.data());
+  finish(zone, reserved, old_ids.data());
+  return reserved.vertex;
 }
 
-Complex::Insertion Complex::reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
+Complex::Reservation Complex::reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells) {
   Tds& tds = rt_.tds();
   const Vertex v = tds.create_vertex();
   v->set_point(WeightedPoint(point(zone.point), 0));
@@ -144,25 +144,9 @@ Complex::Insertion Complex::reserve(const ConflictZone& zone, bool on_surface, s
   const std::size_t reused = std::min(zone.cells.size(), zone.boundary.size());
   new_cells.insert(new_cells.end(), zone.cells.begin(), zone.cells.begin() + static_cast<std::ptrdiff_t>(reused));
   for (std::size_t m = reused; m < zone.boundary.size(); ++m) new_cells.push_back(tds.create_cell());
-  const Insertion insertion{v, next_id_, nullptr};
+  const Reservation reserved{v, next_id_, nullptr};
   next_id_ += zone.boundary.size();
-  return insertion;
-}
-
-namespace {
-
-constexpr std::size_t kCellHeadroom = 8192;
-
-}  // namespace
-
-bool Complex::cells_running_low() const {
-  const auto& cells = rt_.tds().cells();
-  return cells.capacity() - cells.size() < kCellHeadroom;
-}
-
-void Complex::grow_cells() {
-  auto& cells = rt_.tds().cells();
-  cells.reserve(cells.capacity() + 1);
+  return reserved;
 }
 
 namespace {
@@ -203,7 +187,7 @@ class EdgeTable {
 
 }  // namespace
 
-void Complex::fill(const ConflictZone& zone, const Insertion& insertion, std::uint64_t* old_ids) {
+void Complex::fill(const ConflictZone& zone, const Reservation& reserved, std::uint64_t* old_ids) {
   // The zone is star-shaped from its point (it is the union of the cells whose power spheres hold it), so
   // each boundary facet and the point make a new cell: the zone cell with the point in place of the vertex
   // opposite the facet, which keeps the cell's orientation (as CGAL's create_star_3 makes it). Two new
@@ -220,13 +204,13 @@ void Complex::fill(const ConflictZone& zone, const Insertion& insertion, std::ui
   for (std::size_t k = 0; k < zone.cells.size(); ++k) old_ids[k] = zone.cells[k]->info().id;
   thread_local EdgeTable edges;
   edges.reset(3 * sides.size() / 2);
-  const Vertex v = insertion.vertex;
+  const Vertex v = reserved.vertex;
   for (std::size_t m = 0; m < sides.size(); ++m) {
     const Side& side = sides[m];
     const int j = side.facet;
-    const Cell n = insertion.cells[m];
+    const Cell n = reserved.cells[m];
     n->info() = CellInfo();
-    n->info().id = insertion.first_id + m;
+    n->info().id = reserved.first_id + m;
     n->set_vertices(side.vertices[0], side.vertices[1], side.vertices[2], side.vertices[3]);
     n->set_vertex(j, v);
     n->set_neighbor(j, side.outside);
@@ -240,14 +224,14 @@ void Complex::fill(const ConflictZone& zone, const Insertion& insertion, std::ui
       edges.join(side.vertices[e[0]], side.vertices[e[1]], n, i);
     }
   }
-  v->set_cell(insertion.cells[0]);
+  v->set_cell(reserved.cells[0]);
 }
 
-void Complex::finish(const ConflictZone& zone, const Insertion& insertion, const std::uint64_t* old_ids) {
+void Complex::finish(const ConflictZone& zone, const Reservation& reserved, const std::uint64_t* old_ids) {
   // A boundary vertex may point at a zone cell; it is in a new cell of every zone it is on, and the last
   // one written (in the batch's order) is where it points.
   for (std::size_t m = 0; m < zone.boundary.size(); ++m) {
-    const Cell n = insertion.cells[m];
+    const Cell n = reserved.cells[m];
     const int j = zone.boundary[m].facet;
     for (int k = 0; k < 4; ++k)
       if (k != j) n->vertex(k)->set_cell(n);
@@ -255,6 +239,22 @@ void Complex::finish(const ConflictZone& zone, const Insertion& insertion, const
   for (std::size_t k = 0; k < zone.cells.size(); ++k) retire(old_ids[k]);
   if (zone.cells.size() > zone.boundary.size())
     rt_.tds().delete_cells(zone.cells.begin() + static_cast<std::ptrdiff_t>(zone.boundary.size()), zone.cells.end());
+}
+
+namespace {
+
+constexpr std::size_t kCellHeadroom = 8192;
+
+}  // namespace
+
+bool Complex::cells_running_low() const {
+  const auto& cells = rt_.tds().cells();
+  return cells.capacity() - cells.size() < kCellHeadroom;
+}
+
+void Complex::grow_cells() {
+  auto& cells = rt_.tds().cells();
+  cells.reserve(cells.capacity() + 1);
 }
 
 void Complex::born_geometry(Cell c, std::optional<Label> inherited) {
@@ -266,7 +266,7 @@ void Complex::born_geometry(Cell c, std::optional<Label> inherited) {
 }
 
 void Complex::born(Cell c, std::optional<Label> inherited) {
-  born_id(c);
+  c->info().id = next_id_++;
   born_geometry(c, inherited);
 }
 
@@ -304,6 +304,13 @@ bool Complex::all_on_surface(Cell c, int facet) {
   for (int k = 1; k < 4; ++k)
     if (!c->vertex((facet + k) & 3)->info().on_surface) return false;
   return true;
+}
+
+std::vector<Cell> Complex::finite_cells() const {
+  std::vector<Cell> cells;
+  cells.reserve(rt_.tds().number_of_cells());
+  for (auto c = rt_.finite_cells_begin(); c != rt_.finite_cells_end(); ++c) cells.push_back(c);
+  return cells;
 }
 
 TetMesh Complex::to_mesh() const {

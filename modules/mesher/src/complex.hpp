@@ -161,7 +161,7 @@ class Complex {
   }
   // Inserts zone.point into its zone, found on the current triangulation (or on an earlier one, if no
   // insertion since touched the zone or a cell next to it: then it is still the point's zone); the new
-  // cells get ids (born_id()) but no orthocentre or label yet (born_geometry()). Appends them to new_cells.
+  // cells get fresh ids but no orthocentre or label yet (born_geometry()). Appends them to new_cells.
   Vertex insert_in_zone(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
   // The same in three steps, so that the insertions of a batch fill their zones on several threads. The
   // new cells, one per boundary facet, are the zone's own cells (as many as there are, with new ids) and
@@ -176,12 +176,14 @@ class Complex {
   //  - finish(): the zone's vertices pointed at new cells (a vertex can be on several zones' boundaries),
   //    the old ids retired, the zone cells left over (when it had more than it has boundary facets) freed
   //    (sequential).
-  struct Insertion {
+  struct Reservation {
     Vertex vertex;
     std::uint64_t first_id;  // of the new cells, in the order of zone.boundary
     const Cell* cells;       // the new cells (into new_cells: set once it stops growing)
   };
-  Insertion reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
+  Reservation reserve(const ConflictZone& zone, bool on_surface, std::vector<Cell>& new_cells);
+  static void fill(const ConflictZone& zone, const Reservation& reserved, std::uint64_t* old_ids);
+  void finish(const ConflictZone& zone, const Reservation& reserved, const std::uint64_t* old_ids);
   // Growing the cell container touches each new page (its free list runs through the new block): a twentieth
   // of the main thread's time in skull-S's refinement on two threads, page faults mostly. So the batches
   // grow it ahead, by one block when fewer than kCellHeadroom free cells are left (cells_running_low(), a
@@ -189,11 +191,8 @@ class Complex {
   // parallel phase (grow_cells()): safe then, as nothing else creates, frees or iterates over cells.
   bool cells_running_low() const;
   void grow_cells();
-  static void fill(const ConflictZone& zone, const Insertion& insertion, std::uint64_t* old_ids);
-  void finish(const ConflictZone& zone, const Insertion& insertion, const std::uint64_t* old_ids);
-  // born() in two steps: a fresh id (sequential, in a fixed order), then the orthocentre and label (cell
-  // by cell: safe from several threads at once on different cells).
-  void born_id(Cell c) { c->info().id = next_id_++; }
+  // born() without the id (the insertions above give theirs): the orthocentre and label, cell by cell, safe
+  // from several threads at once on different cells.
   void born_geometry(Cell c, std::optional<Label> inherited = std::nullopt);
 
   // The weighted circumcentre of c's four vertices; not finite for a flat cell.
@@ -229,6 +228,10 @@ class Complex {
   // Pumping marks the cells of a candidate star with a fresh epoch, so no mark ever needs clearing.
   std::uint32_t next_epoch() { return ++epoch_; }
   std::uint32_t epoch() const { return epoch_; }
+
+  // The finite cells in the container's order, listed for the scans that split them into chunks (the
+  // container has no random access).
+  std::vector<Cell> finite_cells() const;
 
   TetMesh to_mesh() const;
   // Empty when the complex is consistent (see MeshComplex::is_valid), else the first problem found.

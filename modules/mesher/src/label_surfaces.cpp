@@ -9,10 +9,7 @@ std::map<Label, LabelSurface> label_surfaces(const Complex& complex, ThreadTeam&
   // chunk's surfaces joined in chunk order: the order of one pass over the cells. The pass reads every cell
   // and its four neighbours' labels, a whole-complex scan each manifold repair round and manifold fix
   // round (perf: 1.4% of a skull-S run each).
-  const Rt& rt = complex.triangulation();
-  std::vector<Cell> cells;
-  cells.reserve(rt.tds().number_of_cells());
-  for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
+  const std::vector<Cell> cells = complex.finite_cells();
   constexpr std::size_t kGrain = 32768;
   std::vector<std::map<Label, LabelSurface>> parts(chunk_count(cells.size(), kGrain));
   // On a ThreadTeam (the refiner's own, between its batches) rather than parallel_chunks (oneTBB):

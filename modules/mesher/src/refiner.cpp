@@ -195,7 +195,7 @@ class Refiner {
       }
     }
     if (new_cells_.empty()) return;
-    for (std::size_t j = 0; j < pending_.size(); ++j) pending_[j].insertion.cells = new_cells_.data() + inserted_[j];
+    for (std::size_t j = 0; j < pending_.size(); ++j) pending_[j].reserved.cells = new_cells_.data() + inserted_[j];
     old_ids_.resize(old_ids);
     // By insertion: the new cells of one are next to none of another's, so an insertion fills its zone, and
     // its cells get their orthocentres and labels, then their facets' balls, with no other insertion's
@@ -211,14 +211,14 @@ class Refiner {
         return;
       }
       const std::size_t j = chunk - grow;
-      Complex::fill(*pending_[j].zone, pending_[j].insertion, old_ids_.data() + pending_[j].old_ids);
+      Complex::fill(*pending_[j].zone, pending_[j].reserved, old_ids_.data() + pending_[j].old_ids);
       for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) complex_.born_geometry(new_cells_[k]);
       for (std::size_t k = inserted_[j]; k < inserted_[j + 1]; ++k) {
         facets_.compute(new_cells_[k], first_new_id, shared_, crossings, work_[k]);
         work_[k].cell = cells_.judge(new_cells_[k], MinSize::Respect);
       }
     });
-    for (const Pending& p : pending_) complex_.finish(*p.zone, p.insertion, old_ids_.data() + p.old_ids);
+    for (const Pending& p : pending_) complex_.finish(*p.zone, p.reserved, old_ids_.data() + p.old_ids);
     scratch_.hint = new_cells_.back();
     for (std::size_t k = 0; k < new_cells_.size(); ++k) {
       facets_.apply(new_cells_[k], work_[k]);
@@ -398,10 +398,7 @@ class Refiner {
     // The judging on the threads, by chunks of the finite cells, each chunk's points in one pass's order;
     // grouped in chunk order, so the sums are those of one pass (a whole-complex scan after every refinement:
     // skull-S refined in 3.72 s instead of 3.80 on two threads).
-    const Rt& rt = complex_.triangulation();
-    std::vector<Cell> cells;
-    cells.reserve(rt.tds().number_of_cells());
-    for (auto c = rt.finite_cells_begin(); c != rt.finite_cells_end(); ++c) cells.push_back(c);
+    const std::vector<Cell> cells = complex_.finite_cells();
     constexpr std::size_t kGrain = 32768;
     std::vector<std::vector<Vec3>> left(chunk_count(cells.size(), kGrain));
     team_.chunks(cells.size(), kGrain, [&](std::size_t chunk, std::size_t begin, std::size_t end) {
@@ -460,7 +457,7 @@ class Refiner {
   std::vector<NewCellWork> work_;   // theirs, by position
   struct Pending {
     const ConflictZone* zone;
-    Complex::Insertion insertion;
+    Complex::Reservation reserved;
     std::size_t old_ids;  // where its zone cells' ids go in old_ids_
   };
   std::vector<Pending> pending_;    // the batch's insertions, in order
