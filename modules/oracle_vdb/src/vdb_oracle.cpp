@@ -2,12 +2,14 @@
 #include "volmesh/oracle_vdb/vdb_oracle.hpp"
 
 #include <openvdb/openvdb.h>
-#include <openvdb/tools/LevelSetUtil.h>
+#include <openvdb/tools/Activate.h>
+#include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Prune.h>
 
 #include <algorithm>
 #include <utility>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <set>
@@ -20,13 +22,6 @@
 #include "volmesh/oracle/detail/cell_oracles.hpp"
 #include "vdb_check.hpp"
 
-#if defined(__clang__)
-// Debian's libopenvdb (built with gcc) instantiates extractActiveVoxelSegmentMasks for every tree type and
-// its header declares those instantiations extern; clang 14 mangles the declared signature with another
-// default allocator argument, so the symbol the clang fuzz build (pipelines/fuzz) links to is not in the
-// library. That build instantiates the one volmesh uses itself.
-template void openvdb::tools::extractActiveVoxelSegmentMasks<openvdb::BoolGrid>(const openvdb::BoolGrid&, std::vector<openvdb::BoolGrid::Ptr>&);
-#endif
 
 namespace volmesh {
 
@@ -73,18 +68,21 @@ ImageGeometry geometry_of(const openvdb::math::Transform& t, const Coord& offset
 
 // One seed per connected set of boundary voxels (object voxels with a face neighbour of another class):
 // each boundary surface component gets at least one. `class_at(coord)` is the class of a voxel (0 outside).
+// The sets are face-connected components, found by union-find over the boundary voxels sorted by (z, y, x):
+// memory in proportion to the boundary. (A mask grid per set, OpenVDB's extractActiveVoxelSegmentMasks,
+// took 1.6 GB on a synthetic CT's bones: a sloped surface's boundary voxels touch only along edges, so its
+// sets are thousands.)
 template <class Grid, class ClassAt>
 std::vector<SurfaceSeed> sparse_seeds(const Oracle& oracle, const Grid& grid, const ClassAt& class_at, const Coord& offset,
                                       Vec3 spacing) {
   static const Coord kFaces[6] = {Coord(1, 0, 0), Coord(-1, 0, 0), Coord(0, 1, 0), Coord(0, -1, 0), Coord(0, 0, 1), Coord(0, 0, -1)};
-  openvdb::BoolGrid boundary(false);
-  auto mark = boundary.getAccessor();
+  std::vector<Coord> boundary;
   const auto visit_voxel = [&](const Coord& v) {
     const auto c = class_at(v);
     if (c == 0) return;
     for (const Coord& f : kFaces)
       if (class_at(v + f) != c) {
-        mark.setValueOn(v, true);
+        boundary.push_back(v);
         return;
       }
   };
@@ -102,25 +100,32 @@ std::vector<SurfaceSeed> sparse_seeds(const Oracle& oracle, const Grid& grid, co
         for (auto v = face.begin(); v; ++v) visit_voxel(*v);
       }
   }
-  std::vector<openvdb::BoolGrid::Ptr> segments;
-  openvdb::tools::extractActiveVoxelSegmentMasks(boundary, segments);
+  const auto zyx = [](const Coord& a, const Coord& b) { return std::make_tuple(a.z(), a.y(), a.x()) < std::make_tuple(b.z(), b.y(), b.x()); };
+  std::sort(boundary.begin(), boundary.end(), zyx);
+  boundary.erase(std::unique(boundary.begin(), boundary.end()), boundary.end());
+  std::vector<std::uint32_t> parent(boundary.size());
+  for (std::size_t n = 0; n < parent.size(); ++n) parent[n] = static_cast<std::uint32_t>(n);
+  const auto root = [&](std::uint32_t n) {
+    while (parent[n] != n) n = parent[n] = parent[parent[n]];
+    return n;
+  };
+  for (std::size_t n = 0; n < boundary.size(); ++n)
+    for (const Coord& f : {kFaces[0], kFaces[2], kFaces[4]}) {
+      const Coord q = boundary[n] + f;
+      const auto at = std::lower_bound(boundary.begin() + static_cast<std::ptrdiff_t>(n), boundary.end(), q, zyx);
+      if (at == boundary.end() || *at != q) continue;
+      // The smaller root stays: each set's root is its first voxel in (z, y, x) order.
+      const std::uint32_t a = root(static_cast<std::uint32_t>(n)), b = root(static_cast<std::uint32_t>(at - boundary.begin()));
+      parent[std::max(a, b)] = std::min(a, b);
+    }
+  // Each set's smallest voxel (z, then y, then x), in that order: a deterministic choice and order.
+  std::vector<Coord> starts;
+  for (std::size_t n = 0; n < boundary.size(); ++n)
+    if (root(static_cast<std::uint32_t>(n)) == n) starts.push_back(boundary[n]);
 
   const auto grid_point = [&](const Coord& c) {
     return Vec3{(c.x() - offset.x()) * spacing.x, (c.y() - offset.y()) * spacing.y, (c.z() - offset.z()) * spacing.z};
   };
-  // Each segment's smallest voxel (z, then y, then x), for a deterministic choice and order.
-  std::vector<Coord> starts;
-  for (const auto& segment : segments) {
-    Coord best;
-    bool any = false;
-    for (auto it = segment->cbeginValueOn(); it; ++it) {
-      const Coord c = it.getCoord();
-      if (!any || std::make_tuple(c.z(), c.y(), c.x()) < std::make_tuple(best.z(), best.y(), best.x())) best = c;
-      any = true;
-    }
-    if (any) starts.push_back(best);
-  }
-  std::sort(starts.begin(), starts.end(), [](const Coord& a, const Coord& b) { return std::make_tuple(a.z(), a.y(), a.x()) < std::make_tuple(b.z(), b.y(), b.x()); });
   std::vector<SurfaceSeed> seeds;
   std::vector<Crossing> cut;
   for (const Coord& v : starts)
@@ -269,58 +274,169 @@ std::unique_ptr<Oracle> label_oracle_from_grid(openvdb::Int32Grid::Ptr grid, con
 
 }  // namespace
 
+namespace {
+
+// Streams a grey-level image slice by slice into the narrow-band FloatGrid of make_sparse_grey_oracle,
+// holding only the 2 r + 2 slices the band around a slice depends on (r = narrow_band_vox), so that neither
+// a float copy of the image nor a mask of it exists. The outside value depends on the image's range, known
+// only once every slice has passed: until then the grid's background is 0 and interior voxels hold a
+// placeholder on the object's side, both rewritten at the end (finish).
+class GreyBandBuilder {
+ public:
+  GreyBandBuilder(const ImageGeometry& geometry, const GreyOracleOptions& options, int narrow_band_vox, std::string source)
+      : nx_(geometry.size[0]), ny_(geometry.size[1]), nz_(geometry.size[2]), r_(narrow_band_vox), ring_(2 * narrow_band_vox + 2),
+        sign_(options.inside_above ? 1.0 : -1.0), iso_(options.iso), options_(options), source_(std::move(source)),
+        grid_(openvdb::FloatGrid::create(0.0f)), accessor_(grid_->getAccessor()) {
+    const std::size_t slice = static_cast<std::size_t>(nx_ * ny_);
+    values_.assign(static_cast<std::size_t>(ring_), std::vector<float>(slice));
+    surface_.assign(static_cast<std::size_t>(ring_), std::vector<std::uint8_t>(slice));
+    column_.resize(slice);
+    row_.resize(slice);
+  }
+
+  // Slice k (the next one) of the image, x fastest.
+  template <class T>
+  void add(const T* voxels) {
+    std::vector<float>& v = values_[slot(next_)];
+    for (std::int64_t n = 0; n < nx_ * ny_; ++n) {
+      const double x = static_cast<double>(voxels[n]);
+      if (!std::isfinite(x)) {
+        if (first_bad_ < 0) first_bad_ = next_ * nx_ * ny_ + n;
+        ++bad_;
+        continue;
+      }
+      min_ = std::min(min_, x);
+      max_ = std::max(max_, x);
+      v[static_cast<std::size_t>(n)] = static_cast<float>(x);
+    }
+    if (next_ > 0) mark_surface(next_ - 1);
+    if (next_ - 1 - r_ >= 0) emit(next_ - 1 - r_);
+    ++next_;
+    // Uniform interiors collapse to tiles before the next slices arrive.
+    if (next_ % 64 == 0) openvdb::tools::prune(grid_->tree());
+  }
+
+  std::unique_ptr<Oracle> finish(const ImageGeometry& geometry) {
+    if (next_ != nz_) throw Error(ErrorCode::Internal, source_ + ": slabs ended at k = " + std::to_string(next_));
+    if (bad_ > 0)
+      throw Error(ErrorCode::BadData, source_ + ": " + std::to_string(bad_) + " voxels are NaN or infinite (first at index " +
+                                          std::to_string(first_bad_ % nx_) + "," + std::to_string(first_bad_ / nx_ % ny_) + "," +
+                                          std::to_string(first_bad_ / (nx_ * ny_)) + ")");
+    const double outside = resolve_outside_value(min_, max_, options_, source_);
+    mark_surface(nz_ - 1);
+    for (std::int64_t k = std::max<std::int64_t>(0, nz_ - 1 - r_); k < nz_; ++k) emit(k);
+    // Interior voxels beyond the band take the extreme value on the object's side; voxels equal to the
+    // outside value need not be stored (they read as the background).
+    const float interior = static_cast<float>(options_.inside_above ? max_ : min_);
+    for (auto it = grid_->tree().beginValueOn(); it; ++it)
+      if (*it == placeholder()) it.setValue(interior);
+    openvdb::tools::changeBackground(grid_->tree(), static_cast<float>(outside));
+    openvdb::tools::deactivate(*grid_, static_cast<float>(outside));
+    openvdb::tools::prune(grid_->tree());
+    openvdb::tools::pruneInactive(grid_->tree());
+    grid_->setTransform(transform_of(geometry));
+    return std::make_unique<SparseGreyOracle>(grid_, geometry, Coord(0, 0, 0), options_);
+  }
+
+ private:
+  // A placeholder on the object's side of any isovalue, for the interior beyond the band.
+  float placeholder() const { return sign_ > 0 ? std::numeric_limits<float>::max() : std::numeric_limits<float>::lowest(); }
+
+  std::size_t slot(std::int64_t k) const { return static_cast<std::size_t>(k % ring_); }
+  bool inside(std::int64_t k, std::size_t n) const { return sign_ * (static_cast<double>(values_[slot(k)][n]) - iso_) > 0; }
+
+  // Surface voxels of slice k (needs slice k + 1): those with a face neighbour (+x, +y or +z) on the other
+  // side of iso, and the object's voxels on the image border, whose cells with the padding are crossed too.
+  void mark_surface(std::int64_t k) {
+    std::vector<std::uint8_t>& s = surface_[slot(k)];
+    for (std::int64_t j = 0; j < ny_; ++j)
+      for (std::int64_t i = 0; i < nx_; ++i) {
+        const std::size_t n = static_cast<std::size_t>(i + nx_ * j);
+        const bool in = inside(k, n);
+        const bool border = i == 0 || j == 0 || k == 0 || i == nx_ - 1 || j == ny_ - 1 || k == nz_ - 1;
+        s[n] = (border && in) || (i + 1 < nx_ && inside(k, n + 1) != in) || (j + 1 < ny_ && inside(k, n + static_cast<std::size_t>(nx_)) != in) ||
+               (k + 1 < nz_ && inside(k + 1, n) != in);
+      }
+  }
+
+  // Writes slice k: exact values within r voxels (a cube) of a surface voxel, else the placeholder inside
+  // and nothing outside. The cube is the product of windows along z, x and y, taken one after the other.
+  void emit(std::int64_t k) {
+    if (r_ == 0) {
+      std::fill(row_.begin(), row_.end(), 1);
+    } else {
+      std::fill(column_.begin(), column_.end(), 0);
+      for (std::int64_t d = std::max<std::int64_t>(0, k - r_); d <= std::min(nz_ - 1, k + r_); ++d) {
+        const std::vector<std::uint8_t>& s = surface_[slot(d)];
+        for (std::size_t n = 0; n < column_.size(); ++n) column_[n] |= s[n];
+      }
+      for (std::int64_t j = 0; j < ny_; ++j) {
+        std::int64_t last = -2 * r_ - 1;  // the last surface voxel at or before i: in at's window if >= at - r
+        for (std::int64_t i = 0; i < nx_ + r_; ++i) {
+          if (i < nx_ && column_[static_cast<std::size_t>(i + nx_ * j)]) last = i;
+          const std::int64_t at = i - r_;  // its window [at - r, at + r] ends at i
+          if (at < 0) continue;
+          row_[static_cast<std::size_t>(at + nx_ * j)] = last >= at - r_;
+        }
+      }
+      std::fill(column_.begin(), column_.end(), 0);
+      for (std::int64_t j = 0; j < ny_; ++j)
+        for (std::int64_t d = std::max<std::int64_t>(0, j - r_); d <= std::min(ny_ - 1, j + r_); ++d)
+          for (std::int64_t i = 0; i < nx_; ++i) column_[static_cast<std::size_t>(i + nx_ * j)] |= row_[static_cast<std::size_t>(i + nx_ * d)];
+      row_.swap(column_);
+    }
+    const std::vector<float>& v = values_[slot(k)];
+    for (std::int64_t j = 0; j < ny_; ++j)
+      for (std::int64_t i = 0; i < nx_; ++i) {
+        const std::size_t n = static_cast<std::size_t>(i + nx_ * j);
+        const Coord c(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k));
+        if (row_[n]) {
+          accessor_.setValue(c, v[n]);
+        } else if (inside(k, n)) {
+          accessor_.setValue(c, placeholder());
+        }
+      }
+  }
+
+  std::int64_t nx_, ny_, nz_, r_, ring_;
+  double sign_, iso_;
+  GreyOracleOptions options_;
+  std::string source_;
+  openvdb::FloatGrid::Ptr grid_;
+  openvdb::FloatGrid::Accessor accessor_;
+  std::vector<std::vector<float>> values_;          // the ring of slices' values
+  std::vector<std::vector<std::uint8_t>> surface_;  // the ring of slices' surface voxels
+  std::vector<std::uint8_t> column_, row_;          // the band of the slice being written, in steps
+  std::int64_t next_ = 0;                           // the next slice to arrive
+  double min_ = std::numeric_limits<double>::infinity(), max_ = -std::numeric_limits<double>::infinity();
+  std::int64_t bad_ = 0, first_bad_ = -1;
+};
+
+}  // namespace
+
+std::unique_ptr<Oracle> build_sparse_grey_oracle(const ImageGeometry& geometry, const std::function<void(const SlabSink&)>& produce,
+                                                 const GreyOracleOptions& options, const std::string& source, int narrow_band_vox) {
+  initialize_openvdb();
+  geometry.validate(source);
+  if (narrow_band_vox < 0) throw Error(ErrorCode::InvalidArgument, source + ": narrow band of " + std::to_string(narrow_band_vox) + " voxels");
+  GreyBandBuilder builder(geometry, options, narrow_band_vox, source);
+  std::int64_t next_k = 0;
+  const SlabSink sink = [&](std::int64_t k0, const Volume& slab) {
+    const auto& s = slab.geometry().size;
+    if (k0 != next_k || s[0] != geometry.size[0] || s[1] != geometry.size[1] || k0 + s[2] > geometry.size[2])
+      throw Error(ErrorCode::Internal, source + ": slab at k = " + std::to_string(k0) + " does not continue the image");
+    slab.visit([&](const auto& v) {
+      for (std::int64_t k = 0; k < s[2]; ++k) builder.add(v.data() + k * s[0] * s[1]);
+    });
+    next_k = k0 + s[2];
+  };
+  produce(sink);
+  return builder.finish(geometry);
+}
+
 std::unique_ptr<Oracle> make_sparse_grey_oracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source,
                                                 int narrow_band_vox) {
-  initialize_openvdb();
-  check_finite(volume, source);
-  if (narrow_band_vox < 0) throw Error(ErrorCode::InvalidArgument, source + ": narrow band of " + std::to_string(narrow_band_vox) + " voxels");
-  const VolumeSummary summary = summarize(volume, VoxelMeaning::Grey);
-  const double outside = resolve_outside_value(summary.min, summary.max, options, source);
-  const double sign = options.inside_above ? 1.0 : -1.0;
-  const auto& size = volume.geometry().size;
-  std::vector<float> values(static_cast<std::size_t>(volume.voxel_count()));
-  volume.visit([&](const auto& v) { std::transform(v.begin(), v.end(), values.begin(), [](auto x) { return static_cast<float>(x); }); });
-  const auto index = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return static_cast<std::size_t>(i + size[0] * (j + size[1] * k)); };
-  const auto inside = [&](std::size_t n) { return sign * (static_cast<double>(values[n]) - options.iso) > 0; };
-
-  // Voxels kept exactly: within the band of a voxel with a face neighbour on the other side of iso (the
-  // corners of every cell the isovalue crosses are within one voxel of such a voxel), and the image's
-  // border voxels, whose cells with the padding layer may be crossed too.
-  std::vector<std::uint8_t> keep(values.size(), narrow_band_vox == 0);
-  if (narrow_band_vox > 0) {
-    const std::int64_t r = narrow_band_vox;
-    for (std::int64_t k = 0; k < size[2]; ++k)
-      for (std::int64_t j = 0; j < size[1]; ++j)
-        for (std::int64_t i = 0; i < size[0]; ++i) {
-          const std::size_t n = index(i, j, k);
-          const bool border = i == 0 || j == 0 || k == 0 || i == size[0] - 1 || j == size[1] - 1 || k == size[2] - 1;
-          bool surface = border && inside(n);
-          for (int axis = 0; axis < 3 && !surface; ++axis) {
-            const std::int64_t at[3] = {i, j, k};
-            if (at[axis] + 1 >= size[axis]) continue;
-            std::int64_t next[3] = {i, j, k};
-            ++next[axis];
-            surface = inside(n) != inside(index(next[0], next[1], next[2]));
-          }
-          if (!surface) continue;
-          for (std::int64_t dk = std::max<std::int64_t>(0, k - r); dk <= std::min(size[2] - 1, k + r); ++dk)
-            for (std::int64_t dj = std::max<std::int64_t>(0, j - r); dj <= std::min(size[1] - 1, j + r); ++dj)
-              for (std::int64_t di = std::max<std::int64_t>(0, i - r); di <= std::min(size[0] - 1, i + r); ++di) keep[index(di, dj, dk)] = 1;
-        }
-  }
-  const float interior = static_cast<float>(options.inside_above ? summary.max : summary.min);
-  auto grid = openvdb::FloatGrid::create(static_cast<float>(outside));
-  auto accessor = grid->getAccessor();
-  for (std::int64_t k = 0; k < size[2]; ++k)
-    for (std::int64_t j = 0; j < size[1]; ++j)
-      for (std::int64_t i = 0; i < size[0]; ++i) {
-        const std::size_t n = index(i, j, k);
-        const float value = keep[n] ? values[n] : (inside(n) ? interior : static_cast<float>(outside));
-        if (value != static_cast<float>(outside)) accessor.setValue(Coord(static_cast<int>(i), static_cast<int>(j), static_cast<int>(k)), value);
-      }
-  openvdb::tools::prune(grid->tree());
-  grid->setTransform(transform_of(volume.geometry()));
-  return std::make_unique<SparseGreyOracle>(grid, volume.geometry(), Coord(0, 0, 0), options);
+  return build_sparse_grey_oracle(volume.geometry(), [&](const SlabSink& sink) { sink(0, volume); }, options, source, narrow_band_vox);
 }
 
 std::unique_ptr<Oracle> build_sparse_label_oracle(const ImageGeometry& geometry, const std::function<void(const SlabSink&)>& produce,

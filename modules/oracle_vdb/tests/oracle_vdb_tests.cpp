@@ -170,6 +170,37 @@ TEST(SparseOracle, SlabsBuildTheSameOracle) {
   expect_agreement(*whole, *slabs, {}, 2000, 7);
 }
 
+// Grey slabs of any depth build the grid the whole image does (the band needs the slices around each),
+// inside above or below, with the object on the image's border, for every band width.
+TEST(SparseOracle, GreySlabsBuildTheSameOracle) {
+  const ImageGeometry g = rotated_grid();
+  const Vec3 c = g.index_to_world({20, 18, 4});  // the ball is cut by the image's first layer
+  const Volume grey = sample_field([&](Vec3 p) { return 10 - norm(p - c); }, g);
+  for (const bool above : {true, false}) {
+    GreyOracleOptions options;
+    options.iso = above ? 4 : -4;
+    options.inside_above = above;
+    const Volume image = above ? grey : sample_field([&](Vec3 p) { return norm(p - c) - 10; }, g);
+    const GreyLevelOracle dense(image, options, "grey");
+    for (const int band : {0, 1, 2, 3})
+      for (const std::int64_t depth : {std::int64_t{1}, std::int64_t{4}, g.size[2]}) {
+        SCOPED_TRACE("band " + std::to_string(band) + ", slabs of " + std::to_string(depth) + (above ? ", inside above" : ", inside below"));
+        const auto slabs = build_sparse_grey_oracle(
+            g,
+            [&](const SlabSink& sink) {
+              for (std::int64_t k0 = 0; k0 < g.size[2]; k0 += depth)
+                sink(k0, crop(image, {{0, 0, k0}, {g.size[0], g.size[1], std::min(k0 + depth, g.size[2])}}));
+            },
+            options, "slabs", band);
+        expect_agreement(dense, *slabs, {}, 1500, 8);
+        const auto whole = make_sparse_grey_oracle(image, options, "whole", band);
+        const auto a = whole->seeds(), b = slabs->seeds();
+        ASSERT_EQ(a.size(), b.size());
+        for (std::size_t s = 0; s < a.size(); ++s) EXPECT_EQ(norm(a[s].point - b[s].point), 0.0);
+      }
+  }
+}
+
 TEST(SparseOracle, BadInput) {
   const auto expect = [](auto&& make, ErrorCode code, const std::string& fragment) {
     try {
@@ -196,6 +227,16 @@ TEST(SparseOracle, BadInput) {
   options.iso = 50;
   expect([&] { make_sparse_grey_oracle(sample_field([](Vec3 p) { return p.x; }, g), options, "ct.nrrd"); }, ErrorCode::InvalidArgument,
          "ct.nrrd: isovalue 50");
+  // Delivered in slabs: a NaN in the third slab is found at its index in the whole image.
+  Volume nan = sample_field([](Vec3 p) { return p.x; }, g);
+  std::get<VoxelBuffer<float>>(nan.storage())[static_cast<std::size_t>(nan.linear_index(1, 2, 3))] = std::nanf("");
+  options.iso = 1.5;
+  expect(
+      [&] {
+        build_sparse_grey_oracle(
+            g, [&](const SlabSink& sink) { for (std::int64_t k = 0; k < 4; ++k) sink(k, crop(nan, {{0, 0, k}, {4, 4, k + 1}})); }, options, "ct.raw");
+      },
+      ErrorCode::BadData, "ct.raw: 1 voxels are NaN or infinite (first at index 1,2,3)");
 }
 
 // ---------------------------------------------------------------- damaged .vdb files (issue 15, rows 3, 4, 6, 26)

@@ -42,6 +42,13 @@ using SlabSink = std::function<void(std::int64_t k0, const Volume& slab)>;
 std::unique_ptr<Oracle> build_sparse_label_oracle(const ImageGeometry& geometry,
                                                   const std::function<void(const SlabSink&)>& produce,
                                                   const LabelOracleOptions& options, const std::string& source);
+// The same for a grey-level image (slabs of any voxel type): the grid make_sparse_grey_oracle builds, with
+// only 2 narrow_band_vox + 2 slices of the image in memory beyond the slab being delivered. The errors
+// about the image's values (NaN, the isovalue outside the range) come once every slab has arrived.
+std::unique_ptr<Oracle> build_sparse_grey_oracle(const ImageGeometry& geometry,
+                                                 const std::function<void(const SlabSink&)>& produce,
+                                                 const GreyOracleOptions& options, const std::string& source,
+                                                 int narrow_band_vox = 2);
 
 // .vdb files. Reading picks the grid named `grid_name` (empty: the first grid): a float grid becomes a grey
 // oracle with `grey` (iso etc.), an integer grid a label oracle with `labels`. Throws NoInput for a missing
