@@ -218,29 +218,32 @@ void unite(std::vector<std::uint32_t>& parent, std::uint32_t a, std::uint32_t b)
 // of equal value that touch it in the rows already seen: (j-1, k) and (j, k-1) for face connectivity, and
 // also (j-1, k-1), (j+1, k-1) for 26-connectivity, where runs touch when their x ranges overlap
 // or (26) meet at a corner. Work and memory go with the number of runs, not voxels: label maps have few.
+// Components are numbered 1..N in scan order of their first voxel; count_per_value gets the number of
+// components of each non-zero value.
 template <typename T>
-Components label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, bool full, bool with_ids) {
+ComponentRuns label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, bool full, std::map<std::int64_t, int>& count_per_value) {
   const auto& size = volume.geometry().size;
   const std::int64_t nx = size[0], ny = size[1], nz = size[2];
-  struct Run {
-    std::int64_t x0, x1;  // [x0, x1)
-    T value;
-  };
-  std::vector<Run> runs;
-  std::vector<std::size_t> row_begin(static_cast<std::size_t>(ny * nz) + 1, 0);
+  if (nx >= std::numeric_limits<std::int32_t>::max())
+    throw Error(ErrorCode::InvalidArgument, "connected components: rows of " + std::to_string(nx) + " voxels are too long");
+  ComponentRuns result;
+  auto& runs = result.runs;
+  auto& row_begin = result.row_begin;
+  row_begin.assign(static_cast<std::size_t>(ny * nz) + 1, 0);
   for (std::int64_t row = 0; row < ny * nz; ++row) {
     row_begin[static_cast<std::size_t>(row)] = runs.size();
     const T* line = voxels.data() + row * nx;
     for (std::int64_t x = 0; x < nx;) {
       std::int64_t end = x + 1;
       while (end < nx && line[end] == line[x]) ++end;
-      runs.push_back({x, end, line[x]});
+      runs.push_back({static_cast<std::int32_t>(x), static_cast<std::int32_t>(end), 0});
       x = end;
     }
   }
   row_begin.back() = runs.size();
   if (runs.size() >= std::numeric_limits<std::uint32_t>::max())
     throw Error(ErrorCode::InvalidArgument, "connected components: too many runs (" + std::to_string(runs.size()) + ")");
+  const auto value = [&](std::int64_t row, std::size_t r) { return voxels[static_cast<std::size_t>(row * nx + runs[r].x0)]; };
 
   std::vector<std::uint32_t> parent(runs.size());
   for (std::size_t r = 0; r < runs.size(); ++r) parent[r] = static_cast<std::uint32_t>(r);
@@ -252,7 +255,7 @@ Components label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, bool f
       // Skip the runs wholly left of run a's reach; they are left of every later run of this row too.
       while (b < b_end && runs[b].x1 + reach <= runs[a].x0) ++b;
       for (std::size_t c = b; c < b_end && runs[c].x0 < runs[a].x1 + reach; ++c)
-        if (runs[c].value == runs[a].value) unite(parent, static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(c));
+        if (value(other, c) == value(row, a)) unite(parent, static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(c));
     }
   };
   for (std::int64_t k = 0; k < nz; ++k)
@@ -264,55 +267,63 @@ Components label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, bool f
       if (full && k > 0 && j + 1 < ny) join_rows(row, row - ny + 1);
     }
 
-  // Components numbered 1..N in scan order of their first voxel.
-  std::vector<std::uint32_t> number(runs.size(), 0);
+  // The roots are the smallest runs of their sets, so numbering runs in order numbers the components in
+  // scan order of their first voxel. `parent` becomes the numbers.
   std::uint32_t next = 0;
-  Components result;
-  if (!with_ids) {
-    for (std::size_t r = 0; r < runs.size(); ++r) {
+  for (std::int64_t row = 0; row < ny * nz; ++row)
+    for (std::size_t r = row_begin[static_cast<std::size_t>(row)]; r < row_begin[static_cast<std::size_t>(row) + 1]; ++r) {
       const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
-      if (number[root] == 0) {
-        number[root] = 1;
-        if (runs[r].value != 0) ++result.count_per_value[static_cast<std::int64_t>(runs[r].value)];
+      if (root == r) {
+        runs[r].component = ++next;
+        // Value 0 is the background of a label map: not counted.
+        if (value(row, r) != 0) ++count_per_value[static_cast<std::int64_t>(value(row, r))];
+      } else {
+        runs[r].component = runs[root].component;
       }
     }
-    return result;
-  }
-  result.ids = Volume(volume.geometry(), ScalarType::UInt32);
-  auto& ids = std::get<VoxelBuffer<std::uint32_t>>(result.ids.storage());
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
-    if (number[root] == 0) {
-      number[root] = ++next;
-      // Value 0 is the background of a label map: not counted.
-      if (runs[r].value != 0) ++result.count_per_value[static_cast<std::int64_t>(runs[r].value)];
-    }
-    number[r] = number[root];
-  }
-  for (std::int64_t row = 0; row < ny * nz; ++row)
-    for (std::size_t r = row_begin[static_cast<std::size_t>(row)]; r < row_begin[static_cast<std::size_t>(row) + 1]; ++r)
-      std::fill(ids.begin() + row * nx + runs[r].x0, ids.begin() + row * nx + runs[r].x1, number[r]);
+  result.count = next;
   return result;
 }
 
-Components components_of(const Volume& volume, bool full, bool with_ids) {
+ComponentRuns runs_of(const Volume& volume, bool full, std::map<std::int64_t, int>& count_per_value) {
   if (!is_integer(volume.type()))
     throw Error(ErrorCode::InvalidArgument, "connected components need an integer (label) image, not " + std::string(to_string(volume.type())));
-  return volume.visit([&](const auto& voxels) -> Components {
+  return volume.visit([&](const auto& voxels) -> ComponentRuns {
     using T = typename std::decay_t<decltype(voxels)>::value_type;
     if constexpr (std::is_floating_point_v<T>) {
       throw Error(ErrorCode::Internal, "unreachable");
     } else {
-      return label_runs(volume, voxels, full, with_ids);
+      return label_runs(volume, voxels, full, count_per_value);
     }
   });
 }
 
 }  // namespace
 
-Components connected_components(const Volume& volume, bool full) { return components_of(volume, full, true); }
+Components connected_components(const Volume& volume, bool full) {
+  Components result;
+  const ComponentRuns runs = runs_of(volume, full, result.count_per_value);
+  result.ids = Volume(volume.geometry(), ScalarType::UInt32);
+  auto& ids = std::get<VoxelBuffer<std::uint32_t>>(result.ids.storage());
+  const std::int64_t nx = volume.geometry().size[0];
+  for (std::size_t row = 0; row + 1 < runs.row_begin.size(); ++row)
+    for (std::size_t r = runs.row_begin[row]; r < runs.row_begin[row + 1]; ++r)
+      std::fill(ids.begin() + static_cast<std::int64_t>(row) * nx + runs.runs[r].x0, ids.begin() + static_cast<std::int64_t>(row) * nx + runs.runs[r].x1,
+                runs.runs[r].component);
+  return result;
+}
 
-std::map<std::int64_t, int> component_counts(const Volume& volume, bool full) { return components_of(volume, full, false).count_per_value; }
+std::map<std::int64_t, int> component_counts(const Volume& volume, bool full) {
+  std::map<std::int64_t, int> counts;
+  runs_of(volume, full, counts);
+  return counts;
+}
+
+ComponentRuns component_runs(const Volume& volume, bool full) {
+  std::map<std::int64_t, int> counts;
+  return runs_of(volume, full, counts);
+}
+
 
 std::map<std::int64_t, DroppedComponents> drop_small_components(Volume& volume, std::int64_t min_voxels) {
   std::map<std::int64_t, DroppedComponents> dropped;

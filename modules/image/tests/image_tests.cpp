@@ -1152,6 +1152,67 @@ TEST(Filters, ComponentCountsWithoutIdsAreTheSame) {
   for (const bool full : {false, true}) EXPECT_EQ(component_counts(v, full), connected_components(v, full).count_per_value);
 }
 
+// The runs' components against a flood fill from each voxel in scan order (which numbers components the
+// same way): equal voxel by voxel, and the runs maximal rows of one value.
+TEST(Filters, ComponentRunsAreTheComponentsOfAFloodFill) {
+  ImageGeometry g;
+  g.size = {17, 12, 9};
+  std::mt19937 random(5);
+  std::vector<std::uint8_t> labels(static_cast<std::size_t>(g.voxel_count()));
+  for (auto& l : labels) l = static_cast<std::uint8_t>(random() % 100 < 50 ? 0 : 1 + random() % 2);
+  const Volume v(g, labels);
+  const auto& size = g.size;
+  for (const bool full : {false, true}) {
+    SCOPED_TRACE(full ? "26-connected" : "6-connected");
+    std::vector<std::uint32_t> flood(labels.size(), 0);
+    std::uint32_t next = 0;
+    for (std::size_t start = 0; start < labels.size(); ++start) {
+      if (flood[start] != 0) continue;
+      flood[start] = ++next;
+      std::vector<std::int64_t> stack{static_cast<std::int64_t>(start)};
+      while (!stack.empty()) {
+        const std::int64_t n = stack.back();
+        stack.pop_back();
+        const std::int64_t at[3] = {n % size[0], n / size[0] % size[1], n / (size[0] * size[1])};
+        for (int dz = -1; dz <= 1; ++dz)
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              if (std::abs(dx) + std::abs(dy) + std::abs(dz) != 1 && !(full && (dx || dy || dz))) continue;
+              const std::int64_t q[3] = {at[0] + dx, at[1] + dy, at[2] + dz};
+              if (q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= size[0] || q[1] >= size[1] || q[2] >= size[2]) continue;
+              const std::size_t m = static_cast<std::size_t>(v.linear_index(q[0], q[1], q[2]));
+              if (flood[m] != 0 || labels[m] != labels[static_cast<std::size_t>(n)]) continue;
+              flood[m] = next;
+              stack.push_back(static_cast<std::int64_t>(m));
+            }
+      }
+    }
+    const ComponentRuns runs = component_runs(v, full);
+    EXPECT_EQ(runs.count, next);
+    ASSERT_EQ(runs.row_begin.size(), static_cast<std::size_t>(size[1] * size[2]) + 1);
+    for (std::size_t row = 0; row + 1 < runs.row_begin.size(); ++row) {
+      std::int32_t x = 0;
+      for (std::size_t r = runs.row_begin[row]; r < runs.row_begin[row + 1]; ++r) {
+        const auto& run = runs.runs[r];
+        ASSERT_EQ(run.x0, x) << "the runs must tile the row";
+        ASSERT_LT(run.x0, run.x1);
+        const std::size_t first = row * static_cast<std::size_t>(size[0]) + static_cast<std::size_t>(run.x0);
+        for (std::int32_t i = run.x0; i < run.x1; ++i) {
+          EXPECT_EQ(labels[first + static_cast<std::size_t>(i - run.x0)], labels[first]);
+          EXPECT_EQ(flood[first + static_cast<std::size_t>(i - run.x0)], run.component);
+        }
+        if (r > runs.row_begin[row]) {
+          EXPECT_NE(labels[first - 1], labels[first]) << "runs must be maximal";
+        }
+        x = run.x1;
+      }
+      EXPECT_EQ(x, size[0]);
+    }
+    const Components ids = connected_components(v, full);
+    EXPECT_TRUE(std::equal(flood.begin(), flood.end(), std::get<VoxelBuffer<std::uint32_t>>(ids.ids.storage()).begin()));
+  }
+}
+
 // A label map with fragments of 1 to 3 voxels inside two large blocks: the fragments take their
 // surroundings' label, the blocks and a large third component stay, and what went is counted per label.
 TEST(Filters, SmallComponentsTakeTheirNeighboursLabel) {

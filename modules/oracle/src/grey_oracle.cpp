@@ -20,17 +20,13 @@ double resolve_outside_value(double min, double max, const GreyOracleOptions& op
   return outside;
 }
 
-GreyLevelOracle::GreyLevelOracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source)
-    : grid_(volume.geometry()), iso_(options.iso), sign_(options.inside_above ? 1.0 : -1.0), label_(options.label) {
+GreyLevelOracle::GreyLevelOracle(Volume volume, const GreyOracleOptions& options, const std::string& source)
+    : grid_(volume.geometry()), volume_(std::move(volume)), size_(volume_.geometry().size), iso_(options.iso), sign_(options.inside_above ? 1.0 : -1.0),
+      label_(options.label) {
   // NaN voxels would make the interpolant undefined in eight cells each.
-  check_finite(volume, source);
-  const VolumeSummary summary = summarize(volume, VoxelMeaning::Grey);
+  check_finite(volume_, source);
+  const VolumeSummary summary = summarize(volume_, VoxelMeaning::Grey);
   outside_value_ = resolve_outside_value(summary.min, summary.max, options, source);
-  values_.assign(grid_.node_count(), static_cast<float>(outside_value_));
-  box_ = grid_.fill(volume, [&](std::size_t n, double value) {
-    values_[n] = static_cast<float>(value);
-    return sign_ * (value - iso_) > 0;
-  });
   classify_cells();
 }
 
@@ -40,12 +36,28 @@ void GreyLevelOracle::classify_cells() {
   const std::size_t rows = static_cast<std::size_t>(n[1] * n[2]);
   inside_.assign(row_words_ * rows, 0);
   mixed_.assign(row_words_ * rows, 0);
-  for (std::int64_t k = 0; k < n[2]; ++k)
-    for (std::int64_t j = 0; j < n[1]; ++j) {
-      std::uint64_t* row = &inside_[row_words_ * static_cast<std::size_t>(j + n[1] * k)];
-      for (std::int64_t i = 0; i < n[0]; ++i)
-        if (node(i, j, k) > 0) row[i / 64] |= std::uint64_t{1} << (i % 64);
-    }
+  // The object's voxels and their box (grown by one voxel it holds the whole object: the interpolant is a
+  // convex combination of its cell's corners). The padding layer is outside.
+  std::int64_t lo[3] = {n[0], n[1], n[2]}, hi[3] = {-1, -1, -1};
+  with_nodes([&](const auto& node) {
+    for (std::int64_t k = 1; k + 1 < n[2]; ++k)
+      for (std::int64_t j = 1; j + 1 < n[1]; ++j) {
+        std::uint64_t* row = &inside_[row_words_ * static_cast<std::size_t>(j + n[1] * k)];
+        for (std::int64_t i = 1; i + 1 < n[0]; ++i) {
+          if (!(node(i, j, k) > 0)) continue;
+          row[i / 64] |= std::uint64_t{1} << (i % 64);
+          const std::int64_t at[3] = {i - 1, j - 1, k - 1};
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], at[a]);
+            hi[a] = std::max(hi[a], at[a]);
+          }
+        }
+      }
+  });
+  for (int a = 0; a < 3; ++a) {
+    box_.lo[a] = static_cast<double>(lo[a] - 1) * grid_.spacing()[a];
+    box_.hi[a] = static_cast<double>(hi[a] + 1) * grid_.spacing()[a];
+  }
   // A cell's corners are the nodes i, i+1 of four rows: all inside where the rows' AND has both bits, all
   // outside where their OR has neither. The last node of a row, column or layer starts no cell.
   for (std::int64_t k = 0; k + 1 < n[2]; ++k)
@@ -67,8 +79,7 @@ void GreyLevelOracle::classify_cells() {
 Vec3 GreyLevelOracle::grid_to_world(Vec3 p) const { return grid_.to_world(p); }
 
 double GreyLevelOracle::g_at(Vec3 p) const {
-  return detail::grey_g_at(grid_, [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); },
-                           sign_ * (outside_value_ - iso_), p);
+  return with_nodes([&](const auto& node) { return detail::grey_g_at(grid_, node, sign_ * (outside_value_ - iso_), p); });
 }
 
 double GreyLevelOracle::value_at(Vec3 p) const { return iso_ + sign_ * g_at(p); }
@@ -76,9 +87,10 @@ double GreyLevelOracle::value_at(Vec3 p) const { return iso_ + sign_ * g_at(p); 
 Label GreyLevelOracle::subdomain_at(Vec3 p) const { return g_at(p) > 0 ? label_ : 0; }
 
 void GreyLevelOracle::crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const {
-  detail::grey_crossings(grid_, [this](std::int64_t i, std::int64_t j, std::int64_t k) { return node(i, j, k); },
-                         sign_ * (outside_value_ - iso_), label_, a, b, out,
-                         [this](std::int64_t i, std::int64_t j, std::int64_t k) { return uniform(i, j, k); });
+  with_nodes([&](const auto& node) {
+    detail::grey_crossings(grid_, node, sign_ * (outside_value_ - iso_), label_, a, b, out,
+                           [this](std::int64_t i, std::int64_t j, std::int64_t k) { return uniform(i, j, k); });
+  });
 }
 
 std::pair<Volume, Vec3> GreyLevelOracle::node_classes() const {
@@ -92,7 +104,7 @@ std::pair<Volume, Vec3> GreyLevelOracle::node_classes() const {
   std::size_t n = 0;
   for (std::int64_t k = lo[2]; k <= hi[2]; ++k)
     for (std::int64_t j = lo[1]; j <= hi[1]; ++j)
-      for (std::int64_t i = lo[0]; i <= hi[0]; ++i, ++n) c[n] = node(i, j, k) > 0;
+      for (std::int64_t i = lo[0]; i <= hi[0]; ++i, ++n) c[n] = inside_node(i, j, k);
   const Vec3 origin = grid_.first_node() + Vec3{lo[0] * grid_.spacing().x, lo[1] * grid_.spacing().y, lo[2] * grid_.spacing().z};
   return {std::move(classes), origin};
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <tuple>
 #include <utility>
 
 #include "volmesh/image/filters.hpp"
@@ -38,35 +39,65 @@ std::array<double, 3> lattice_point(std::size_t cell, int index, int points) {
 }
 
 std::vector<SurfaceSeed> grid_seeds(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing) {
-  const Components components = connected_components(node_labels);
-  const auto& ids = std::get<VoxelBuffer<std::uint32_t>>(components.ids.storage());
+  // The components as runs: 4 bytes a node for an id volume was most of a large CT's peak memory.
+  const ComponentRuns components = component_runs(node_labels);
+  const auto& runs = components.runs;
   const auto& size = node_labels.geometry().size;
-  const std::int64_t stride[3] = {1, size[0], size[0] * size[1]};
+  const std::int64_t ny = size[1], nz = size[2];
+  const auto row_runs = [&](std::int64_t j, std::int64_t k) {
+    const std::size_t row = static_cast<std::size_t>(j + ny * k);
+    return std::make_pair(components.row_begin[row], components.row_begin[row + 1]);
+  };
 
+  // The grid edges between nodes of different classes, in the scan order of their first node (x fastest)
+  // and then by axis; of each pair of components only the first edge is cut. Along x these are the ends of
+  // the runs; along y and z, the first node of each overlap of a run with one of the next row or layer
+  // holding another class (the other nodes of the overlap join the same two components).
+  struct Edge {
+    std::int64_t i;
+    int axis;
+    std::uint32_t a, b;
+  };
+  std::vector<Edge> edges;
   std::set<std::pair<std::uint32_t, std::uint32_t>> seen;
   std::vector<SurfaceSeed> seeds;
   std::vector<Crossing> cut;
-  for (std::int64_t k = 0; k < size[2]; ++k)
-    for (std::int64_t j = 0; j < size[1]; ++j)
-      for (std::int64_t i = 0; i < size[0]; ++i) {
-        const std::int64_t n = node_labels.linear_index(i, j, k);
-        const std::int64_t index[3] = {i, j, k};
-        for (int axis = 0; axis < 3; ++axis) {
-          if (index[axis] + 1 >= size[axis]) continue;
-          const std::int64_t m = n + stride[axis];
-          const std::uint32_t a = ids[static_cast<std::size_t>(n)], b = ids[static_cast<std::size_t>(m)];
-          if (a == b || node_labels.value(n) == node_labels.value(m)) continue;
-          if (!seen.insert({std::min(a, b), std::max(a, b)}).second) continue;
-          const Vec3 p = node_point(origin, spacing, i, j, k);
-          Vec3 q = p;
-          q[axis] += spacing[axis];
-          cut.clear();
-          oracle.crossings(p, q, cut);
-          if (cut.empty()) continue;  // the node classes differ but the interpolant does not cross here
-          const Crossing& c = cut.front();
-          seeds.push_back({c.point, std::max(c.before, c.after), std::min(c.before, c.after)});
+  for (std::int64_t k = 0; k < nz; ++k)
+    for (std::int64_t j = 0; j < ny; ++j) {
+      edges.clear();
+      const auto [begin, end] = row_runs(j, k);
+      const auto value = [&](std::int64_t jj, std::int64_t kk, std::size_t r) { return node_labels.value(node_labels.linear_index(runs[r].x0, jj, kk)); };
+      for (std::size_t r = begin; r + 1 < end; ++r) edges.push_back({runs[r].x1 - 1, 0, runs[r].component, runs[r + 1].component});
+      for (int axis = 1; axis < 3; ++axis) {
+        const std::int64_t jj = axis == 1 ? j + 1 : j, kk = axis == 2 ? k + 1 : k;
+        if (jj >= ny || kk >= nz) continue;
+        const auto [other, other_end] = row_runs(jj, kk);
+        for (std::size_t r = begin, o = other; r < end && o < other_end;) {
+          if (value(j, k, r) != value(jj, kk, o))
+            edges.push_back({std::max(runs[r].x0, runs[o].x0), axis, runs[r].component, runs[o].component});
+          if (runs[r].x1 < runs[o].x1) {
+            ++r;
+          } else if (runs[o].x1 < runs[r].x1) {
+            ++o;
+          } else {
+            ++r;
+            ++o;
+          }
         }
       }
+      std::sort(edges.begin(), edges.end(), [](const Edge& e, const Edge& f) { return std::tie(e.i, e.axis) < std::tie(f.i, f.axis); });
+      for (const Edge& e : edges) {
+        if (!seen.insert({std::min(e.a, e.b), std::max(e.a, e.b)}).second) continue;
+        const Vec3 p = node_point(origin, spacing, e.i, j, k);
+        Vec3 q = p;
+        q[e.axis] += spacing[e.axis];
+        cut.clear();
+        oracle.crossings(p, q, cut);
+        if (cut.empty()) continue;  // the node classes differ but the interpolant does not cross here
+        const Crossing& c = cut.front();
+        seeds.push_back({c.point, std::max(c.before, c.after), std::min(c.before, c.after)});
+      }
+    }
   return seeds;
 }
 
@@ -110,29 +141,30 @@ std::map<Label, double> grid_volumes(const Oracle& oracle, const Volume& node_la
 
 ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_labels, Vec3 origin, Vec3 spacing, const KeepComponent& keep,
                                       int volume_samples) {
-  const Components components = connected_components(node_labels);
-  const auto& ids = std::get<VoxelBuffer<std::uint32_t>>(components.ids.storage());
+  const ComponentRuns components = component_runs(node_labels);
   const auto& size = node_labels.geometry().size;
   const auto node = [&](std::int64_t i, std::int64_t j, std::int64_t k) { return node_point(origin, spacing, i, j, k); };
-  // Nodes and first node per component (ids are numbered in scan order of their first node).
-  std::vector<std::size_t> count, first;
-  for (std::size_t n = 0; n < ids.size(); ++n) {
-    if (node_labels.value(static_cast<std::int64_t>(n)) == 0) continue;
-    if (ids[n] >= count.size()) {
-      count.resize(ids[n] + 1, 0);
-      first.resize(ids[n] + 1, n);
+  const auto row_of = [&](std::size_t row) { return std::make_pair(static_cast<std::int64_t>(row) % size[1], static_cast<std::int64_t>(row) / size[1]); };
+  // Nodes and first node (its run's row and x) per component of a non-zero class; numbered in scan order
+  // of their first node, so the first run met of each is its first node's.
+  std::vector<std::size_t> count(components.count + 1, 0);
+  std::vector<std::array<std::int64_t, 3>> first(components.count + 1);
+  for (std::size_t row = 0; row + 1 < components.row_begin.size(); ++row)
+    for (std::size_t r = components.row_begin[row]; r < components.row_begin[row + 1]; ++r) {
+      const auto& run = components.runs[r];
+      const auto [j, k] = row_of(row);
+      if (node_labels.value(node_labels.linear_index(run.x0, j, k)) == 0) continue;
+      if (count[run.component] == 0) first[run.component] = {run.x0, j, k};
+      count[run.component] += static_cast<std::size_t>(run.x1 - run.x0);
     }
-    ++count[ids[n]];
-  }
   ComponentCensus census;
   census.step_mm = spacing;
   if (volume_samples > 0) census.volume_mm3 = grid_volumes(oracle, node_labels, origin, spacing, volume_samples);
   std::vector<std::size_t> slot(count.size(), 0);  // 0: not kept; else index + 1 in census.kept
   const double largest = std::max({spacing.x, spacing.y, spacing.z});
-  for (std::size_t id = 0; id < count.size(); ++id) {
+  for (std::size_t id = 1; id < count.size(); ++id) {
     if (count[id] == 0) continue;
-    const std::int64_t n = static_cast<std::int64_t>(first[id]);
-    const Label label = oracle.subdomain_at(node(n % size[0], n / size[0] % size[1], n / (size[0] * size[1])));
+    const Label label = oracle.subdomain_at(node(first[id][0], first[id][1], first[id][2]));
     ++census.count[label];
     census.points[label] += static_cast<std::int64_t>(count[id]);
     if (!keep(label, count[id])) continue;
@@ -141,14 +173,14 @@ ComponentCensus grid_component_census(const Oracle& oracle, const Volume& node_l
     slot[id] = census.kept.size();
   }
   if (census.kept.empty()) return census;
-  for (std::int64_t k = 0; k < size[2]; ++k)
-    for (std::int64_t j = 0; j < size[1]; ++j)
-      for (std::int64_t i = 0; i < size[0]; ++i) {
-        const std::int64_t n = node_labels.linear_index(i, j, k);
-        if (node_labels.value(n) == 0) continue;
-        const std::size_t s = slot[ids[static_cast<std::size_t>(n)]];
-        if (s != 0) census.kept[s - 1].points.push_back(node(i, j, k));
-      }
+  for (std::size_t row = 0; row + 1 < components.row_begin.size(); ++row)
+    for (std::size_t r = components.row_begin[row]; r < components.row_begin[row + 1]; ++r) {
+      const auto& run = components.runs[r];
+      const std::size_t s = slot[run.component];
+      if (s == 0) continue;
+      const auto [j, k] = row_of(row);
+      for (std::int64_t i = run.x0; i < run.x1; ++i) census.kept[s - 1].points.push_back(node(i, j, k));
+    }
   return census;
 }
 

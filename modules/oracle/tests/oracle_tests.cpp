@@ -412,6 +412,51 @@ TEST(GreyOracle, NaNVoxelsAreRefused) {
   }
 }
 
+// The oracle reads the image in its own type: an int16 image answers as the same values in float, and a
+// float64 image keeps differences a float32 copy would round away (1e-5 steps on 1000: float32's spacing
+// there is 6e-5).
+TEST(GreyOracle, KeepsTheImagesVoxelType) {
+  ImageGeometry g;
+  g.size = {12, 10, 9};
+  g.spacing_mm = {0.7, 0.7, 0.8};
+  std::vector<std::int16_t> hu(static_cast<std::size_t>(g.voxel_count()));
+  std::vector<float> as_float(hu.size());
+  for (std::size_t n = 0; n < hu.size(); ++n) {
+    const std::int64_t i = static_cast<std::int64_t>(n) % 12, j = static_cast<std::int64_t>(n) / 12 % 10, k = static_cast<std::int64_t>(n) / 120;
+    hu[n] = static_cast<std::int16_t>(1200 - 60 * ((i - 6) * (i - 6) + (j - 5) * (j - 5) + (k - 4) * (k - 4)));
+    as_float[n] = hu[n];
+  }
+  GreyOracleOptions options;
+  options.iso = 300;
+  const GreyLevelOracle typed(Volume(g, hu), options, "ct"), floats(Volume(g, as_float), options, "ct");
+  std::mt19937 random(4);
+  std::uniform_real_distribution<double> u(-1, 9);
+  std::vector<Crossing> a, b;
+  int crossings = 0;
+  for (int n = 0; n < 500; ++n) {
+    const Vec3 p{u(random), u(random), u(random)}, q{u(random), u(random), u(random)};
+    EXPECT_EQ(typed.subdomain_at(p), floats.subdomain_at(p));
+    a.clear();
+    b.clear();
+    typed.crossings(p, q, a);
+    floats.crossings(p, q, b);
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t c = 0; c < a.size(); ++c) EXPECT_EQ(a[c].t, b[c].t);
+    crossings += static_cast<int>(a.size());
+  }
+  EXPECT_GT(crossings, 100);
+  EXPECT_EQ(typed.seeds().size(), floats.seeds().size());
+
+  std::vector<double> ramp(static_cast<std::size_t>(g.voxel_count()));
+  for (std::size_t n = 0; n < ramp.size(); ++n) ramp[n] = 1000 + 1e-5 * static_cast<double>(n % 12);
+  options.iso = 1000 + 4.5e-5;
+  const GreyLevelOracle fine(Volume(g, ramp), options, "ramp");
+  std::vector<Crossing> cut;
+  fine.crossings({0, 3.5, 3.2}, {7.7, 3.5, 3.2}, cut);  // along x, through voxels 0..11 (0.7 mm apart)
+  ASSERT_EQ(cut.size(), 1u);
+  EXPECT_NEAR(cut[0].point.x, 4.5 * 0.7, 1e-6);
+}
+
 // --------------------------------------------------------------------------------- label oracle
 
 TEST(LabelOracle, LiverVoxelCentresGiveTheirLabel) {

@@ -36,7 +36,7 @@ bool is_vdb_file(const std::filesystem::path& path) {
   return extension == ".vdb";
 }
 
-std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source, bool* chose_sparse) {
+std::unique_ptr<Oracle> make_image_oracle(Volume volume, const ImageOracleOptions& options, const std::string& source, bool* chose_sparse) {
   bool sparse = options.sparse == SparseMode::On;
   if (options.sparse == SparseMode::Auto)
     sparse = volume.voxel_count() >= (std::int64_t{1} << 26) && options.smooth_sigma_mm == 0 && object_fraction(volume, options) < 0.1;
@@ -46,7 +46,7 @@ std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracl
     grey.iso = *options.iso;
     grey.inside_above = options.inside_above;
     if (sparse) return make_sparse_grey_oracle(volume, grey, source);
-    return std::make_unique<GreyLevelOracle>(volume, grey, source);
+    return std::make_unique<GreyLevelOracle>(std::move(volume), grey, source);
   }
   LabelOracleOptions labels;
   labels.labels = options.labels;

@@ -30,8 +30,9 @@ struct ImageOracleOptions {
 // Whether `path` names an OpenVDB file (.vdb, any case): read with oracle_vdb, never as a dense image.
 bool is_vdb_file(const std::filesystem::path& path);
 
-// `chose_sparse`, when given, tells which oracle was built.
-std::unique_ptr<Oracle> make_image_oracle(const Volume& volume, const ImageOracleOptions& options, const std::string& source,
+// `chose_sparse`, when given, tells which oracle was built. Takes the image: the dense grey-level oracle
+// keeps it as it is (move it in); the others build their own storage from it.
+std::unique_ptr<Oracle> make_image_oracle(Volume volume, const ImageOracleOptions& options, const std::string& source,
                                           bool* chose_sparse = nullptr);
 
 // The distance from world point `p` to the oracle's boundary (any label change), searched along 13 lines

@@ -392,7 +392,7 @@ std::unique_ptr<Oracle> volume_oracle(Volume volume, const MeshOptions& options,
   oracle_options.smooth_sigma_mm = options.smooth_sigma_mm;
   oracle_options.preserve_volumes = choice.preserve_volumes;
   oracle_options.sparse = options.sparse == "on" ? detail::SparseMode::On : options.sparse == "off" ? detail::SparseMode::Off : detail::SparseMode::Auto;
-  std::unique_ptr<Oracle> oracle = detail::make_image_oracle(volume, oracle_options, report.input, &report.sparse_oracle);
+  std::unique_ptr<Oracle> oracle = detail::make_image_oracle(std::move(volume), oracle_options, report.input, &report.sparse_oracle);
   if (const auto* labels_oracle = dynamic_cast<const LabelOracle*>(oracle.get())) {
     report.volume_offsets = labels_oracle->volume_offsets();
     report.oracle_volume_errors = labels_oracle->volume_errors();

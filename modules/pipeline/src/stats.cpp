@@ -25,17 +25,18 @@ MeshStats mesh_stats(const std::filesystem::path& path, const std::optional<Surf
   s.check = check_mesh(mesh, null_reporter(), 0);  // every core: the same result for any count
   s.quality = quality_report(mesh, 0);
   if (reference) {
-    const Volume image = read_volume(reference->image);
+    Volume image = read_volume(reference->image);
+    const ImageGeometry geometry = image.geometry();
     detail::ImageOracleOptions options;
     options.iso = reference->iso;
     options.inside_above = reference->inside_above;
-    const auto oracle = detail::make_image_oracle(image, options, reference->image.string());
+    const auto oracle = detail::make_image_oracle(std::move(image), options, reference->image.string());
     // Far enough for any reasonable approximation error, near enough not to reach other parts of thin
     // shapes: 4 voxels.
-    const Vec3 spacing = image.geometry().spacing_mm;
+    const Vec3 spacing = geometry.spacing_mm;
     s.search_radius_mm = 4 * std::max({spacing.x, spacing.y, spacing.z});
     s.reference = reference->image.string();
-    s.surface_distance = boundary_distance(mesh, [&](Vec3 p) { return detail::surface_distance(*oracle, image.geometry(), p, s.search_radius_mm); });
+    s.surface_distance = boundary_distance(mesh, [&](Vec3 p) { return detail::surface_distance(*oracle, geometry, p, s.search_radius_mm); });
   }
   return s;
 }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstdint>
 #include <map>
 
 #include "volmesh/image/volume.hpp"
@@ -55,6 +56,19 @@ Components connected_components(const Volume& volume, bool full = false);
 
 // The same counts (count_per_value) without the id volume: memory goes with the runs, not the voxels.
 std::map<std::int64_t, int> component_counts(const Volume& volume, bool full = false);
+
+// The same components as runs, without the id volume (4 bytes a voxel: 630 MB for a 512 x 512 x 600 CT):
+// each row (fixed j, k) cut into runs of equal value, each run with its component's number.
+struct ComponentRuns {
+  struct Run {
+    std::int32_t x0, x1;      // the run's voxels [x0, x1) of its row
+    std::uint32_t component;  // 1..count, in scan order (x fastest) of the component's first voxel
+  };
+  std::vector<Run> runs;               // row by row (row = j + size_j * k), each row's runs left to right
+  std::vector<std::size_t> row_begin;  // row r's runs are [row_begin[r], row_begin[r + 1])
+  std::uint32_t count = 0;
+};
+ComponentRuns component_runs(const Volume& volume, bool full = false);
 
 // What drop_small_components removed of one label.
 struct DroppedComponents {

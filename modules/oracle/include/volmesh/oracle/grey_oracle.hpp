@@ -4,8 +4,13 @@
 //
 // The image is surrounded by one layer of voxels of `outside_value`, so f is continuous everywhere and the
 // surface closes even where the object touches the image border; beyond that layer f = outside_value.
+//
+// The oracle keeps the image it is given in the image's own voxel type (an int16 CT stays 2 bytes a voxel;
+// a float copy would triple the memory of a 300 MiB scan) and reads the padding layer as the outside value
+// without storing it; beside the image it holds two bits per node.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
 #include <utility>
@@ -31,9 +36,10 @@ double resolve_outside_value(double min, double max, const GreyOracleOptions& op
 
 class GreyLevelOracle final : public Oracle {
  public:
-  // Throws InvalidArgument naming `source` if iso is outside the image's value range or the outside value
-  // is on the object's side of iso.
-  GreyLevelOracle(const Volume& volume, const GreyOracleOptions& options, const std::string& source);
+  // Takes the image (move it in: no copy; a borrowed image stays borrowed). Throws InvalidArgument naming
+  // `source` if iso is outside the image's value range or the outside value is on the object's side of iso,
+  // BadData if a voxel is NaN or infinite.
+  GreyLevelOracle(Volume volume, const GreyOracleOptions& options, const std::string& source);
 
   Label subdomain_at(Vec3 p) const override;
   void crossings(Vec3 a, Vec3 b, std::vector<Crossing>& out) const override;
@@ -51,9 +57,27 @@ class GreyLevelOracle final : public Oracle {
   // The node classes (1 inside) over the object's box grown by one node, and the grid point of its first
   // node.
   std::pair<Volume, Vec3> node_classes() const;
-  // g = (f - iso) on the object side, positive inside; at padded node (i, j, k).
-  double node(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return sign_ * (static_cast<double>(values_[grid_.index(i, j, k)]) - iso_);
+  // Calls f(node) with node(i, j, k) = g = sign (f - iso), positive inside, at padded node (i, j, k): the
+  // voxel's value, or the outside value in the padding layer; typed once per call, not per node.
+  template <class F>
+  decltype(auto) with_nodes(F&& f) const {
+    return volume_.visit([&](const auto& voxels) {
+      const auto* v = voxels.data();
+      const std::int64_t nx = size_[0], ny = size_[1], nz = size_[2];
+      const double g_outside = sign_ * (outside_value_ - iso_), sign = sign_, iso = iso_;
+      return f([v, nx, ny, nz, g_outside, sign, iso](std::int64_t i, std::int64_t j, std::int64_t k) {
+        const std::int64_t x = i - 1, y = j - 1, z = k - 1;
+        if (static_cast<std::uint64_t>(x) >= static_cast<std::uint64_t>(nx) || static_cast<std::uint64_t>(y) >= static_cast<std::uint64_t>(ny) ||
+            static_cast<std::uint64_t>(z) >= static_cast<std::uint64_t>(nz))
+          return g_outside;
+        return sign * (static_cast<double>(v[x + nx * (y + ny * z)]) - iso);
+      });
+    });
+  }
+  // Whether padded node (i, j, k) is inside (g > 0), from the bitmap.
+  bool inside_node(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const std::size_t bit = static_cast<std::size_t>(i) + 64 * (row_words_ * static_cast<std::size_t>(j + grid_.nodes()[1] * k));
+    return (inside_[bit / 64] >> (bit % 64)) & 1;
   }
   double g_at(Vec3 p) const;
   // Cell (i, j, k) (corners (i..i+1, j..j+1, k..k+1)): +1 all corners inside, -1 all outside, 0 neither.
@@ -66,7 +90,8 @@ class GreyLevelOracle final : public Oracle {
   void classify_cells();
 
   detail::PaddedGrid grid_;
-  std::vector<float> values_;  // padded voxel values, x fastest
+  Volume volume_;                          // the image, in its file's voxel type
+  std::array<std::int64_t, 3> size_{};     // its voxels along each axis
   // Bitmaps by padded node, each (j, k) row padded to whole words: the node is inside (g > 0); the cell
   // whose lowest corner it is has corners on both sides. A segment's walk reads one bit for most cells
   // instead of their 8 corners (the crossings were 8% of a skull-S run, perf).
