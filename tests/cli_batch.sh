@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # volmesh batch: a manifest of 4 cases with one corrupt gives 3 meshes and one failure in the summary; a
-# rerun does no work; a case killed with kill -9 half-way leaves nothing that looks finished and the rerun
-# completes it; a folder of images is a manifest too; a SLURM-style single case writes no summary; FIFOs,
+# rerun does no work; each input is read for its digest once (by the case's process on a first run, by
+# the batch when it checks a finished case); the progress line on a terminal; a case killed with kill -9
+# half-way leaves nothing that looks finished, the summary written so far says it was running, and the
+# rerun completes it; a folder of images is a manifest too; a SLURM-style single case writes no summary; FIFOs,
 # byte order marks, case ids and options that would break the run's folder.
 set -u
 volmesh=$1
@@ -22,8 +24,10 @@ broken,in/broken.nrrd,,
 gamma,in/c.nrrd,1,--no-pump
 CSV
 
-"$volmesh" batch "$work/cases.csv" --out "$work/run" --jobs 2 -- --facet-angle 25 >"$work/run1.out" 2>&1; rc=$?
+strace -qq -e trace=openat -o "$work/run1.strace" "$volmesh" batch "$work/cases.csv" --out "$work/run" --jobs 2 -- --facet-angle 25 >"$work/run1.out" 2>&1; rc=$?
 [ $rc -eq 1 ] || fail "first run: exit $rc, expected 1 (one case failed): $(cat "$work/run1.out")"
+read_inputs=$(grep -E 'in/[abc][.]nrrd.,' "$work/run1.strace")
+[ -z "$read_inputs" ] || fail "first run: the batch read inputs itself: $read_inputs"
 for c in alpha beta gamma; do
   for f in mesh.vtu mesh.faces.vtu report.json log.txt done.json; do [ -s "$work/run/$c/$f" ] || fail "$c: $f missing"; done
 done
@@ -44,9 +48,15 @@ assert all(r["criteria"]["facet_angle_deg"] == 25 for r in rep.values())
 PY
 
 # Rerun: nothing redone (the finished cases are skipped, their files untouched); the broken one fails again.
+# The batch itself (strace without -f: not its cases) reads each finished case's input once, for its
+# digest; on the first run it read none (the cases' own reports gave the digests).
 before=$(stat -c %Y "$work/run/alpha/mesh.vtu" "$work/run/beta/report.json")
 sleep 1
-"$volmesh" batch "$work/cases.csv" --out "$work/run" --jobs 2 -- --facet-angle 25 >"$work/run2.out" 2>&1; rc=$?
+strace -qq -e trace=openat -o "$work/run2.strace" "$volmesh" batch "$work/cases.csv" --out "$work/run" --jobs 2 -- --facet-angle 25 >"$work/run2.out" 2>&1; rc=$?
+for c in a b c; do
+  n=$(grep -Ec "in/$c[.]nrrd.," "$work/run2.strace")
+  [ "$n" -eq 1 ] || fail "rerun: the batch opened in/$c.nrrd $n times, expected 1 (its digest)"
+done
 [ $rc -eq 1 ] || fail "rerun: exit $rc"
 [ "$(stat -c %Y "$work/run/alpha/mesh.vtu" "$work/run/beta/report.json")" = "$before" ] || fail "rerun rewrote finished cases"
 python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); assert (s["ok"], s["skipped"], s["failed"]) == (0, 3, 1), s' "$work/run/summary.json" \
@@ -65,6 +75,7 @@ setsid "$volmesh" batch "$work/slow.csv" --out "$work/slow" -- --preset fine >/d
 leader=$!
 sleep 1.5  # the case reads and builds its oracle in 0.1 s and refines for 2-3 s: this is mid-refinement
 pgrep -f "mesh $data/skull_2.9.inr" >/dev/null || fail "kill test: the case was not running any more (too fast to test)"
+grep -q "^skull,.*,running," "$work/slow/summary.csv" || fail "mid-run summary: $(cat "$work/slow/summary.csv" 2>&1)"
 kill -9 -- -$leader
 wait $leader 2>/dev/null
 sleep 0.5
@@ -78,6 +89,14 @@ for f in mesh.vtu mesh.faces.vtu report.json done.json; do [ -e "$work/slow/skul
 [ $rc -eq 1 ] || fail "--timeout: exit $rc, expected 1"
 grep -q "timed out after 1 s" "$work/timeout/summary.csv" || fail "--timeout: not in the summary: $(cat "$work/timeout/summary.csv")"
 [ ! -e "$work/timeout/skull/mesh.vtu" ] && [ ! -e "$work/timeout/skull/done.json" ] || fail "--timeout: the stopped case left outputs"
+
+# On a terminal, one line redrawn: done / failed / running, and the time left once a case is done
+# (80 columns: the bar shortens so that the line fits.)
+script -qec "stty cols 80; '$volmesh' batch '$work/cases.csv' --out '$work/tty' --jobs 2" /dev/null >"$work/tty.out" 2>&1
+grep -q "0 done, 0 failed, 2 running" "$work/tty.out" || fail "progress line at the start: $(cat -v "$work/tty.out")"
+grep -Eq "[0-9] done, [01] failed, [0-2] running, ETA [0-9]+ s" "$work/tty.out" || fail "progress line with ETA: $(cat -v "$work/tty.out")"
+grep -q "3 done, 1 failed, 0 running" "$work/tty.out" || fail "progress line at the end: $(cat -v "$work/tty.out")"
+awk -v RS='\r' '{ gsub(/\033\[K/, "") } /^batch  / && length($0) > 79 { bad = 1 } END { exit bad }' "$work/tty.out" || fail "progress line longer than the terminal: $(cat -v "$work/tty.out")"
 
 # A folder is a manifest: one case per matching image, named after the file.
 "$volmesh" batch "$work/in" --pattern 'a.nrrd' --pattern 'c.*' --out "$work/folder" -o mesh.msh >/dev/null 2>&1 || fail "folder: exit $?"

@@ -163,10 +163,12 @@ std::string last_error_line(const fs::path& log) {
   return error.empty() ? last : error;
 }
 
-// Figures for the summary from a case's report.json; false if it is missing or unreadable.
-bool read_figures(const fs::path& report, BatchCaseResult& r) {
+// Figures for the summary from a case's report.json; false if it is missing or unreadable. `input_sha256`,
+// when given, receives the digest of the input the case read.
+bool read_figures(const fs::path& report, BatchCaseResult& r, std::string* input_sha256 = nullptr) {
   try {
     const nlohmann::json j = nlohmann::json::parse(read_text(report));
+    if (input_sha256) *input_sha256 = j.at("input_sha256").get<std::string>();
     r.vertices = j.at("vertices").get<std::int64_t>();
     r.tets = j.at("tets").get<std::int64_t>();
     r.min_dihedral_deg = j.at("quality").at("min_dihedral_deg").get<double>();
@@ -180,7 +182,6 @@ bool read_figures(const fs::path& report, BatchCaseResult& r) {
 
 struct Running {
   std::size_t index;
-  std::string key;
   std::chrono::steady_clock::time_point start;
   bool timed_out = false;  // sent SIGTERM for exceeding the time limit (SIGKILL 10 s later)
 };
@@ -192,11 +193,28 @@ std::string csv_quote(const std::string& field) {
   return q + "\"";
 }
 
-void write_summaries(const fs::path& out, const BatchResult& result) {
+// "12 s", "4.5 min", "2.1 h".
+std::string duration_text(double seconds) {
+  char text[32];
+  if (seconds < 90) {
+    std::snprintf(text, sizeof text, "%.0f s", seconds);
+  } else if (seconds < 5400) {
+    std::snprintf(text, sizeof text, "%.1f min", seconds / 60);
+  } else {
+    std::snprintf(text, sizeof text, "%.1f h", seconds / 3600);
+  }
+  return text;
+}
+
+// The run's summaries. Written again as each case finishes, so that a batch killed half-way still has
+// them: a case without a result yet is "running" (its process was started) or "pending".
+void write_summaries(const fs::path& out, const BatchResult& result, const std::vector<bool>& started) {
   std::ostringstream csv;
   csv << "case_id,input,status,exit_code,seconds,vertices,tets,min_dihedral_deg,max_dihedral_deg,valid,error\n";
   nlohmann::ordered_json cases = nlohmann::ordered_json::array();
-  for (const BatchCaseResult& c : result.cases) {
+  for (std::size_t i = 0; i < result.cases.size(); ++i) {
+    BatchCaseResult c = result.cases[i];
+    if (c.status.empty()) c.status = started[i] ? "running" : "pending";
     csv << csv_quote(c.id) << ',' << csv_quote(c.input) << ',' << c.status << ',' << c.exit_code << ',' << c.seconds << ',' << c.vertices << ','
         << c.tets << ',' << c.min_dihedral_deg << ',' << c.max_dihedral_deg << ',' << (c.valid ? "yes" : "no") << ',' << csv_quote(c.error) << '\n';
     cases.push_back({{"case_id", c.id}, {"input", c.input}, {"status", c.status}, {"exit_code", c.exit_code}, {"seconds", c.seconds},
@@ -315,31 +333,29 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
 
   BatchResult result;
   result.cases.resize(cases.size());
-  std::vector<std::string> keys(cases.size());
+  // Each case's arguments, and its completion key once its input digest is known.
+  std::vector<std::vector<std::string>> case_args(cases.size());
   std::vector<std::size_t> pending;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const BatchCase& c = cases[i];
     BatchCaseResult& r = result.cases[i];
     r.id = c.id;
     r.input = c.input.string();
-    std::vector<std::string> args = c.args;
-    args.insert(args.end(), options.args.begin(), options.args.end());
-    std::string digest;
-    try {
-      digest = sha256_of_path(c.input);
-    } catch (const Error&) {
-      digest.clear();  // the case's own process will say what is wrong with its input
-    }
-    keys[i] = case_key(digest, args, options.outputs);
+    case_args[i] = c.args;
+    case_args[i].insert(case_args[i].end(), options.args.begin(), options.args.end());
+    // A case with a completion record is checked against its input's digest now. One without is run, and
+    // its own process computes the digest (in its report, read back for the record): each input is read
+    // for its digest once per run, not twice (a DICOM series of 1,000 files was).
     const fs::path dir = options.out / c.id;
-    bool complete = !digest.empty() && fs::exists(dir / "report.json");
+    bool complete = fs::exists(dir / "done.json") && fs::exists(dir / "report.json");
     for (const std::string& name : options.outputs) complete = complete && fs::exists(dir / name);
     if (complete) {
       try {
+        const std::string key = case_key(sha256_of_path(c.input), case_args[i], options.outputs);
         const nlohmann::json done = nlohmann::json::parse(read_text(dir / "done.json"));
-        complete = done.at("key").get<std::string>() == keys[i] && read_figures(dir / "report.json", r);
+        complete = done.at("key").get<std::string>() == key && read_figures(dir / "report.json", r);
       } catch (const std::exception&) {
-        complete = false;
+        complete = false;  // an unreadable input or record: the case's own process will say what is wrong
       }
     }
     if (complete) {
@@ -351,9 +367,20 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
   }
 
   std::map<pid_t, Running> running;
+  std::vector<bool> started(cases.size(), false);
   std::size_t next = 0, finished = 0;
   const std::size_t to_run = pending.size();
+  const auto run_start = std::chrono::steady_clock::now();
   bool forwarded = false;
+  // The overall line beside the bar (finished / to run): done, failed, running, and the time left at the
+  // pace so far (the time since the first case started over the cases finished; jobs in parallel included).
+  const auto show_progress = [&] {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count();
+    std::string line = std::to_string(result.ok) + " done, " + std::to_string(result.failed) + " failed, " + std::to_string(running.size()) + " running";
+    if (finished > 0 && finished < to_run) line += ", ETA " + duration_text(elapsed / static_cast<double>(finished) * static_cast<double>(to_run - finished));
+    reporter.progress("batch", static_cast<double>(finished) / static_cast<double>(std::max<std::size_t>(to_run, 1)), line);
+  };
+  if (options.write_summary) write_summaries(options.out, result, started);
   while (next < pending.size() || !running.empty()) {
     if (reporter.cancel_requested()) {
       result.interrupted = true;
@@ -401,7 +428,10 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
         _exit(70);
       }
       close(fd);
-      running[pid] = {i, keys[i], std::chrono::steady_clock::now()};
+      running[pid] = {i, std::chrono::steady_clock::now()};
+      started[i] = true;
+      if (options.write_summary) write_summaries(options.out, result, started);
+      show_progress();
     }
     if (running.empty()) break;
     int status = 0;
@@ -423,6 +453,7 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
           kill(child, SIGKILL);
         }
       }
+      show_progress();  // the console redraws it at most 10 times a second (a log every 10 s)
       timespec pause{0, 100'000'000};
       nanosleep(&pause, nullptr);
       continue;
@@ -436,9 +467,10 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
     const fs::path dir = options.out / c.id;
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - job.start).count();
     r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-    if (r.exit_code == 0 && read_figures(dir / "report.json", r)) {
+    std::string input_sha256;
+    if (r.exit_code == 0 && read_figures(dir / "report.json", r, &input_sha256)) {
       nlohmann::ordered_json done;
-      done["key"] = job.key;
+      done["key"] = case_key(input_sha256, case_args[job.index], options.outputs);
       done["case_id"] = c.id;
       done["seconds"] = r.seconds;
       write_text_file(dir / "done.json", done.dump(2) + "\n");
@@ -457,11 +489,12 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
     std::snprintf(seconds, sizeof seconds, "%.1f s", r.seconds);
     reporter.log(LogLevel::Info, "[" + std::to_string(finished) + "/" + std::to_string(to_run) + "] " + c.id + ": " + r.status + ", " + seconds +
                                      (r.error.empty() ? "" : ": " + r.error));
-    reporter.progress("batch", static_cast<double>(finished) / static_cast<double>(std::max<std::size_t>(to_run, 1)), c.id + " " + r.status);
+    if (options.write_summary) write_summaries(options.out, result, started);
+    show_progress();
   }
   for (BatchCaseResult& r : result.cases)
     if (r.status.empty()) r.status = "not run";  // interrupted before it started
-  if (options.write_summary) write_summaries(options.out, result);
+  if (options.write_summary) write_summaries(options.out, result, started);
   return result;
 }
 

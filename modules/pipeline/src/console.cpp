@@ -94,14 +94,19 @@ void ConsoleReporter::draw(double fraction, std::string_view detail, bool force)
   if (mode_ == Mode::Bar) {
     // Redrawn at most 10 times a second: the refiner reports every 1024 steps, far more often.
     if (!force && since_draw < 0.1) return;
-    constexpr int kWidth = 24;
-    const int filled = static_cast<int>(fraction * kWidth + 0.5);
-    std::string bar(static_cast<std::size_t>(filled), '#');
-    bar.append(static_cast<std::size_t>(kWidth - filled), '.');
-    std::snprintf(head, sizeof head, "%-7s [%s] %3d%% %7.1f s  ", stage_.c_str(), bar.c_str(), static_cast<int>(fraction * 100), stage_s);
-    std::string line = head;
-    line.append(detail);
+    // The bar gives way (24 characters down to 10) to a detail that would not fit the line (batch's counts).
     const std::size_t columns = static_cast<std::size_t>(terminal_columns(out_) - 1);
+    const auto head_with = [&](const std::string& bar) {
+      std::snprintf(head, sizeof head, "%-7s [%s] %3d%% %7.1f s  ", stage_.c_str(), bar.c_str(), static_cast<int>(fraction * 100), stage_s);
+      return std::string(head);
+    };
+    const std::size_t around_bar = head_with("").size() + detail.size();
+    const int width = static_cast<int>(std::clamp<std::size_t>(columns - std::min(columns, around_bar), 10, 24));
+    const int filled = static_cast<int>(fraction * width + 0.5);
+    std::string bar(static_cast<std::size_t>(filled), '#');
+    bar.append(static_cast<std::size_t>(width - filled), '.');
+    std::string line = head_with(bar);
+    line.append(detail);
     if (line.size() > columns) line.resize(columns);
     std::fprintf(out_, "\r%s\x1b[K", line.c_str());
     bar_open_ = true;

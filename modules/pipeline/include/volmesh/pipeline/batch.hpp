@@ -6,7 +6,12 @@
 //
 // Layout of the output folder:
 //   DIR/<case_id>/mesh.vtu (the outputs), report.json, log.txt (the case's stdout and stderr),
-//   done.json (the completion record, written last); DIR/summary.csv and DIR/summary.json for the run.
+//   done.json (the completion record, written last); DIR/summary.csv and DIR/summary.json for the run,
+//   rewritten (atomically) as each case starts and ends, so that a killed batch leaves one: a case without
+//   a result there is "running" or "pending", and "not run" once the batch was interrupted.
+// Each input is read for its digest once: a case's own process computes it (report.json's input_sha256,
+// which the completion record's key is made from), and the batch reads an input only to check a finished
+// case before skipping it.
 #pragma once
 
 #include <cstdint>
@@ -51,7 +56,7 @@ struct BatchOptions {
 };
 
 struct BatchCaseResult {
-  std::string id, input, status;  // status: "ok", "skipped" (done before, unchanged), "failed"
+  std::string id, input, status;  // status: "ok", "skipped" (done before, unchanged), "failed", "not run"
   int exit_code = 0;              // of the case's process; 128 + N if killed by signal N
   double seconds = 0;
   std::int64_t vertices = 0, tets = 0;
@@ -67,8 +72,8 @@ struct BatchResult {
 };
 
 // Runs the cases (ids are checked as read_manifest does; run-wide options that set an output or the
-// report are refused: every case would write that one file), writes the summaries atomically, and reports one progress
-// line per finished case. Throws Error for a bad option or an output folder that cannot be made.
+// report are refused: every case would write that one file), writes the summaries atomically as it goes,
+// logs one line per finished case and reports progress as "N done, N failed, N running, ETA ...". Throws Error for a bad option or an output folder that cannot be made.
 BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& options, Reporter& reporter);
 
 }  // namespace volmesh
