@@ -33,7 +33,7 @@ for c in alpha beta gamma; do
 done
 [ -e "$work/run/broken/mesh.vtu" ] || [ -e "$work/run/broken/done.json" ] && fail "broken: looks finished"
 python3 - "$work/run" <<'PY' || fail "summary after the first run"
-import csv, json, sys
+import csv, json, os, sys
 rows = {r["case_id"]: r for r in csv.DictReader(open(f"{sys.argv[1]}/summary.csv"))}
 assert [rows[c]["status"] for c in ("alpha", "beta", "broken", "gamma")] == ["ok", "ok", "failed", "ok"], rows
 assert rows["broken"]["exit_code"] == "65" and "broken.nrrd" in rows["broken"]["error"], rows["broken"]
@@ -45,6 +45,9 @@ rep = {c: json.load(open(f"{sys.argv[1]}/{c}/report.json")) for c in ("alpha", "
 assert rep["alpha"]["parameters"]["preset"] == "coarse" and rep["beta"]["parameters"]["labels"] == [1, 2], rep["beta"]["parameters"]
 assert rep["gamma"]["parameters"]["labels"] == [1] and rep["gamma"]["parameters"]["pump"] is False, rep["gamma"]["parameters"]
 assert all(r["criteria"]["facet_angle_deg"] == 25 for r in rep.values())
+# Two jobs share the cores: each case got its share of threads (the options did not say).
+share = max(1, len(os.sched_getaffinity(0)) // 2)
+assert all(r["parameters"]["threads"] == share for r in rep.values()), [r["parameters"]["threads"] for r in rep.values()]
 PY
 
 # Rerun: nothing redone (the finished cases are skipped, their files untouched); the broken one fails again.
@@ -71,10 +74,12 @@ cat >"$work/slow.csv" <<CSV
 case_id,input,iso
 skull,$data/skull_2.9.inr,2.9
 CSV
-setsid "$volmesh" batch "$work/slow.csv" --out "$work/slow" -- --preset fine >/dev/null 2>&1 &
+# The skull at 2 mm: read and oracle in 0.02 s, refinement for 4 s or more on 2 cores.
+slow=(--facet-size 2 --facet-distance 0.5 --cell-size 2 --radius-edge 2)
+setsid "$volmesh" batch "$work/slow.csv" --out "$work/slow" -- "${slow[@]}" >/dev/null 2>&1 &
 leader=$!
-sleep 1.5  # the case reads and builds its oracle in 0.1 s and refines for 2-3 s: this is mid-refinement
-pgrep -f "mesh $data/skull_2.9.inr" >/dev/null || fail "kill test: the case was not running any more (too fast to test)"
+sleep 1.5  # mid-refinement
+pgrep -P $leader >/dev/null || fail "kill test: the case was not running any more (too fast to test)"
 grep -q "^skull,.*,running," "$work/slow/summary.csv" || fail "mid-run summary: $(cat "$work/slow/summary.csv" 2>&1)"
 kill -9 -- -$leader
 wait $leader 2>/dev/null
@@ -85,7 +90,7 @@ for f in mesh.vtu mesh.faces.vtu report.json done.json; do [ -e "$work/slow/skul
 [ -z "$(find "$work/slow" -name '.tmp-*')" ] || fail "temporaries left: $(find "$work/slow" -name '.tmp-*')"
 
 # --timeout: a case running too long is stopped cleanly (no output) and marked failed, the run goes on.
-"$volmesh" batch "$work/slow.csv" --out "$work/timeout" --timeout 1 -- --preset fine >/dev/null 2>&1; rc=$?
+"$volmesh" batch "$work/slow.csv" --out "$work/timeout" --timeout 1 -- "${slow[@]}" >/dev/null 2>&1; rc=$?
 [ $rc -eq 1 ] || fail "--timeout: exit $rc, expected 1"
 grep -q "timed out after 1 s" "$work/timeout/summary.csv" || fail "--timeout: not in the summary: $(cat "$work/timeout/summary.csv")"
 [ ! -e "$work/timeout/skull/mesh.vtu" ] && [ ! -e "$work/timeout/skull/done.json" ] || fail "--timeout: the stopped case left outputs"

@@ -57,7 +57,7 @@ std::string flag_of(const std::string& parameter) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run(int argc, char** argv) {
   CLI::App app{"volmesh: tetrahedral meshes of medical images for finite-element simulation", "volmesh"};
   app.set_version_flag("--version", "volmesh " + std::string(volmesh::volmesh_version()));
   app.require_subcommand(1);
@@ -297,6 +297,19 @@ int main(int argc, char** argv) {
           throw volmesh::Error(volmesh::ErrorCode::InvalidArgument, "batch -o " + name + ": give a file name, not a path");
       batch_options.volmesh = std::filesystem::read_symlink("/proc/self/exe", ec);
       if (ec) batch_options.volmesh = argv[0];
+      // Each case runs this program's `mesh` in a forked copy of this process (no new start of it per case).
+      const std::string program = argv[0];
+      batch_options.run_in_child = [program](const std::vector<std::string>& args) {
+        std::vector<std::string> words = {program};
+        words.insert(words.end(), args.begin(), args.end());
+        std::vector<char*> raw;
+        for (std::string& w : words) raw.push_back(w.data());
+        raw.push_back(nullptr);
+        const int status = run(static_cast<int>(words.size()), raw.data());
+        std::cout.flush();
+        std::cerr.flush();
+        return status;
+      };
       volmesh::install_interrupt_handlers();
       volmesh::ConsoleReporter console;
       const volmesh::BatchResult result = volmesh::run_batch(cases, batch_options, console);
@@ -334,3 +347,5 @@ int main(int argc, char** argv) {
     return volmesh::exit_status(volmesh::ErrorCode::Internal);
   }
 }
+
+int main(int argc, char** argv) { return run(argc, argv); }

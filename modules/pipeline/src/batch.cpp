@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fnmatch.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -366,6 +367,12 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
     }
   }
 
+  int threads_per_case = options.threads_per_case;
+  if (threads_per_case <= 0) {
+    cpu_set_t cores;
+    const int available = sched_getaffinity(0, sizeof cores, &cores) == 0 ? CPU_COUNT(&cores) : 1;
+    threads_per_case = std::max(1, available / options.jobs);
+  }
   std::map<pid_t, Running> running;
   std::vector<bool> started(cases.size(), false);
   std::size_t next = 0, finished = 0;
@@ -408,12 +415,18 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
       argv.push_back((dir / "report.json").string());
       argv.insert(argv.end(), c.args.begin(), c.args.end());
       argv.insert(argv.end(), options.args.begin(), options.args.end());
+      if (std::none_of(case_args[i].begin(), case_args[i].end(), [](const std::string& a) { return a == "--threads" || a.rfind("--threads=", 0) == 0; })) {
+        argv.push_back("--threads");
+        argv.push_back(std::to_string(threads_per_case));
+      }
       const std::string log = (dir / "log.txt").string();
       const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
       if (fd < 0) throw Error(ErrorCode::CannotCreateOutput, log + ": cannot create: " + std::strerror(errno));
       std::vector<char*> raw;
       for (std::string& a : argv) raw.push_back(a.data());
       raw.push_back(nullptr);
+      // Nothing buffered may be written twice, by this process and by the copy.
+      std::fflush(nullptr);
       const pid_t pid = fork();
       if (pid < 0) {
         close(fd);
@@ -422,6 +435,18 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
       if (pid == 0) {
         dup2(fd, STDOUT_FILENO);
         dup2(fd, STDERR_FILENO);
+        if (options.run_in_child) {
+          int status = 70;
+          try {
+            status = options.run_in_child({argv.begin() + 1, argv.end()});
+          } catch (...) {
+            const char message[] = "volmesh: internal error: the case's process failed outside volmesh's error handling\n";
+            (void)!write(STDERR_FILENO, message, sizeof message - 1);
+          }
+          std::fflush(nullptr);
+          // Not exit(): this process's static objects and exit handlers are the batch's.
+          _exit(status);
+        }
         execv(raw[0], raw.data());
         const std::string message = "volmesh: error: cannot run " + argv[0] + ": " + std::strerror(errno) + "\n";
         (void)!write(STDERR_FILENO, message.data(), message.size());

@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,16 @@ struct BatchOptions {
   // False for one case of a run spread over jobs (a SLURM array task): the run's summaries are written by
   // a last `volmesh batch` over the whole manifest, which skips every finished case.
   bool write_summary = true;
+  // When set, each case runs in a forked copy of this process, which calls run_in_child(args) (args: "mesh",
+  // the input, its options, as for `volmesh`) and exits with what it returns, instead of executing
+  // `volmesh` anew: a fresh start of the program (loading and relocating ITK, VTK, OpenVDB and GDCM) took
+  // 0.15 s, half of a small case's time. A case is still its own process (a crash stays in it). The caller
+  // must be single-threaded: only the forking thread exists in the copy.
+  std::function<int(const std::vector<std::string>& args)> run_in_child;
+  // Threads of each case when its options do not say (--threads): the cores this process may use over
+  // `jobs`, at least 1 (cases side by side, each with every core, would spin against each other). 0: that
+  // default; the output is the same for any count, so the completion key leaves it out.
+  int threads_per_case = 0;
 };
 
 struct BatchCaseResult {
