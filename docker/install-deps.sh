@@ -31,8 +31,11 @@ test_packages=(
   # the real readers and solvers the exported meshes are tested against: meshio, Gmsh (program and
   # python API), CalculiX (a linear static solve of the .inp), dolfinx (reads .msh, solves Poisson), VTK python
   python3-meshio gmsh python3-gmsh calculix-ccx python3-dolfinx python3-vtk9
-  # front ends: the batch workflow runs on Snakemake 7; script(1) gives the progress-bar test a terminal
-  snakemake bsdutils
+  # front ends: the batch workflow runs on Snakemake 7; script(1) gives the progress-bar test a terminal;
+  # strace shows which files the batch process itself opens (each input once)
+  snakemake bsdutils strace
+  # the SLURM test (tests/slurm.sh) starts its own one-node cluster: slurmctld, slurmd, the clients, munged
+  slurm-wlm munge
   # the Python module's tests (pytest; NIfTI round trips with nibabel) and its examples (matplotlib)
   python3-pytest python3-nibabel python3-matplotlib
 )

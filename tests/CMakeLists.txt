@@ -45,5 +45,9 @@ add_test(NAME cli.convert_damage COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_co
 add_test(NAME cli.batch COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_batch.sh $<TARGET_FILE:volmesh> ${VOLMESH_TESTDATA_DIR})
 add_test(NAME slicer.module COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slicer.sh $<TARGET_FILE:VolmeshTetMesh> $<TARGET_FILE:volmesh>)
 add_test(NAME workflow.snakemake COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/snakemake.sh $<TARGET_FILE:volmesh> ${CMAKE_SOURCE_DIR})
+# The SLURM array script and the Snakemake SLURM profile on a real single-node cluster the script starts (and
+# stops) itself: about 45 s, its 2 array tasks at once take both cores; 77 (skipped) where SLURM cannot run.
+add_test(NAME workflow.slurm COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm.sh $<TARGET_FILE:volmesh> ${CMAKE_SOURCE_DIR})
+set_tests_properties(workflow.slurm PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 PROCESSORS 2)
 # VOLMESH_TEST_SANITIZED: the scripts leave out their memory bounds (tests/cli_lib.sh says why).
 volmesh_test_environment(VOLMESH_TEST_SANITIZED=1)
