@@ -289,6 +289,7 @@ class GreyBandBuilder {
         grid_(openvdb::FloatGrid::create(0.0f)), accessor_(grid_->getAccessor()) {
     const std::size_t slice = static_cast<std::size_t>(nx_ * ny_);
     values_.assign(static_cast<std::size_t>(ring_), std::vector<float>(slice));
+    inside_.assign(static_cast<std::size_t>(ring_), std::vector<std::uint8_t>(slice));
     surface_.assign(static_cast<std::size_t>(ring_), std::vector<std::uint8_t>(slice));
     column_.resize(slice);
     row_.resize(slice);
@@ -298,6 +299,8 @@ class GreyBandBuilder {
   template <class T>
   void add(const T* voxels) {
     std::vector<float>& v = values_[slot(next_)];
+    std::vector<std::uint8_t>& in = inside_[slot(next_)];
+    double lo = min_, hi = max_;
     for (std::int64_t n = 0; n < nx_ * ny_; ++n) {
       const double x = static_cast<double>(voxels[n]);
       if (!std::isfinite(x)) {
@@ -305,10 +308,13 @@ class GreyBandBuilder {
         ++bad_;
         continue;
       }
-      min_ = std::min(min_, x);
-      max_ = std::max(max_, x);
+      lo = std::min(lo, x);
+      hi = std::max(hi, x);
       v[static_cast<std::size_t>(n)] = static_cast<float>(x);
+      in[static_cast<std::size_t>(n)] = sign_ * (static_cast<double>(static_cast<float>(x)) - iso_) > 0;
     }
+    min_ = lo;
+    max_ = hi;
     if (next_ > 0) mark_surface(next_ - 1);
     if (next_ - 1 - r_ >= 0) emit(next_ - 1 - r_);
     ++next_;
@@ -343,19 +349,21 @@ class GreyBandBuilder {
   float placeholder() const { return sign_ > 0 ? std::numeric_limits<float>::max() : std::numeric_limits<float>::lowest(); }
 
   std::size_t slot(std::int64_t k) const { return static_cast<std::size_t>(k % ring_); }
-  bool inside(std::int64_t k, std::size_t n) const { return sign_ * (static_cast<double>(values_[slot(k)][n]) - iso_) > 0; }
+  bool inside(std::int64_t k, std::size_t n) const { return inside_[slot(k)][n] != 0; }
 
   // Surface voxels of slice k (needs slice k + 1): those with a face neighbour (+x, +y or +z) on the other
   // side of iso, and the object's voxels on the image border, whose cells with the padding are crossed too.
   void mark_surface(std::int64_t k) {
     std::vector<std::uint8_t>& s = surface_[slot(k)];
+    const std::uint8_t* here = inside_[slot(k)].data();
+    const std::uint8_t* above = k + 1 < nz_ ? inside_[slot(k + 1)].data() : nullptr;
     for (std::int64_t j = 0; j < ny_; ++j)
       for (std::int64_t i = 0; i < nx_; ++i) {
         const std::size_t n = static_cast<std::size_t>(i + nx_ * j);
-        const bool in = inside(k, n);
+        const std::uint8_t in = here[n];
         const bool border = i == 0 || j == 0 || k == 0 || i == nx_ - 1 || j == ny_ - 1 || k == nz_ - 1;
-        s[n] = (border && in) || (i + 1 < nx_ && inside(k, n + 1) != in) || (j + 1 < ny_ && inside(k, n + static_cast<std::size_t>(nx_)) != in) ||
-               (k + 1 < nz_ && inside(k + 1, n) != in);
+        s[n] = (border && in) || (i + 1 < nx_ && here[n + 1] != in) || (j + 1 < ny_ && here[n + static_cast<std::size_t>(nx_)] != in) ||
+               (above && above[n] != in);
       }
   }
 
@@ -405,6 +413,7 @@ class GreyBandBuilder {
   openvdb::FloatGrid::Ptr grid_;
   openvdb::FloatGrid::Accessor accessor_;
   std::vector<std::vector<float>> values_;          // the ring of slices' values
+  std::vector<std::vector<std::uint8_t>> inside_;   // and whether each voxel is on the object's side
   std::vector<std::vector<std::uint8_t>> surface_;  // the ring of slices' surface voxels
   std::vector<std::uint8_t> column_, row_;          // the band of the slice being written, in steps
   std::int64_t next_ = 0;                           // the next slice to arrive
