@@ -129,8 +129,10 @@ static int run(int argc, char** argv) {
       ->check(CLI::IsMember({"refuse", "first", "last"}));
   mesh->add_option("--preset", mesh_options.preset, "Default sizes from the voxel spacing: coarse, default or fine")
       ->check(CLI::IsMember({"coarse", "default", "fine"}));
-  mesh->add_option("--sparse", mesh_options.sparse, "Oracle storage: on (OpenVDB sparse grid), off (dense), auto (sparse for large, mostly empty images)")
-      ->check(CLI::IsMember({"auto", "on", "off"}));
+  mesh->add_option("--sparse", mesh_options.sparse,
+                   "Oracle storage: on (OpenVDB sparse grid), off (dense), auto (sparse for large, mostly empty images; streamed when larger than "
+                   "half the memory), stream (NRRD/MetaImage read slab by slab into the sparse grid: images larger than memory)")
+      ->check(CLI::IsMember({"auto", "on", "off", "stream"}));
   mesh->add_option("--threads", mesh_options.threads, "Threads for refinement, pumping, checking (0: the cores this process may use). The output is the same for any count");
   mesh->add_option("--iso", mesh_options.iso, "Grey level: mesh where the value is above (or below) this isovalue");
   mesh->add_option("--inside", inside, "Grey level: the object is above or below the isovalue")->check(CLI::IsMember({"above", "below"}));

@@ -86,6 +86,22 @@ Volume read_volume(const fs::path& path, const ReadOptions& options, ReadNotes* 
   throw Error(ErrorCode::Internal, path.string() + ": unhandled image format");
 }
 
+std::optional<SlabbedImage> slab_readable(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file or folder");
+  check_input_file(path);
+  const std::optional<detail::SlabPlan> plan = detail::slab_plan(path);
+  if (!plan) return std::nullopt;
+  return SlabbedImage{plan->geometry, plan->type};
+}
+
+void read_volume_slabs(const fs::path& path, std::uint64_t max_slab_bytes, const std::function<void(std::int64_t k0, const Volume& slab)>& sink) {
+  check_input_file(path);
+  const std::optional<detail::SlabPlan> plan = detail::slab_plan(path);
+  if (!plan) throw Error(ErrorCode::InvalidArgument, path.string() + ": cannot be read in slabs (NRRD and MetaImage files with their voxels in one file can)");
+  detail::read_slabs(*plan, max_slab_bytes, path.string(), sink);
+}
+
 void write_volume(const Volume& volume, const fs::path& path) {
   const std::string name = lower_name(path);
   if (ends_with(name, ".nhdr") || ends_with(name, ".mhd"))

@@ -3,7 +3,10 @@
 
 #include <zlib.h>
 
+#include <cstdint>
 #include <filesystem>
+#include <functional>
+#include <optional>
 #include <string>
 
 #include "volmesh/image/io.hpp"
@@ -41,6 +44,24 @@ Volume read_inr(const std::filesystem::path& path, const ReadOptions& options);
 void write_inr(const Volume& volume, const std::filesystem::path& path, bool gzip);
 
 Volume read_itk(const std::filesystem::path& path, const ReadOptions& options);
+
+// Where the voxels of a file read in slabs are: one run of bytes of one file (raw or deflated).
+struct SlabPlan {
+  ImageGeometry geometry;
+  ScalarType type = ScalarType::UInt8;
+  std::filesystem::path file;    // the data file (the header's own for attached data)
+  std::uint64_t offset = 0;      // where its data starts, after the header
+  std::int64_t line_skip = 0;    // then lines to skip (NRRD)
+  std::uint64_t raw_skip = 0;    // then bytes to skip (NRRD byte skip, raw data)
+  std::uint64_t inflated_skip = 0;  // or inflated bytes to skip (NRRD byte skip, gzip data)
+  bool deflated = false;         // zlib or gzip stream
+  bool swap = false;             // voxel bytes in the other byte order
+};
+// The plan for a NRRD or MetaImage file whose voxels are one run in one file; nullopt for other formats,
+// several data files, text or hex data, 3D Slicer segmentations. Header errors as read_itk's.
+std::optional<SlabPlan> slab_plan(const std::filesystem::path& path);
+void read_slabs(const SlabPlan& plan, std::uint64_t max_slab_bytes, const std::string& source,
+                const std::function<void(std::int64_t k0, const Volume& slab)>& sink);
 void write_itk(const Volume& volume, const std::filesystem::path& path);
 
 // 3D Slicer segmentations (seg_nrrd.cpp): io.hpp's read_volume, is_segmentation_file and write_segmentation.

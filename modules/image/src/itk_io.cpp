@@ -15,6 +15,7 @@
 #include <itkMetaDataObject.h>
 #include <itkMetaImageIO.h>
 #include <itkNiftiImageIO.h>
+#include <itkByteSwapper.h>
 #include <itkNrrdImageIO.h>
 
 #include <fcntl.h>
@@ -196,6 +197,7 @@ struct MetaImageLayout {
   std::uint64_t local_offset = 0;    // LOCAL: where the data starts, after the ElementDataFile line
   std::int64_t header_size = 0;      // HeaderSize: bytes skipped in each data file; -1: the data ends the file
   bool binary = true, compressed = false;
+  bool big_endian = false;                       // ElementByteOrderMSB (or BinaryDataByteOrderMSB)
   std::optional<std::uint64_t> compressed_size;  // CompressedDataSize: bytes of the stream in each data file
 };
 
@@ -280,6 +282,8 @@ MetaImageLayout read_metaimage_header(const fs::path& path) {
     } else if (key == "CompressedData" || key == "BinaryData") {
       // MetaIO's own test: the first character.
       (key == "CompressedData" ? layout.compressed : layout.binary) = value[0] == 'T' || value[0] == 't' || value[0] == '1';
+    } else if (key == "ElementByteOrderMSB" || key == "BinaryDataByteOrderMSB") {
+      layout.big_endian = value[0] == 'T' || value[0] == 't' || value[0] == '1';
     } else if (key == "ElementType") {
       has_type = true;
     } else if (key == "ElementDataFile") {
@@ -847,6 +851,133 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
   run_itk_step(source, "cannot read voxels (truncated or corrupt file?)", [&] { io->Read(volume.data()); });
   volmesh::check_finite(volume, source);
   return volume;
+}
+
+// Reading in slabs: where the voxels of a NRRD or MetaImage file are, when they are one run of bytes (raw
+// or deflated) in one file, and the geometry and type ITK reads from the header.
+std::optional<SlabPlan> slab_plan(const fs::path& path) {
+  const std::string source = path.string();
+  const ImageFormat format = image_format(path);
+  if (format != ImageFormat::Nrrd && format != ImageFormat::MetaImage) return std::nullopt;
+  SlabPlan plan;
+  std::int64_t byte_skip = 0;  // NRRD: -1, or bytes (decompressed, for gzip) before the voxels
+  std::optional<bool> big_endian;  // MetaImage: from the header (ITK's MetaImageIO leaves its byte order unset)
+  if (format == ImageFormat::Nrrd) {
+    if (is_segmentation(path)) return std::nullopt;
+    const NrrdLayout layout = check_nrrd_header(path);
+    if ((layout.stored_as != StoredAs::Raw && layout.stored_as != StoredAs::Deflate) || layout.data_files.size() > 1) return std::nullopt;
+    plan.file = layout.data_files.empty() ? path : layout.data_files.front();
+    plan.offset = layout.data_files.empty() ? layout.header_bytes : 0;
+    plan.deflated = layout.stored_as == StoredAs::Deflate;
+    plan.line_skip = layout.line_skip;
+    byte_skip = layout.byte_skip;
+  } else {
+    const MetaImageLayout layout = read_metaimage_header(path);
+    if (!layout.binary || layout.data_files.size() != 1) return std::nullopt;
+    plan.file = layout.data_files.front();
+    plan.deflated = layout.compressed;
+    plan.offset = layout.local ? layout.local_offset : 0;
+    if (layout.header_size > 0) plan.offset += static_cast<std::uint64_t>(layout.header_size);
+    byte_skip = layout.header_size == -1 ? -1 : 0;
+    big_endian = layout.big_endian;
+  }
+  itk::ImageIOBase::Pointer io = make_io(format);
+  bool readable = false;
+  run_itk_step(source, "cannot read header", [&] { readable = io->CanReadFile(source.c_str()); });
+  if (!readable) throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(format)) + " file");
+  io->SetFileName(source);
+  run_itk_step(source, "cannot read header", [&] { io->ReadImageInformation(); });
+  plan.geometry = geometry_of(*io, source);
+  plan.type = from_itk(io->GetComponentType(), source);
+  plan.geometry.validate(source);
+  const bool big_endian_file = big_endian.value_or(io->GetByteOrder() == itk::IOByteOrderEnum::BigEndian);
+  plan.swap = byte_size(plan.type) > 1 && big_endian_file != (itk::ByteSwapper<int>::SystemIsBigEndian());
+  const std::uint64_t needed = static_cast<std::uint64_t>(plan.geometry.voxel_count()) * byte_size(plan.type);
+  if (byte_skip == -1) {
+    // The voxels end the file.
+    if (plan.deflated) throw Error(ErrorCode::BadData, source + ": a byte skip of -1 (the data ends the file) needs raw data");
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(plan.file, ec);
+    if (ec || size < needed) throw Error(ErrorCode::BadData, source + ": data file " + plan.file.string() + " is shorter than the image's " + std::to_string(needed) + " bytes");
+    plan.offset = size - needed;
+    plan.line_skip = 0;
+  } else if (plan.deflated) {
+    plan.inflated_skip = static_cast<std::uint64_t>(byte_skip);
+  } else {
+    plan.raw_skip = static_cast<std::uint64_t>(byte_skip);
+  }
+  return plan;
+}
+
+void read_slabs(const SlabPlan& plan, std::uint64_t max_slab_bytes, const std::string& source,
+                const std::function<void(std::int64_t k0, const Volume& slab)>& sink) {
+  const auto& size = plan.geometry.size;
+  const std::size_t width = byte_size(plan.type);
+  const std::uint64_t slice_bytes = static_cast<std::uint64_t>(size[0] * size[1]) * width;
+  const std::int64_t depth = std::clamp<std::int64_t>(static_cast<std::int64_t>(max_slab_bytes / std::max<std::uint64_t>(slice_bytes, 1)), 1, size[2]);
+  std::ifstream in(plan.file, std::ios::binary);
+  if (!in) throw Error(ErrorCode::NoInput, source + ": cannot open data file " + plan.file.string());
+  in.seekg(static_cast<std::streamoff>(plan.offset));
+  for (std::int64_t line = 0; line < plan.line_skip && in; ++line) in.ignore(std::numeric_limits<std::streamsize>::max(), '\n');
+  in.seekg(static_cast<std::streamoff>(plan.raw_skip), std::ios::cur);
+  const auto short_data = [&](std::int64_t k0) {
+    return Error(ErrorCode::BadData, source + ": data ends at slice " + std::to_string(k0) + " of " + std::to_string(size[2]) + " (truncated file?)");
+  };
+  // Deflated data: zlib or gzip framing (detected), inflated a block of the file at a time.
+  z_stream z{};
+  std::vector<unsigned char> compressed;
+  if (plan.deflated) {
+    if (inflateInit2(&z, 15 + 32) != Z_OK) throw Error(ErrorCode::Internal, source + ": cannot start zlib");
+    compressed.resize(1 << 20);
+  }
+  struct EndZ {
+    z_stream* z;
+    bool on;
+    ~EndZ() {
+      if (on) inflateEnd(z);
+    }
+  } end_z{&z, plan.deflated};
+  const auto inflate_into = [&](unsigned char* out, std::uint64_t bytes, std::int64_t k0) {
+    z.next_out = out;
+    z.avail_out = static_cast<uInt>(bytes);
+    while (z.avail_out > 0) {
+      if (z.avail_in == 0) {
+        in.read(reinterpret_cast<char*>(compressed.data()), static_cast<std::streamsize>(compressed.size()));
+        z.next_in = compressed.data();
+        z.avail_in = static_cast<uInt>(in.gcount());
+        if (z.avail_in == 0) throw short_data(k0);
+      }
+      const int status = inflate(&z, Z_NO_FLUSH);
+      if (status == Z_STREAM_END && z.avail_out > 0) throw short_data(k0);
+      if (status != Z_OK && status != Z_STREAM_END)
+        throw Error(ErrorCode::BadData, source + ": compressed data is corrupt at slice " + std::to_string(k0) + " (zlib: " + (z.msg ? z.msg : "error") + ")");
+    }
+  };
+  if (plan.deflated && plan.inflated_skip > 0) {
+    std::vector<unsigned char> skipped(std::min<std::uint64_t>(plan.inflated_skip, 1 << 20));
+    for (std::uint64_t left = plan.inflated_skip; left > 0;) {
+      const std::uint64_t n = std::min<std::uint64_t>(left, skipped.size());
+      inflate_into(skipped.data(), n, 0);
+      left -= n;
+    }
+  }
+  for (std::int64_t k0 = 0; k0 < size[2]; k0 += depth) {
+    ImageGeometry g = plan.geometry;
+    g.size[2] = std::min(depth, size[2] - k0);
+    g.origin_mm = plan.geometry.index_to_world({0, 0, static_cast<double>(k0)});
+    Volume slab(g, plan.type);
+    const std::uint64_t bytes = static_cast<std::uint64_t>(g.voxel_count()) * width;
+    auto* out = static_cast<unsigned char*>(slab.data());
+    if (plan.deflated) {
+      inflate_into(out, bytes, k0);
+    } else {
+      in.read(reinterpret_cast<char*>(out), static_cast<std::streamsize>(bytes));
+      if (static_cast<std::uint64_t>(in.gcount()) != bytes) throw short_data(k0 + static_cast<std::int64_t>(static_cast<std::uint64_t>(in.gcount()) / slice_bytes));
+    }
+    if (plan.swap)
+      for (std::uint64_t b = 0; b < bytes; b += width) std::reverse(out + b, out + b + width);
+    sink(k0, slab);
+  }
 }
 
 namespace {

@@ -438,6 +438,128 @@ TEST(DicomGeometry, RegularSeriesIsReadUnchanged) {
 
 // ----------------------------------------------------------------------------------------- real data
 
+// ------------------------------------------------------------------ reading in slabs (issue 19)
+
+// The slabs of a file, put back together: the image read_volume reads, slab by slab in order.
+Volume from_slabs(const fs::path& path, std::uint64_t slab_bytes) {
+  const std::optional<SlabbedImage> image = slab_readable(path);
+  if (!image) throw Error(ErrorCode::Internal, path.string() + ": not slab-readable");
+  Volume whole(image->geometry, image->type);
+  std::int64_t next = 0;
+  const std::size_t slice = static_cast<std::size_t>(image->geometry.size[0] * image->geometry.size[1]) * byte_size(image->type);
+  read_volume_slabs(path, slab_bytes, [&](std::int64_t k0, const Volume& slab) {
+    EXPECT_EQ(k0, next) << "slabs out of order";
+    EXPECT_LE(static_cast<std::uint64_t>(slab.voxel_count()) * byte_size(slab.type()), std::max<std::uint64_t>(slab_bytes, slice));
+    EXPECT_EQ(slab.geometry().spacing_mm, image->geometry.spacing_mm);
+    const Vec3 first = slab.geometry().index_to_world({0, 0, 0}), expected = image->geometry.index_to_world({0, 0, static_cast<double>(k0)});
+    EXPECT_LT(norm(first - expected), 1e-9) << "slab at k = " << k0 << " is not where the image has it";
+    std::memcpy(static_cast<unsigned char*>(whole.data()) + static_cast<std::size_t>(k0) * slice, slab.data(),
+                static_cast<std::size_t>(slab.voxel_count()) * byte_size(slab.type()));
+    next = k0 + slab.geometry().size[2];
+  });
+  EXPECT_EQ(next, image->geometry.size[2]);
+  return whole;
+}
+
+// A header for `voxels` of int16 written by hand: the layouts ITK's writers do not produce (big-endian,
+// detached with byte and line skips, data ending the file).
+std::string int16_bytes(const Volume& v, bool big_endian) {
+  const auto& voxels = std::get<VoxelBuffer<std::int16_t>>(v.storage());
+  std::string out;
+  for (const std::int16_t x : voxels) {
+    const auto u = static_cast<std::uint16_t>(x);
+    const char lo = static_cast<char>(u & 0xff), hi = static_cast<char>(u >> 8);
+    out += big_endian ? std::string{hi, lo} : std::string{lo, hi};
+  }
+  return out;
+}
+
+TEST(Slabs, EveryLayoutReadsTheVoxelsReadVolumeReads) {
+  const fs::path folder = fresh_folder("slabs");
+  ImageGeometry g = test_geometry();
+  g.size = {9, 6, 11};
+  const Volume v = ramp<std::int16_t>(g, -37, 900);
+  std::vector<fs::path> files = {folder / "itk.nrrd", folder / "itk.mha"};
+  write_volume(v, files[0]);
+  write_volume(v, files[1]);
+  // Hand-written headers, geometry by the identity (the orientation is the ITK writers' concern above).
+  const std::string sizes = "9 6 11";
+  write_text(folder / "big.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: " + sizes +
+                                       "\nspacings: 0.75 1.5 2.25\nendian: big\nencoding: raw\n\n" + int16_bytes(v, true));
+  write_text(folder / "detached.raw", "skip this line\nXYZ" + int16_bytes(v, false));
+  write_text(folder / "detached.nhdr", "NRRD0004\ntype: short\ndimension: 3\nsizes: " + sizes +
+                                            "\nspacings: 0.75 1.5 2.25\nendian: little\nencoding: raw\nline skip: 1\nbyte skip: 3\ndata file: detached.raw\n\n");
+  write_text(folder / "local.mha", "ObjectType = Image\nNDims = 3\nDimSize = " + sizes +
+                                        "\nElementSpacing = 0.75 1.5 2.25\nElementType = MET_SHORT\nBinaryData = True\nElementByteOrderMSB = True\n"
+                                        "ElementDataFile = LOCAL\n" + int16_bytes(v, true));
+  write_text(folder / "tail.raw", "some leading bytes" + int16_bytes(v, false));
+  write_text(folder / "tail.mhd", "ObjectType = Image\nNDims = 3\nDimSize = " + sizes +
+                                       "\nElementSpacing = 0.75 1.5 2.25\nElementType = MET_SHORT\nHeaderSize = -1\nElementDataFile = tail.raw\n");
+  for (const char* name : {"big.nrrd", "detached.nhdr", "local.mha", "tail.mhd"}) files.push_back(folder / name);
+  for (const fs::path& file : files) {
+    SCOPED_TRACE(file.filename().string());
+    const Volume whole = read_volume(file);
+    expect_same_voxels(whole, v);
+    for (const std::uint64_t slab_bytes : {std::uint64_t{1}, std::uint64_t{9 * 6 * 2 * 4}, std::uint64_t{1} << 30}) {
+      const Volume slabs = from_slabs(file, slab_bytes);
+      expect_same_voxels(slabs, whole);
+      expect_same_geometry(slabs.geometry(), whole.geometry(), 1e-12);
+    }
+  }
+  // gzip-encoded NRRD and compressed MetaImage, written by ITK when asked: the ITK writers above may not compress.
+  write_text(folder / "text.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 1 1 1\nencoding: ascii\n\n7\n");
+  EXPECT_FALSE(slab_readable(folder / "text.nrrd")) << "text data is read whole";
+  write_volume(v, folder / "v.nii.gz");
+  EXPECT_FALSE(slab_readable(folder / "v.nii.gz")) << "NIfTI is read whole";
+}
+
+TEST(Slabs, CompressedStreamsAreInflatedAsTheyGo) {
+  const fs::path folder = fresh_folder("slabs_deflate");
+  ImageGeometry g = test_geometry();
+  g.size = {20, 17, 13};
+  const Volume v = ramp<std::int16_t>(g, 11, -400);
+  const std::string raw = int16_bytes(v, false);
+  const auto compress = [](const std::string& data, int window_bits) {
+    z_stream z{};
+    deflateInit2(&z, 6, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY);
+    std::string out(deflateBound(&z, data.size()) + 64, '\0');
+    z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+    z.avail_in = static_cast<uInt>(data.size());
+    z.next_out = reinterpret_cast<Bytef*>(out.data());
+    z.avail_out = static_cast<uInt>(out.size());
+    deflate(&z, Z_FINISH);
+    out.resize(z.total_out);
+    deflateEnd(&z);
+    return out;
+  };
+  const std::string header = "NRRD0004\ntype: short\ndimension: 3\nsizes: 20 17 13\nspacings: 0.75 1.5 2.25\nendian: little\nencoding: gzip\n\n";
+  write_text(folder / "gzip.nrrd", header + compress(raw, 15 + 16));
+  const std::string zlib = compress(raw, 15);
+  write_text(folder / "zlib.mha", "ObjectType = Image\nNDims = 3\nDimSize = 20 17 13\nElementSpacing = 0.75 1.5 2.25\nElementType = MET_SHORT\n"
+                                      "BinaryData = True\nCompressedData = True\nCompressedDataSize = " + std::to_string(zlib.size()) +
+                                      "\nElementDataFile = LOCAL\n" + zlib);
+  for (const char* name : {"gzip.nrrd", "zlib.mha"}) {
+    SCOPED_TRACE(name);
+    expect_same_voxels(from_slabs(folder / name, 20 * 17 * 2 * 3), read_volume(folder / name));
+  }
+  // Cut short, or damaged in the middle: refused naming the file, after the slabs before the damage.
+  const std::string whole = header + compress(raw, 15 + 16);
+  write_text(folder / "cut.nrrd", whole.substr(0, whole.size() / 2));
+  std::string damaged = whole;
+  for (std::size_t i = header.size() + (whole.size() - header.size()) / 3; i < header.size() + (whole.size() - header.size()) / 3 + 40; ++i) damaged[i] = '\x55';
+  write_text(folder / "damaged.nrrd", damaged);
+  write_text(folder / "short.mhd", "ObjectType = Image\nNDims = 3\nDimSize = 20 17 13\nElementType = MET_SHORT\nElementDataFile = short.raw\n");
+  write_text(folder / "short.raw", raw.substr(0, raw.size() - 100));
+  for (const char* name : {"cut.nrrd", "damaged.nrrd", "short.mhd"}) {
+    SCOPED_TRACE(name);
+    const fs::path file = folder / name;
+    std::int64_t delivered = 0;
+    expect_error([&] { read_volume_slabs(file, 20 * 17 * 2, [&](std::int64_t, const Volume& slab) { delivered += slab.geometry().size[2]; }); },
+                 ErrorCode::BadData, file.string(), "");
+    EXPECT_LT(delivered, 13);
+  }
+}
+
 TEST(RealData, SkullIs64CubedFloat) {
   const Volume skull = read_volume(kTestData / "skull_2.9.inr");
   EXPECT_EQ(skull.type(), ScalarType::Float32);

@@ -1,6 +1,7 @@
 #include "volmesh/pipeline/mesh_case.hpp"
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -413,6 +414,59 @@ std::string volume_sha256(const Volume& volume) {
   return digest.hex();
 }
 
+// A slab read at a time when an image is streamed into the sparse oracle.
+constexpr std::uint64_t kSlabBytes = std::uint64_t{64} << 20;
+
+// The bytes of this machine's memory (16 GiB if unknown).
+double physical_memory_bytes() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page_size > 0 ? static_cast<double>(pages) * static_cast<double>(page_size) : 16.0 * (1 << 30);
+}
+
+// The sparse oracle of an image read slab by slab (the dense image never exists): for images too big for
+// memory even in their own voxel type. What needs the whole image is not available: smoothing, dropping
+// small fragments, the image's own component counts.
+std::unique_ptr<Oracle> streamed_oracle(const std::filesystem::path& input, const SlabbedImage& image, const MeshOptions& options, const OracleChoice& choice,
+                                        MeshRunReport& report, Reporter& reporter) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::string why = " is not available when the image is read in slabs (" + report.input + ")";
+  if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, "smooth_sigma_mm", why);
+  if (options.min_component_voxels > 0) throw Error(ErrorCode::InvalidArgument, "min_component_voxels", why);
+  if (!options.iso && !is_integer(image.type))
+    throw Error(ErrorCode::InvalidArgument, report.input + ": a " + std::string(to_string(image.type)) + " image is not a label map; give an isovalue to mesh it as grey levels");
+  report.geometry = image.geometry;
+  report.sparse_oracle = report.read_in_slabs = true;
+  reporter.progress("read", 0);
+  double building_s = 0;
+  const auto produce = [&](const SlabSink& sink) {
+    read_volume_slabs(input, kSlabBytes, [&](std::int64_t k0, const Volume& slab) {
+      reporter.throw_if_cancelled("read");
+      reporter.progress("read", static_cast<double>(k0) / static_cast<double>(image.geometry.size[2]));
+      const auto t = std::chrono::steady_clock::now();
+      sink(k0, slab);
+      building_s += seconds_since(t);
+    });
+  };
+  std::unique_ptr<Oracle> oracle;
+  if (options.iso) {
+    GreyOracleOptions grey;
+    grey.iso = *options.iso;
+    grey.inside_above = options.inside_above;
+    oracle = build_sparse_grey_oracle(image.geometry, produce, grey, report.input);
+  } else {
+    LabelOracleOptions labels;
+    labels.labels = choice.labels;
+    oracle = build_sparse_label_oracle(image.geometry, produce, labels, report.input);
+  }
+  report.input_sha256 = sha256_of_path(input);
+  report.oracle_s = building_s;
+  report.read_s = seconds_since(start) - building_s;
+  reporter.progress("read", 1);
+  reporter.progress("oracle", 1);
+  reporter.throw_if_cancelled("oracle");
+  return oracle;
+}
+
 // Reads the input file (an image, a DICOM folder or a .vdb) into its oracle, recording the input's hash,
 // geometry, which oracle and the times.
 std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const MeshOptions& options, const OracleChoice& choice, MeshRunReport& report,
@@ -442,6 +496,16 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     reporter.progress("oracle", 1);
     reporter.throw_if_cancelled("oracle");
     return oracle;
+  }
+  // Read in slabs into the sparse oracle when asked (--sparse stream), or when the image would take more
+  // than half of this machine's memory and can be (NRRD, MetaImage).
+  if (options.sparse != "off") {
+    const std::optional<SlabbedImage> slabbed = slab_readable(input);
+    const double bytes = slabbed ? static_cast<double>(slabbed->geometry.voxel_count()) * static_cast<double>(byte_size(slabbed->type)) : 0;
+    if (slabbed && (options.sparse == "stream" || (options.sparse == "auto" && bytes > physical_memory_bytes() / 2)))
+      return streamed_oracle(input, *slabbed, options, choice, report, reporter);
+    if (options.sparse == "stream")
+      throw Error(ErrorCode::InvalidArgument, "sparse", "stream: " + report.input + " cannot be read in slabs (NRRD and MetaImage files with their voxels in one file can)");
   }
   ReadOptions read;
   read.dicom_series_uid = options.dicom_series_uid;
@@ -693,8 +757,8 @@ struct RunSetup {
 
 RunSetup run_setup(const MeshOptions& options, bool segmentation_input) {
   RunSetup setup{preset_factors(options.preset), {}, options.labels, {}};
-  if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off")
-    throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on or off");
+  if (options.sparse != "auto" && options.sparse != "on" && options.sparse != "off" && options.sparse != "stream")
+    throw Error(ErrorCode::InvalidArgument, "sparse", options.sparse + ": expected auto, on, off or stream");
   if (options.order != 1 && options.order != 2) throw Error(ErrorCode::InvalidArgument, "order", std::to_string(options.order) + ": expected 1 (linear tets) or 2 (10-node tets)");
   if (options.threads < 0) throw Error(ErrorCode::InvalidArgument, "threads", std::to_string(options.threads) + " must be >= 0");
   // Sizes: 0 is the preset's value; a negative or NaN one was silently replaced by it.

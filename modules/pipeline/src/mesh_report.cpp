@@ -214,7 +214,7 @@ std::string to_json(const MeshRunReport& r) {
                      {"outputs", outputs},
                      {"formats", o.formats}};
   j["tissues"] = names;
-  j["oracle"] = r.sparse_oracle ? "sparse (OpenVDB)" : "dense";
+  j["oracle"] = r.read_in_slabs ? "sparse (OpenVDB), read in slabs" : r.sparse_oracle ? "sparse (OpenVDB)" : "dense";
   j["criteria"] = {{"facet_angle_deg", r.facet_angle_deg},
                    {"facet_size_mm", bound_json(r.facet_size_mm)},
                    {"facet_distance_mm", bound_json(r.facet_distance_mm)},

@@ -56,7 +56,10 @@ struct MeshOptions {
   // label before meshing, as noisy automatic segmentations need (0: keep every component).
   std::int64_t min_component_voxels = 0;
   // The oracle's storage: "on" an OpenVDB sparse grid (memory follows the object, answers are the same),
-  // "off" the dense image, "auto" sparse for images of 2^26 voxels or more that are under a tenth object.
+  // "off" the dense image, "auto" sparse for images of 2^26 voxels or more that are under a tenth object;
+  // "stream" the sparse grid built from the file read slab by slab, so the dense image never exists (NRRD
+  // and MetaImage; no smoothing or fragment dropping then), which "auto" does for an image larger than half
+  // of this machine's memory.
   std::string sparse = "auto";
   // Refinement criteria (0 = unset); unset sizes are derived from the voxel spacing and the object's size:
   // facet size 1.5 x the largest spacing but at least 1/150 of the object's diagonal, facet distance 0.25 x
@@ -152,6 +155,7 @@ struct MeshRunReport {
   std::int64_t overlapping_voxels = 0;  // of those segments, resolved by MeshOptions::overlap
   ImageGeometry geometry;
   bool sparse_oracle = false;  // which oracle --sparse chose
+  bool read_in_slabs = false;  // the image was streamed into the sparse oracle (--sparse stream)
   MeshOptions options;       // as given (the criteria below are as used)
   std::map<Label, std::string> tissue_names;  // the tissues' names as used (a segmentation's segments', then tissues or tissue_names over them)
   // The criteria as used (0: no bound), the size field images, and how many elements the minimum size
