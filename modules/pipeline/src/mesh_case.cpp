@@ -843,8 +843,10 @@ MeshResult mesh_oracle(const std::string& source, const MeshOptions& options, co
   if (report.pump && report.pump->stopped_by == PumpStop::TimeLimit) warn("pumping stopped at its time limit; slivers may remain");
   const auto check_start = std::chrono::steady_clock::now();
   report.check = check_mesh(mesh, reporter, options.threads);
-  report.quality = quality_report(mesh, options.threads);
   report.check_s = seconds_since(check_start);
+  const auto quality_start = std::chrono::steady_clock::now();
+  report.quality = quality_report(mesh, options.threads);
+  report.quality_s = seconds_since(quality_start);
   if (!report.check.ok()) warn("the mesh has defects: " + report.check.findings.front());
   // Every label meshed (the selected ones, or all of the image's) must be in the mesh.
   const std::vector<Label> meshed = oracle->labels();
@@ -921,6 +923,8 @@ MeshResult mesh_image(Volume volume, const std::string& source, const MeshOption
   check_no_outputs(options);
   if (!options.segments.empty())
     throw Error(ErrorCode::InvalidArgument, "segments", "applies to 3D Slicer segmentation files (.seg.nrrd); the image in memory " + source + " is not one");
+  if (options.sparse == "stream")
+    throw Error(ErrorCode::InvalidArgument, "sparse", "stream reads a file slab by slab; the image in memory " + source + " is whole already (use on)");
   const RunSetup setup = run_setup(options, false);
   return mesh_oracle(source, options, setup, reporter, [&](const OracleChoice& choice, MeshRunReport& report) {
     const auto t = std::chrono::steady_clock::now();

@@ -36,12 +36,12 @@ std::string to_text(const MeshRunReport& r) {
                 "%s"
                 "insertions: R1 %lld, R2 %lld, R3.1 %lld, R3.2 %lld, manifold repair %lld (%d rounds), boundary slivers %lld%s\n"
                 "dihedral: min %.2f deg, max %.2f deg; %lld tets under 10 deg\n"
-                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, perturb %.2f s, order 2 %.2f s, check %.2f s, write %.2f s\n",
+                "time: read %.2f s, oracle %.2f s, refine %.2f s, pump %.2f s, perturb %.2f s, order 2 %.2f s, check %.2f s, quality %.2f s, write %.2f s\n",
                 r.input.c_str(), static_cast<long long>(r.vertices), static_cast<long long>(r.tets), static_cast<long long>(r.faces),
                 criteria.c_str(), static_cast<long long>(r.insertions_r1),
                 static_cast<long long>(r.insertions_r2), static_cast<long long>(r.insertions_r31), static_cast<long long>(r.insertions_r32),
                 static_cast<long long>(r.insertions_manifold), r.manifold_rounds, static_cast<long long>(r.insertions_boundary_sliver), r.hit_max_vertices ? " (stopped at the vertex limit)" : "", r.quality.min_dihedral_deg, r.quality.max_dihedral_deg,
-                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.perturb_s, r.order2_s, r.check_s, r.write_s);
+                static_cast<long long>(r.quality.tets_below_10_deg), r.read_s, r.oracle_s, r.refine_s, r.pump_s, r.perturb_s, r.order2_s, r.check_s, r.quality_s, r.write_s);
   std::string text = line;
   if (!r.input_resampled.empty()) text += "input resampled onto a regular grid: " + r.input_resampled + "\n";
   if (!r.segments.empty()) {
@@ -262,7 +262,7 @@ std::string to_json(const MeshRunReport& r) {
   j["hit_max_vertices"] = r.hit_max_vertices;
   j["seconds"] = {{"read", r.read_s}, {"oracle", r.oracle_s}, {"refine", r.refine_s}, {"pump", r.pump ? nlohmann::ordered_json(r.pump_s) : nlohmann::ordered_json(nullptr)},
                   {"perturb", r.perturb ? nlohmann::ordered_json(r.perturb_s) : nlohmann::ordered_json(nullptr)},
-                  {"order2", r.order2 ? nlohmann::ordered_json(r.order2_s) : nlohmann::ordered_json(nullptr)}, {"check", r.check_s}, {"write", r.write_s}};
+                  {"order2", r.order2 ? nlohmann::ordered_json(r.order2_s) : nlohmann::ordered_json(nullptr)}, {"check", r.check_s}, {"quality", r.quality_s}, {"write", r.write_s}};
   if (r.manifold_fix) {
     nlohmann::ordered_json per_label = nlohmann::ordered_json::object();
     for (const auto& [label, c] : r.manifold_fix->changes)

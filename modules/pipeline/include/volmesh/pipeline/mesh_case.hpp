@@ -198,9 +198,9 @@ struct MeshRunReport {
   int manifold_rounds = 0;
   bool hit_manifold_round_limit = false, hit_max_vertices = false;
   // refine_s: refinement, the manifold fix and reading the tets off the triangulation; pump_s: pumping,
-  // perturb_s: perturbation, order2_s: the quadratic nodes (0 without), check_s: check_mesh and the quality
-  // figures.
-  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, perturb_s = 0, order2_s = 0, check_s = 0, write_s = 0;
+  // perturb_s: perturbation, order2_s: the quadratic nodes (0 without), check_s: check_mesh, quality_s: the
+  // quality figures, write_s: every output and the report.
+  double read_s = 0, oracle_s = 0, refine_s = 0, pump_s = 0, perturb_s = 0, order2_s = 0, check_s = 0, quality_s = 0, write_s = 0;
   double pump_target_angle_deg = 0;
   std::optional<ManifoldFixResult> manifold_fix;  // none: not asked for
   std::optional<PumpResult> pump;  // none: not pumped
