@@ -186,9 +186,12 @@ expect_refused bad-threads 64 "threads" -- mesh "$work/balls.nrrd" --threads -2 
 # Ctrl-C and SIGTERM during refinement: exit 130 soon after, no output, no temporary, no report.
 for sig in INT TERM; do
   mkdir -p "$work/sig$sig"
-  "$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --preset fine -o "$work/sig$sig/s.vtu" -o "$work/sig$sig/s.msh" 2>"$work/sig$sig.err" &
+  # The skull at 2 mm: reading and the oracle take 0.02 s, refinement 4 s or more on 2 cores (--preset fine
+  # now meshes in 1.5 s in all, too little to be stopped half-way).
+  "$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --facet-size 2 --facet-distance 0.5 --cell-size 2 --radius-edge 2 \
+    -o "$work/sig$sig/s.vtu" -o "$work/sig$sig/s.msh" 2>"$work/sig$sig.err" &
   pid=$!
-  sleep 1.5  # reading and the oracle take 0.1 s, refinement 2-3 s: this is mid-refinement
+  sleep 1.5  # mid-refinement
   kill -0 $pid 2>/dev/null || fail "SIG$sig: the run ended before the signal (too fast to test)"
   kill -$sig $pid
   start=$(date +%s)

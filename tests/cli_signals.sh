@@ -49,9 +49,11 @@ done
 # SIGHUP (a closed terminal) during refinement: as SIGINT and SIGTERM, exit 130 and nothing left; by
 # default it killed the process at once.
 mkdir "$work/hup-refine"
-"$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --preset fine -o "$work/hup-refine/s.vtu" 2>"$work/hup-refine.err" &
+# The skull at 2 mm: reading and the oracle take 0.02 s, refinement 4 s or more on 2 cores.
+"$volmesh" mesh "$data/skull_2.9.inr" --iso 2.9 --facet-size 2 --facet-distance 0.5 --cell-size 2 --radius-edge 2 \
+  -o "$work/hup-refine/s.vtu" 2>"$work/hup-refine.err" &
 pid=$!
-sleep 1.5  # reading and the oracle take 0.1 s, refinement several seconds: this is mid-refinement
+sleep 1.5  # mid-refinement
 kill -0 $pid 2>/dev/null || fail "SIGHUP: the run ended before the signal (too fast to test)"
 kill -HUP $pid
 wait $pid; rc=$?
