@@ -95,7 +95,7 @@ std::optional<SlabbedImage> slab_readable(const fs::path& path) {
   return SlabbedImage{plan->geometry, plan->type};
 }
 
-void read_volume_slabs(const fs::path& path, std::uint64_t max_slab_bytes, const std::function<void(std::int64_t k0, const Volume& slab)>& sink) {
+void read_volume_slabs(const fs::path& path, std::uint64_t max_slab_bytes, const std::function<void(std::int64_t k0, Volume&& slab)>& sink) {
   check_input_file(path);
   const std::optional<detail::SlabPlan> plan = detail::slab_plan(path);
   if (!plan) throw Error(ErrorCode::InvalidArgument, path.string() + ": cannot be read in slabs (NRRD and MetaImage files with their voxels in one file can)");

@@ -61,7 +61,7 @@ struct SlabPlan {
 // several data files, text or hex data, 3D Slicer segmentations. Header errors as read_itk's.
 std::optional<SlabPlan> slab_plan(const std::filesystem::path& path);
 void read_slabs(const SlabPlan& plan, std::uint64_t max_slab_bytes, const std::string& source,
-                const std::function<void(std::int64_t k0, const Volume& slab)>& sink);
+                const std::function<void(std::int64_t k0, Volume&& slab)>& sink);
 void write_itk(const Volume& volume, const std::filesystem::path& path);
 
 // 3D Slicer segmentations (seg_nrrd.cpp): io.hpp's read_volume, is_segmentation_file and write_segmentation.

@@ -910,7 +910,7 @@ std::optional<SlabPlan> slab_plan(const fs::path& path) {
 }
 
 void read_slabs(const SlabPlan& plan, std::uint64_t max_slab_bytes, const std::string& source,
-                const std::function<void(std::int64_t k0, const Volume& slab)>& sink) {
+                const std::function<void(std::int64_t k0, Volume&& slab)>& sink) {
   const auto& size = plan.geometry.size;
   const std::size_t width = byte_size(plan.type);
   const std::uint64_t slice_bytes = static_cast<std::uint64_t>(size[0] * size[1]) * width;
@@ -976,7 +976,7 @@ void read_slabs(const SlabPlan& plan, std::uint64_t max_slab_bytes, const std::s
     }
     if (plan.swap)
       for (std::uint64_t b = 0; b < bytes; b += width) std::reverse(out + b, out + b + width);
-    sink(k0, slab);
+    sink(k0, std::move(slab));
   }
 }
 

@@ -8,13 +8,19 @@
 #include <cctype>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <exception>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <iterator>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "image_oracle.hpp"
 #include "volmesh/core/atomic_file.hpp"
@@ -414,13 +420,67 @@ std::string volume_sha256(const Volume& volume) {
   return digest.hex();
 }
 
-// A slab read at a time when an image is streamed into the sparse oracle.
-constexpr std::uint64_t kSlabBytes = std::uint64_t{64} << 20;
+// A slab read at a time when an image is streamed into the sparse oracle (with two waiting and one being
+// built, 128 MiB of slabs at most).
+constexpr std::uint64_t kSlabBytes = std::uint64_t{32} << 20;
 
 // The bytes of this machine's memory (16 GiB if unknown).
 double physical_memory_bytes() {
   const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
   return pages > 0 && page_size > 0 ? static_cast<double>(pages) * static_cast<double>(page_size) : 16.0 * (1 << 30);
+}
+
+// Reads the slabs of `input` on a thread of its own while consume(k0, slab) takes them on this one, two
+// slabs at most waiting between them: the reading (and inflating) of a slab overlaps the building from
+// the one before (on a 1 GiB CT each took 7 to 8 s). An error on either side stops both and is thrown here.
+void read_slabs_alongside(const std::filesystem::path& input, std::uint64_t slab_bytes, const std::function<void(std::int64_t, const Volume&)>& consume) {
+  constexpr std::size_t kWaiting = 2;
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<std::pair<std::int64_t, Volume>> queue;
+  bool done = false, stop = false;
+  std::exception_ptr failure;
+  struct Stopped {};
+  std::thread reader([&] {
+    try {
+      read_volume_slabs(input, slab_bytes, [&](std::int64_t k0, Volume&& slab) {
+        std::unique_lock<std::mutex> lock(mutex);
+        changed.wait(lock, [&] { return stop || queue.size() < kWaiting; });
+        if (stop) throw Stopped{};
+        queue.emplace_back(k0, std::move(slab));
+        changed.notify_all();
+      });
+    } catch (const Stopped&) {
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(mutex);
+      failure = std::current_exception();
+    }
+    const std::lock_guard<std::mutex> lock(mutex);
+    done = true;
+    changed.notify_all();
+  });
+  try {
+    for (;;) {
+      std::unique_lock<std::mutex> lock(mutex);
+      changed.wait(lock, [&] { return !queue.empty() || done; });
+      if (failure || queue.empty()) break;
+      std::pair<std::int64_t, Volume> slab = std::move(queue.front());
+      queue.pop_front();
+      changed.notify_all();
+      lock.unlock();
+      consume(slab.first, slab.second);
+    }
+  } catch (...) {
+    {
+      const std::lock_guard<std::mutex> lock(mutex);
+      stop = true;
+      changed.notify_all();
+    }
+    reader.join();
+    throw;
+  }
+  reader.join();
+  if (failure) std::rethrow_exception(failure);
 }
 
 // The sparse oracle of an image read slab by slab (the dense image never exists): for images too big for
@@ -439,7 +499,7 @@ std::unique_ptr<Oracle> streamed_oracle(const std::filesystem::path& input, cons
   reporter.progress("read", 0);
   double building_s = 0;
   const auto produce = [&](const SlabSink& sink) {
-    read_volume_slabs(input, kSlabBytes, [&](std::int64_t k0, const Volume& slab) {
+    read_slabs_alongside(input, kSlabBytes, [&](std::int64_t k0, const Volume& slab) {
       reporter.throw_if_cancelled("read");
       reporter.progress("read", static_cast<double>(k0) / static_cast<double>(image.geometry.size[2]));
       const auto t = std::chrono::steady_clock::now();
@@ -447,6 +507,8 @@ std::unique_ptr<Oracle> streamed_oracle(const std::filesystem::path& input, cons
       building_s += seconds_since(t);
     });
   };
+  // The digest beside the reading, as for a whole image.
+  std::future<std::string> digest = std::async(std::launch::async, [input] { return sha256_of_path(input); });
   std::unique_ptr<Oracle> oracle;
   if (options.iso) {
     GreyOracleOptions grey;
@@ -458,7 +520,8 @@ std::unique_ptr<Oracle> streamed_oracle(const std::filesystem::path& input, cons
     labels.labels = choice.labels;
     oracle = build_sparse_label_oracle(image.geometry, produce, labels, report.input);
   }
-  report.input_sha256 = sha256_of_path(input);
+  report.input_sha256 = digest.get();
+  // The building's own time; the rest (reading that did not overlap it, the digest's wait) is reading.
   report.oracle_s = building_s;
   report.read_s = seconds_since(start) - building_s;
   reporter.progress("read", 1);
@@ -513,6 +576,9 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
   read.segments = options.segments;
   read.overlap = overlap_rule(options.overlap);
   ReadNotes notes;
+  // The digest on a thread of its own, beside the reading and the oracle (a 300 MiB CT: 0.7 s that were
+  // the run's). sha256_of_path refuses a FIFO before opening it, so the thread cannot block on one.
+  std::future<std::string> digest = std::async(std::launch::async, [input] { return sha256_of_path(input); });
   Volume volume = read_volume(input, read, &notes);
   report.input_resampled = notes.resampled;
   report.segments = notes.segments;
@@ -521,10 +587,11 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
     reporter.log(LogLevel::Info, report.input + ": " + std::to_string(notes.overlapping_voxels) + " voxels lie in two segments or more: each went to the " +
                                      options.overlap + " of them in the file's order");
   if (!notes.resampled.empty()) reporter.log(LogLevel::Info, report.input + ": resampled onto a regular grid: " + notes.resampled);
-  report.input_sha256 = sha256_of_path(input);
   // Moved in: the image is dropped once the oracle holds what it needs (on a large scan it is as big as
   // the oracle).
-  return volume_oracle(std::move(volume), options, choice, report, reporter, t);
+  std::unique_ptr<Oracle> oracle = volume_oracle(std::move(volume), options, choice, report, reporter, t);
+  report.input_sha256 = digest.get();
+  return oracle;
 }
 
 // Voxels a thousand times longer along one axis than another come from no scanner (thick-slice MR reaches

@@ -116,7 +116,7 @@ void write_segmentation(const Volume& labels, const std::vector<Segment>& segmen
 // (raw or gzip encoding, the data after the header or in one detached file) and MetaImage (LOCAL or one
 // data file, raw or compressed) files; slab_readable says whether `path` is one (with its geometry and
 // voxel type, from the header; nullopt: read it whole with read_volume) and throws for a damaged header as
-// read_volume does. read_volume_slabs calls sink(k0, slab) for consecutive slabs from k0 = 0 to the last
+// read_volume does. read_volume_slabs calls sink(k0, slab) (the slab is the sink's to keep) for consecutive slabs from k0 = 0 to the last
 // slice, each a Volume of size[0] x size[1] x depth voxels (at most `max_slab_bytes`, at least one slice)
 // in the file's type and its own geometry; BadData naming the file when the data ends early or a
 // compressed stream is damaged (after the slabs before it were delivered). NaN voxels are the consumer's
@@ -127,7 +127,7 @@ struct SlabbedImage {
 };
 std::optional<SlabbedImage> slab_readable(const std::filesystem::path& path);
 void read_volume_slabs(const std::filesystem::path& path, std::uint64_t max_slab_bytes,
-                       const std::function<void(std::int64_t k0, const Volume& slab)>& sink);
+                       const std::function<void(std::int64_t k0, Volume&& slab)>& sink);
 
 // Writes `volume` in the format of `path`'s extension (.nrrd, .nii, .nii.gz, .mha, .inr, .inr.gz). The
 // two-file forms .nhdr and .mhd are refused: their header names the data file, which an atomic rename breaks.
