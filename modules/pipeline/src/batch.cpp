@@ -207,8 +207,8 @@ std::string duration_text(double seconds) {
   return text;
 }
 
-// The run's summaries. Written again as each case finishes, so that a batch killed half-way still has
-// them: a case without a result yet is "running" (its process was started) or "pending".
+// The run's summaries. Written again as each case starts and ends, so that a batch killed half-way still
+// has them: a case without a result yet is "running" (its process was started) or "pending".
 void write_summaries(const fs::path& out, const BatchResult& result, const std::vector<bool>& started) {
   std::ostringstream csv;
   csv << "case_id,input,status,exit_code,seconds,vertices,tets,min_dihedral_deg,max_dihedral_deg,valid,error\n";
