@@ -16,6 +16,7 @@
 
 #include "itk_message.hpp"
 #include "volmesh/core/error.hpp"
+#include "volmesh/core/union_find.hpp"
 
 namespace volmesh {
 
@@ -200,20 +201,6 @@ Volume resample(const Volume& volume, Vec3 spacing_mm, Interpolation interpolati
 
 namespace {
 
-// Union-find over run indices; the root of a set is its smallest run, so roots come in scan order.
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t r) {
-  std::uint32_t root = r;
-  while (parent[root] != root) root = parent[root];
-  while (parent[r] != root) r = std::exchange(parent[r], root);
-  return root;
-}
-
-void unite(std::vector<std::uint32_t>& parent, std::uint32_t a, std::uint32_t b) {
-  a = find_root(parent, a);
-  b = find_root(parent, b);
-  if (a != b) parent[std::max(a, b)] = std::min(a, b);
-}
-
 // Run-length labelling. Each row (fixed j, k) is cut into runs of equal value; a run is joined to the runs
 // of equal value that touch it in the rows already seen: (j-1, k) and (j, k-1) for face connectivity, and
 // also (j-1, k-1), (j+1, k-1) for 26-connectivity, where runs touch when their x ranges overlap
@@ -245,8 +232,7 @@ ComponentRuns label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, boo
     throw Error(ErrorCode::InvalidArgument, "connected components: too many runs (" + std::to_string(runs.size()) + ")");
   const auto value = [&](std::int64_t row, std::size_t r) { return voxels[static_cast<std::size_t>(row * nx + runs[r].x0)]; };
 
-  std::vector<std::uint32_t> parent(runs.size());
-  for (std::size_t r = 0; r < runs.size(); ++r) parent[r] = static_cast<std::uint32_t>(r);
+  SmallestRootSets sets(runs.size());
   const std::int64_t reach = full ? 1 : 0;  // how far past its end a run touches a run of a neighbouring row
   const auto join_rows = [&](std::int64_t row, std::int64_t other) {
     std::size_t a = row_begin[static_cast<std::size_t>(row)], b = row_begin[static_cast<std::size_t>(other)];
@@ -255,7 +241,7 @@ ComponentRuns label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, boo
       // Skip the runs wholly left of run a's reach; they are left of every later run of this row too.
       while (b < b_end && runs[b].x1 + reach <= runs[a].x0) ++b;
       for (std::size_t c = b; c < b_end && runs[c].x0 < runs[a].x1 + reach; ++c)
-        if (value(other, c) == value(row, a)) unite(parent, static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(c));
+        if (value(other, c) == value(row, a)) sets.unite(static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(c));
     }
   };
   for (std::int64_t k = 0; k < nz; ++k)
@@ -268,11 +254,11 @@ ComponentRuns label_runs(const Volume& volume, const VoxelBuffer<T>& voxels, boo
     }
 
   // The roots are the smallest runs of their sets, so numbering runs in order numbers the components in
-  // scan order of their first voxel. `parent` becomes the numbers.
+  // scan order of their first voxel.
   std::uint32_t next = 0;
   for (std::int64_t row = 0; row < ny * nz; ++row)
     for (std::size_t r = row_begin[static_cast<std::size_t>(row)]; r < row_begin[static_cast<std::size_t>(row) + 1]; ++r) {
-      const std::uint32_t root = find_root(parent, static_cast<std::uint32_t>(r));
+      const std::uint32_t root = sets.root(static_cast<std::uint32_t>(r));
       if (root == r) {
         runs[r].component = ++next;
         // Value 0 is the background of a label map: not counted.

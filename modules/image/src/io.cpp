@@ -86,6 +86,11 @@ Volume read_volume(const fs::path& path, const ReadOptions& options, ReadNotes* 
   throw Error(ErrorCode::Internal, path.string() + ": unhandled image format");
 }
 
+std::uint64_t physical_memory_bytes() noexcept {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
+  return pages > 0 && page_size > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size) : std::uint64_t{1} << 34;
+}
+
 std::optional<SlabbedImage> slab_readable(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw Error(ErrorCode::NoInput, path.string() + ": no such file or folder");
@@ -125,11 +130,7 @@ namespace detail {
 
 void check_allocation(const ImageGeometry& geometry, ScalarType type, std::uint64_t max_bytes,
                       const std::string& source) {
-  if (max_bytes == 0) {
-    const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
-    max_bytes = pages > 0 && page_size > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size)
-                                           : std::uint64_t{1} << 34;
-  }
+  if (max_bytes == 0) max_bytes = physical_memory_bytes();
   // In double so that absurd sizes (1e5^3 voxels) cannot overflow the product.
   const double bytes = static_cast<double>(geometry.size[0]) * static_cast<double>(geometry.size[1]) *
                        static_cast<double>(geometry.size[2]) * static_cast<double>(byte_size(type));

@@ -809,6 +809,17 @@ void run_itk_step(const std::string& source, const std::string& step, Step&& run
   if (!chatter.text().empty()) throw Error(ErrorCode::BadData, source + ": " + step + ": " + chatter.text());
 }
 
+// The ImageIO of `format` with the header of `source` read (size, geometry, voxel type, byte order).
+itk::ImageIOBase::Pointer read_header(ImageFormat format, const std::string& source) {
+  itk::ImageIOBase::Pointer io = make_io(format);
+  bool readable = false;
+  run_itk_step(source, "cannot read header", [&] { readable = io->CanReadFile(source.c_str()); });
+  if (!readable) throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(format)) + " file");
+  io->SetFileName(source);
+  run_itk_step(source, "cannot read header", [&] { io->ReadImageInformation(); });
+  return io;
+}
+
 }  // namespace
 
 Volume read_itk(const fs::path& path, const ReadOptions& options) {
@@ -824,12 +835,7 @@ Volume read_itk(const fs::path& path, const ReadOptions& options) {
     nifti = read_nifti_header(path);
     check_nifti_header(path, *nifti);
   }
-  itk::ImageIOBase::Pointer io = make_io(format);
-  bool readable = false;
-  run_itk_step(source, "cannot read header", [&] { readable = io->CanReadFile(source.c_str()); });
-  if (!readable) throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(format)) + " file");
-  io->SetFileName(source);
-  run_itk_step(source, "cannot read header", [&] { io->ReadImageInformation(); });
+  const itk::ImageIOBase::Pointer io = read_header(format, source);
   const ImageGeometry geometry = geometry_of(*io, source);
   const ScalarType type = from_itk(io->GetComponentType(), source);
   geometry.validate(source);
@@ -881,12 +887,7 @@ std::optional<SlabPlan> slab_plan(const fs::path& path) {
     byte_skip = layout.header_size == -1 ? -1 : 0;
     big_endian = layout.big_endian;
   }
-  itk::ImageIOBase::Pointer io = make_io(format);
-  bool readable = false;
-  run_itk_step(source, "cannot read header", [&] { readable = io->CanReadFile(source.c_str()); });
-  if (!readable) throw Error(ErrorCode::BadData, source + ": not a readable " + std::string(format_name(format)) + " file");
-  io->SetFileName(source);
-  run_itk_step(source, "cannot read header", [&] { io->ReadImageInformation(); });
+  const itk::ImageIOBase::Pointer io = read_header(format, source);
   plan.geometry = geometry_of(*io, source);
   plan.type = from_itk(io->GetComponentType(), source);
   plan.geometry.validate(source);

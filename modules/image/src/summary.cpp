@@ -109,10 +109,13 @@ void check_isovalue(double lo, double hi, double iso, const std::string& source)
                                                 number(lo) + ", " + number(hi) + "], so there is no surface to mesh");
 }
 
+void check_label_type(ScalarType type, const std::string& source) {
+  if (!is_integer(type))
+    throw Error(ErrorCode::InvalidArgument, source + ": a " + std::string(to_string(type)) + " image is not a label map; give an isovalue to mesh it as grey levels");
+}
+
 void check_label_map(const Volume& volume, const std::string& source) {
-  if (!is_integer(volume.type()))
-    throw Error(ErrorCode::InvalidArgument, source + ": a " + std::string(to_string(volume.type())) +
-                                                " image is not a label map; give an isovalue to mesh it as grey levels");
+  check_label_type(volume.type(), source);
   const auto [lo, hi] = value_range(volume);
   if (lo == 0 && hi == 0) throw Error(ErrorCode::BadData, source + ": label map is empty (every voxel is 0), nothing to mesh");
   // Labels are 32-bit signed in the mesh and its formats: a uint32 label of 2^31 or more became a negative

@@ -91,6 +91,21 @@ void expect_error(F&& f, ErrorCode code, const std::string& path, const std::str
 
 void write_text(const fs::path& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
+// `data` deflated in memory, framed by `window_bits` as zlib takes it (15: a zlib stream, 15 + 16: gzip).
+std::string deflated(const std::string& data, int window_bits) {
+  z_stream z{};
+  deflateInit2(&z, 6, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY);
+  std::string out(deflateBound(&z, static_cast<uLong>(data.size())), '\0');
+  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  z.avail_in = static_cast<uInt>(data.size());
+  z.next_out = reinterpret_cast<Bytef*>(out.data());
+  z.avail_out = static_cast<uInt>(out.size());
+  deflate(&z, Z_FINISH);
+  out.resize(z.total_out);
+  deflateEnd(&z);
+  return out;
+}
+
 // ------------------------------------------------------------------------------------------ round trips
 
 class RoundTrip : public ::testing::TestWithParam<const char*> {};
@@ -506,7 +521,7 @@ TEST(Slabs, EveryLayoutReadsTheVoxelsReadVolumeReads) {
       expect_same_geometry(slabs.geometry(), whole.geometry(), 1e-12);
     }
   }
-  // gzip-encoded NRRD and compressed MetaImage, written by ITK when asked: the ITK writers above may not compress.
+  // Text data and NIfTI are read whole.
   write_text(folder / "text.nrrd", "NRRD0004\ntype: short\ndimension: 3\nsizes: 1 1 1\nencoding: ascii\n\n7\n");
   EXPECT_FALSE(slab_readable(folder / "text.nrrd")) << "text data is read whole";
   write_volume(v, folder / "v.nii.gz");
@@ -519,22 +534,9 @@ TEST(Slabs, CompressedStreamsAreInflatedAsTheyGo) {
   g.size = {20, 17, 13};
   const Volume v = ramp<std::int16_t>(g, 11, -400);
   const std::string raw = int16_bytes(v, false);
-  const auto compress = [](const std::string& data, int window_bits) {
-    z_stream z{};
-    deflateInit2(&z, 6, Z_DEFLATED, window_bits, 8, Z_DEFAULT_STRATEGY);
-    std::string out(deflateBound(&z, data.size()) + 64, '\0');
-    z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-    z.avail_in = static_cast<uInt>(data.size());
-    z.next_out = reinterpret_cast<Bytef*>(out.data());
-    z.avail_out = static_cast<uInt>(out.size());
-    deflate(&z, Z_FINISH);
-    out.resize(z.total_out);
-    deflateEnd(&z);
-    return out;
-  };
   const std::string header = "NRRD0004\ntype: short\ndimension: 3\nsizes: 20 17 13\nspacings: 0.75 1.5 2.25\nendian: little\nencoding: gzip\n\n";
-  write_text(folder / "gzip.nrrd", header + compress(raw, 15 + 16));
-  const std::string zlib = compress(raw, 15);
+  write_text(folder / "gzip.nrrd", header + deflated(raw, 15 + 16));
+  const std::string zlib = deflated(raw, 15);
   write_text(folder / "zlib.mha", "ObjectType = Image\nNDims = 3\nDimSize = 20 17 13\nElementSpacing = 0.75 1.5 2.25\nElementType = MET_SHORT\n"
                                       "BinaryData = True\nCompressedData = True\nCompressedDataSize = " + std::to_string(zlib.size()) +
                                       "\nElementDataFile = LOCAL\n" + zlib);
@@ -543,7 +545,7 @@ TEST(Slabs, CompressedStreamsAreInflatedAsTheyGo) {
     expect_same_voxels(from_slabs(folder / name, 20 * 17 * 2 * 3), read_volume(folder / name));
   }
   // Cut short, or damaged in the middle: refused naming the file, after the slabs before the damage.
-  const std::string whole = header + compress(raw, 15 + 16);
+  const std::string whole = header + deflated(raw, 15 + 16);
   write_text(folder / "cut.nrrd", whole.substr(0, whole.size() / 2));
   std::string damaged = whole;
   for (std::size_t i = header.size() + (whole.size() - header.size()) / 3; i < header.size() + (whole.size() - header.size()) / 3 + 40; ++i) damaged[i] = '\x55';
@@ -782,19 +784,7 @@ TEST(BadInput, DamagedNiftiHeaderIsRefusedNotACrash) {
 // ------------------------------------------------------------------- claims the data cannot hold (row 13)
 
 // In memory: a scratch file shared by the tests raced when ctest ran two of them at once.
-std::string gzip_bytes(const std::string& data) {
-  z_stream z{};
-  deflateInit2(&z, 6, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY);  // windowBits + 16: a gzip wrapper
-  std::string out(deflateBound(&z, static_cast<uLong>(data.size())), '\0');
-  z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-  z.avail_in = static_cast<uInt>(data.size());
-  z.next_out = reinterpret_cast<Bytef*>(out.data());
-  z.avail_out = static_cast<uInt>(out.size());
-  deflate(&z, Z_FINISH);
-  out.resize(z.total_out);
-  deflateEnd(&z);
-  return out;
-}
+std::string gzip_bytes(const std::string& data) { return deflated(data, 15 + 16); }  // windowBits + 16: a gzip wrapper
 
 std::string inr_header(const std::string& dims) {
   std::string header = "#INRIMAGE-4#{\n" + dims + "\nVDIM=1\nTYPE=unsigned fixed\nPIXSIZE=8 bits\nCPU=decm\nVX=1\nVY=1\nVZ=1\n";

@@ -21,7 +21,7 @@ double resolve_outside_value(double min, double max, const GreyOracleOptions& op
 }
 
 GreyLevelOracle::GreyLevelOracle(Volume volume, const GreyOracleOptions& options, const std::string& source)
-    : grid_(volume.geometry()), volume_(std::move(volume)), size_(volume_.geometry().size), iso_(options.iso), sign_(options.inside_above ? 1.0 : -1.0),
+    : grid_(volume.geometry()), volume_(std::move(volume)), iso_(options.iso), sign_(options.inside_above ? 1.0 : -1.0),
       label_(options.label) {
   // NaN voxels would make the interpolant undefined in eight cells each.
   check_finite(volume_, source);

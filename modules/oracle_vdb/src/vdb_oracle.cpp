@@ -18,6 +18,7 @@
 #include "volmesh/core/atomic_file.hpp"
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/input_file.hpp"
+#include "volmesh/core/union_find.hpp"
 #include "volmesh/image/summary.hpp"
 #include "volmesh/oracle/detail/cell_oracles.hpp"
 #include "vdb_check.hpp"
@@ -103,25 +104,17 @@ std::vector<SurfaceSeed> sparse_seeds(const Oracle& oracle, const Grid& grid, co
   const auto zyx = [](const Coord& a, const Coord& b) { return std::make_tuple(a.z(), a.y(), a.x()) < std::make_tuple(b.z(), b.y(), b.x()); };
   std::sort(boundary.begin(), boundary.end(), zyx);
   boundary.erase(std::unique(boundary.begin(), boundary.end()), boundary.end());
-  std::vector<std::uint32_t> parent(boundary.size());
-  for (std::size_t n = 0; n < parent.size(); ++n) parent[n] = static_cast<std::uint32_t>(n);
-  const auto root = [&](std::uint32_t n) {
-    while (parent[n] != n) n = parent[n] = parent[parent[n]];
-    return n;
-  };
+  SmallestRootSets sets(boundary.size());
   for (std::size_t n = 0; n < boundary.size(); ++n)
     for (const Coord& f : {kFaces[0], kFaces[2], kFaces[4]}) {
       const Coord q = boundary[n] + f;
       const auto at = std::lower_bound(boundary.begin() + static_cast<std::ptrdiff_t>(n), boundary.end(), q, zyx);
-      if (at == boundary.end() || *at != q) continue;
-      // The smaller root stays: each set's root is its first voxel in (z, y, x) order.
-      const std::uint32_t a = root(static_cast<std::uint32_t>(n)), b = root(static_cast<std::uint32_t>(at - boundary.begin()));
-      parent[std::max(a, b)] = std::min(a, b);
+      if (at != boundary.end() && *at == q) sets.unite(static_cast<std::uint32_t>(n), static_cast<std::uint32_t>(at - boundary.begin()));
     }
-  // Each set's smallest voxel (z, then y, then x), in that order: a deterministic choice and order.
+  // Each set's smallest voxel (z, then y, then x), its root, in that order: a deterministic choice and order.
   std::vector<Coord> starts;
   for (std::size_t n = 0; n < boundary.size(); ++n)
-    if (root(static_cast<std::uint32_t>(n)) == n) starts.push_back(boundary[n]);
+    if (sets.root(static_cast<std::uint32_t>(n)) == n) starts.push_back(boundary[n]);
 
   const auto grid_point = [&](const Coord& c) {
     return Vec3{(c.x() - offset.x()) * spacing.x, (c.y() - offset.y()) * spacing.y, (c.z() - offset.z()) * spacing.z};

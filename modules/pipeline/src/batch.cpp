@@ -2,7 +2,6 @@
 
 #include <fcntl.h>
 #include <fnmatch.h>
-#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <time.h>
@@ -21,6 +20,7 @@
 
 #include "volmesh/core/error.hpp"
 #include "volmesh/core/input_file.hpp"
+#include "volmesh/core/parallel.hpp"
 #include "volmesh/core/sha256.hpp"
 #include "volmesh/mesh_io/mesh_io.hpp"
 #include "volmesh/mesh_io/report.hpp"
@@ -367,12 +367,7 @@ BatchResult run_batch(const std::vector<BatchCase>& cases, const BatchOptions& o
     }
   }
 
-  int threads_per_case = options.threads_per_case;
-  if (threads_per_case <= 0) {
-    cpu_set_t cores;
-    const int available = sched_getaffinity(0, sizeof cores, &cores) == 0 ? CPU_COUNT(&cores) : 1;
-    threads_per_case = std::max(1, available / options.jobs);
-  }
+  const int threads_per_case = options.threads_per_case > 0 ? options.threads_per_case : std::max(1, resolve_threads(0) / options.jobs);
   std::map<pid_t, Running> running;
   std::vector<bool> started(cases.size(), false);
   std::size_t next = 0, finished = 0;

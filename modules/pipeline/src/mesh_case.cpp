@@ -1,7 +1,6 @@
 #include "volmesh/pipeline/mesh_case.hpp"
 
 #include <sys/resource.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -424,12 +423,6 @@ std::string volume_sha256(const Volume& volume) {
 // built, 128 MiB of slabs at most).
 constexpr std::uint64_t kSlabBytes = std::uint64_t{32} << 20;
 
-// The bytes of this machine's memory (16 GiB if unknown).
-double physical_memory_bytes() {
-  const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
-  return pages > 0 && page_size > 0 ? static_cast<double>(pages) * static_cast<double>(page_size) : 16.0 * (1 << 30);
-}
-
 // Reads the slabs of `input` on a thread of its own while consume(k0, slab) takes them on this one, two
 // slabs at most waiting between them: the reading (and inflating) of a slab overlaps the building from
 // the one before (on a 1 GiB CT each took 7 to 8 s). An error on either side stops both and is thrown here.
@@ -492,8 +485,7 @@ std::unique_ptr<Oracle> streamed_oracle(const std::filesystem::path& input, cons
   const std::string why = " is not available when the image is read in slabs (" + report.input + ")";
   if (options.smooth_sigma_mm > 0) throw Error(ErrorCode::InvalidArgument, "smooth_sigma_mm", why);
   if (options.min_component_voxels > 0) throw Error(ErrorCode::InvalidArgument, "min_component_voxels", why);
-  if (!options.iso && !is_integer(image.type))
-    throw Error(ErrorCode::InvalidArgument, report.input + ": a " + std::string(to_string(image.type)) + " image is not a label map; give an isovalue to mesh it as grey levels");
+  if (!options.iso) check_label_type(image.type, report.input);
   report.geometry = image.geometry;
   report.sparse_oracle = report.read_in_slabs = true;
   reporter.progress("read", 0);
@@ -565,7 +557,7 @@ std::unique_ptr<Oracle> read_oracle(const std::filesystem::path& input, const Me
   if (options.sparse != "off") {
     const std::optional<SlabbedImage> slabbed = slab_readable(input);
     const double bytes = slabbed ? static_cast<double>(slabbed->geometry.voxel_count()) * static_cast<double>(byte_size(slabbed->type)) : 0;
-    if (slabbed && (options.sparse == "stream" || (options.sparse == "auto" && bytes > physical_memory_bytes() / 2)))
+    if (slabbed && (options.sparse == "stream" || (options.sparse == "auto" && bytes > static_cast<double>(physical_memory_bytes()) / 2)))
       return streamed_oracle(input, *slabbed, options, choice, report, reporter);
     if (options.sparse == "stream")
       throw Error(ErrorCode::InvalidArgument, "sparse", "stream: " + report.input + " cannot be read in slabs (NRRD and MetaImage files with their voxels in one file can)");

@@ -121,6 +121,10 @@ void write_segmentation(const Volume& labels, const std::vector<Segment>& segmen
 // in the file's type and its own geometry; BadData naming the file when the data ends early or a
 // compressed stream is damaged (after the slabs before it were delivered). NaN voxels are the consumer's
 // to refuse.
+// This machine's physical memory in bytes (16 GiB if it cannot be read): the readers' bound on a voxel
+// buffer by default (ReadOptions::max_bytes).
+std::uint64_t physical_memory_bytes() noexcept;
+
 struct SlabbedImage {
   ImageGeometry geometry;
   ScalarType type = ScalarType::UInt8;

@@ -49,5 +49,7 @@ void check_isovalue(double min, double max, double iso, const std::string& sourc
 // Throws BadData naming `source` for a label map whose voxels are all 0 (nothing to mesh), InvalidArgument for
 // a floating-point image.
 void check_label_map(const Volume& volume, const std::string& source);
+// Its first check alone, on the voxel type (an image read in slabs): InvalidArgument for floating point.
+void check_label_type(ScalarType type, const std::string& source);
 
 }  // namespace volmesh

@@ -10,7 +10,6 @@
 // without storing it; beside the image it holds two bits per node.
 #pragma once
 
-#include <array>
 #include <optional>
 #include <string>
 #include <utility>
@@ -63,7 +62,8 @@ class GreyLevelOracle final : public Oracle {
   decltype(auto) with_nodes(F&& f) const {
     return volume_.visit([&](const auto& voxels) {
       const auto* v = voxels.data();
-      const std::int64_t nx = size_[0], ny = size_[1], nz = size_[2];
+      const auto& size = volume_.geometry().size;
+      const std::int64_t nx = size[0], ny = size[1], nz = size[2];
       const double g_outside = sign_ * (outside_value_ - iso_), sign = sign_, iso = iso_;
       return f([v, nx, ny, nz, g_outside, sign, iso](std::int64_t i, std::int64_t j, std::int64_t k) {
         const std::int64_t x = i - 1, y = j - 1, z = k - 1;
@@ -90,8 +90,7 @@ class GreyLevelOracle final : public Oracle {
   void classify_cells();
 
   detail::PaddedGrid grid_;
-  Volume volume_;                          // the image, in its file's voxel type
-  std::array<std::int64_t, 3> size_{};     // its voxels along each axis
+  Volume volume_;  // the image, in its file's voxel type
   // Bitmaps by padded node, each (j, k) row padded to whole words: the node is inside (g > 0); the cell
   // whose lowest corner it is has corners on both sides. A segment's walk reads one bit for most cells
   // instead of their 8 corners (the crossings were 8% of a skull-S run, perf).
